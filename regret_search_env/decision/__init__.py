@@ -1,0 +1,47 @@
+"""Layer 1: decision theory. Pure, vectorised numpy functions and the models built on them.
+
+* :func:`regret_q` and :func:`probability_weight`: the Q and w functions of regret theory;
+* :class:`RegretModel` (with :meth:`RegretModel.preset`) and :class:`ExpectedValueModel`:
+  the net advantage ``e(n)`` of asking the human at line position ``n``;
+* human-cost schedules ``c_H(n)``: :class:`LinearHumanCost`, :class:`TabularHumanCost` and
+  :func:`as_human_cost`.
+
+This layer imports nothing from the rest of the package.
+"""
+
+from regret_search_env.decision.functions import (
+    ALPHA_MAX,
+    D_CAP,
+    SINH_ARGUMENT_CAP,
+    probability_weight,
+    regret_q,
+)
+from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.presets import DEFAULT_PRESET, PRESETS
+from regret_search_env.decision.schedules import (
+    CallableHumanCost,
+    HumanCostLike,
+    HumanCostSchedule,
+    LinearHumanCost,
+    TabularHumanCost,
+    as_human_cost,
+)
+
+__all__ = [
+    "ALPHA_MAX",
+    "DEFAULT_PRESET",
+    "D_CAP",
+    "PRESETS",
+    "SINH_ARGUMENT_CAP",
+    "CallableHumanCost",
+    "DecisionModel",
+    "ExpectedValueModel",
+    "HumanCostLike",
+    "HumanCostSchedule",
+    "LinearHumanCost",
+    "RegretModel",
+    "TabularHumanCost",
+    "as_human_cost",
+    "probability_weight",
+    "regret_q",
+]

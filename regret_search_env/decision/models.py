@@ -1,0 +1,206 @@
+"""Decision models: when should a robot ask the human instead of trusting itself?
+
+A robot whose detection is correct with probability ``p`` chooses between option R (accept
+its own detection: cost 0 if right, ``c_w < 0`` if wrong) and option ``H_n`` (the human's
+service at line position ``n``: a sure cost ``c_H(n)``). A model turns that choice into a
+*net advantage* ``e(n)`` of H over R; the robot asks for the human iff ``e(n) > 0`` (a tie
+means indifference and is treated as R). SPEC section 4.
+
+Both models are vectorised: every argument broadcasts, so one call evaluates a whole
+``robots x positions`` matrix for the station.
+"""
+
+from __future__ import annotations
+
+import json
+from abc import ABC, abstractmethod
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from regret_search_env._validation import check_probabilities, check_real, fail
+from regret_search_env.decision.functions import (
+    _probability_weight,
+    _regret_q,
+    check_q_parameters,
+    check_w_parameters,
+)
+
+
+class DecisionModel(ABC):
+    """Interface shared by every decision model (regret, expected value, fitted ones)."""
+
+    #: Short name used in tables and file names.
+    name: ClassVar[str] = "model"
+
+    def net_advantage(
+        self,
+        p: ArrayLike,
+        c_h: ArrayLike,
+        c_w: ArrayLike,
+        c_range: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """Net advantage ``e`` of the human's service over the robot's own detection.
+
+        Args:
+            p: Probability that the robot's detection is correct, in ``[0, 1]``.
+            c_h: Sure cost of the human option ``c_H(n)``, finite and ``<= 0``.
+            c_w: Cost of a wrong detection, finite and ``< 0``.
+            c_range: Normaliser ``> 0``; defaults to ``|c_w|``.
+
+        Returns:
+            ``e`` broadcast over the arguments (float64); ``e > 0`` means "ask the human".
+        """
+        p_arr, ch, cw, cr = _check_costs(p, c_h, c_w, c_range)
+        return self._net_advantage(p_arr, ch, cw, cr)
+
+    def prefers_human(
+        self,
+        p: ArrayLike,
+        c_h: ArrayLike,
+        c_w: ArrayLike,
+        c_range: ArrayLike | None = None,
+    ) -> NDArray[np.bool_]:
+        """Boolean choice: True where the model asks for the human (``e > 0``; ties are R)."""
+        return self.net_advantage(p, c_h, c_w, c_range) > 0.0
+
+    @abstractmethod
+    def _net_advantage(
+        self,
+        p: NDArray[np.float64],
+        c_h: NDArray[np.float64],
+        c_w: NDArray[np.float64],
+        c_range: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Unchecked net advantage, arguments already validated (used in hot paths)."""
+
+
+@dataclass(frozen=True)
+class ExpectedValueModel(DecisionModel):
+    """Expected value: ``e_v(n) = c_H(n) - (1 - p) c_w``; choose H iff ``e_v(n) > 0``.
+
+    The risk-neutral baseline of the paper: the human is worth asking whenever the expected
+    cost of a wrong detection exceeds the cost of waiting for them.
+    """
+
+    name: ClassVar[str] = "ev"
+
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        return c_h - (1.0 - p) * c_w
+
+
+@dataclass(frozen=True)
+class RegretModel(DecisionModel):
+    """Extended regret theory (SPEC section 4).
+
+    ``e_r(n) = w(p) Q(c_H(n) / c_range) + (1 - w(p)) Q((c_H(n) - c_w) / c_range)``
+
+    with ``Q(D) = alpha1 sinh(alpha2 D) + alpha3 D`` and
+    ``w(p) = gamma0 + gamma1 exp(-beta1 (-ln p) ** beta2)``. In the state where the robot's
+    detection is right (weight ``w(p)``) the human's service brings the regret ``Q(c_H)``; in
+    the state where it is wrong it brings the rejoicing ``Q(c_H - c_w)``. Because Q is convex
+    for gains and concave for losses, large regrets loom larger than expected value says, so
+    the same person can be risk-averse when the human is cheap and risk-seeking when they are
+    expensive: the paper's central claim.
+
+    Use :meth:`preset` for the published parameter sets. All parameters are validated: the
+    alphas in ``(0, 1e100]``, ``beta1, beta2 > 0``, ``gamma0 >= 0``, ``gamma1 > 0``,
+    ``gamma0 + gamma1 <= 1``.
+    """
+
+    alpha1: float
+    alpha2: float
+    alpha3: float
+    beta1: float
+    beta2: float
+    gamma0: float = 0.0
+    gamma1: float = 1.0
+
+    name: ClassVar[str] = "regret"
+
+    def __post_init__(self) -> None:
+        a1, a2, a3 = check_q_parameters(self.alpha1, self.alpha2, self.alpha3)
+        b1, b2, g0, g1 = check_w_parameters(self.beta1, self.beta2, self.gamma0, self.gamma1)
+        for key, value in zip(
+            ("alpha1", "alpha2", "alpha3", "beta1", "beta2", "gamma0", "gamma1"),
+            (a1, a2, a3, b1, b2, g0, g1),
+            strict=True,
+        ):
+            object.__setattr__(self, key, value)
+
+    # -- the two functions -------------------------------------------------------------
+    def Q(self, d: ArrayLike) -> NDArray[np.float64]:
+        """The regret function ``Q(D)`` with this model's alphas."""
+        x = np.asarray(d, dtype=np.float64)
+        if np.isnan(x).any():
+            raise fail("d", x, "real numbers (no NaN)")
+        return _regret_q(x, self.alpha1, self.alpha2, self.alpha3)
+
+    def w(self, p: ArrayLike) -> NDArray[np.float64]:
+        """The probability weight ``w(p)`` with this model's betas and gammas."""
+        return _probability_weight(
+            check_probabilities("p", p), self.beta1, self.beta2, self.gamma0, self.gamma1
+        )
+
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        wp = _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+        with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
+            d_right = c_h / c_range
+            d_wrong = (c_h - c_w) / c_range
+        q_right = _regret_q(d_right, self.alpha1, self.alpha2, self.alpha3)
+        q_wrong = _regret_q(d_wrong, self.alpha1, self.alpha2, self.alpha3)
+        return wp * q_right + (1.0 - wp) * q_wrong
+
+    # -- presets and profiles ----------------------------------------------------------
+    @classmethod
+    def preset(cls, name: str) -> RegretModel:
+        """Return a named parameter set; see :data:`regret_search_env.decision.PRESETS`."""
+        from regret_search_env.decision.presets import PRESETS
+
+        if name not in PRESETS:
+            raise fail("preset", name, "one of " + ", ".join(repr(k) for k in PRESETS))
+        return cls(**PRESETS[name])
+
+    def params(self) -> dict[str, float]:
+        """The seven parameters as a plain dict (JSON-serialisable)."""
+        return asdict(self)
+
+    def to_json(self, path: str | Path) -> None:
+        """Write the parameters to a JSON file readable by :meth:`from_json`."""
+        Path(path).write_text(json.dumps({"model": "regret", "params": self.params()}, indent=2))
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> RegretModel:
+        """Read parameters written by :meth:`to_json` (or any file with a ``params`` dict)."""
+        data: dict[str, Any] = json.loads(Path(path).read_text())
+        return cls(**data.get("params", data))
+
+
+def _check_costs(
+    p: ArrayLike, c_h: ArrayLike, c_w: ArrayLike, c_range: ArrayLike | None
+) -> tuple[NDArray[np.float64], ...]:
+    """Validate the arguments of ``net_advantage`` and return them as float64 arrays."""
+    p_arr = check_probabilities("p", p)
+    ch = np.asarray(c_h, dtype=np.float64)
+    if ch.size and (not np.isfinite(ch).all() or ch.max() > 0.0):
+        raise fail("c_h", ch if ch.ndim else float(ch), "finite costs <= 0")
+    cw = np.asarray(c_w, dtype=np.float64)
+    if cw.size and (not np.isfinite(cw).all() or cw.max() >= 0.0):
+        raise fail("c_w", cw if cw.ndim else float(cw), "finite costs < 0")
+    if c_range is None:
+        cr = np.abs(cw)
+    else:
+        cr = np.asarray(c_range, dtype=np.float64)
+        if cr.size and (not np.isfinite(cr).all() or cr.min() <= 0.0):
+            raise fail("c_range", cr if cr.ndim else float(cr), "finite reals > 0")
+    return p_arr, ch, cw, cr
+
+
+def check_cost_scalars(c_w: float, c_range: float | None) -> tuple[float, float]:
+    """Validate scalar ``c_w < 0`` and ``c_range > 0`` (default ``|c_w|``)."""
+    cw = check_real("c_w", c_w, high=0.0, high_open=True)
+    cr = abs(cw) if c_range is None else check_real("c_range", c_range, low=0.0, low_open=True)
+    return cw, cr

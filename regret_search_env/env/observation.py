@@ -1,0 +1,124 @@
+"""The observation vector: a fixed-length, bounded ``float32`` vector per robot.
+
+SPEC section 6 asks that it suffices for the analytic agents to act from the observation
+alone. :data:`OBSERVATION_FIELDS` is the single source of truth for the layout; the table
+in :class:`~regret_search_env.env.regret_search.RegretSearchEnv`'s docstring documents it
+and a test keeps the two in step. Bump :data:`OBSERVATION_VERSION` whenever the layout
+changes: saved policies record it and refuse to load against another layout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from regret_search_env.env.config import ScenarioConfig
+
+#: Version of the observation layout (recorded with saved policies).
+OBSERVATION_VERSION = 1
+
+#: ``(name, low, high, meaning)`` of every entry, in order.
+OBSERVATION_FIELDS: tuple[tuple[str, float, float, str], ...] = (
+    ("p_correct", 0.0, 1.0, "posterior that the pending detection is correct (0 if none)"),
+    ("observed_present", 0.0, 1.0, "the pending observation reads 'present'"),
+    ("cell_prior", 0.0, 1.0, "prior q of the robot's current cell"),
+    ("pending", 0.0, 1.0, "the robot must decide this step"),
+    ("waiting", 0.0, 1.0, "the robot stands in the line"),
+    ("exchange", 0.0, 1.0, "the robot left the line last step and moves in this one"),
+    ("finished", 0.0, 1.0, "the robot's region has no unvisited cell left"),
+    ("line_position", 0.0, 1.0, "own line position / R (0 when not in the line)"),
+    ("line_length", 0.0, 1.0, "robots in the line / R"),
+    ("next_human_cost", -1.0, 0.0, "c_H(L + 1) / c_scale for the line length L"),
+    ("c_wrong", -1.0, 0.0, "c_w / c_scale"),
+    ("declared_objects", 0.0, 1.0, "cells the team declared 'present' / K"),
+    ("region_progress", 0.0, 1.0, "finalised cells of the robot's region / (H W)"),
+    ("elapsed", 0.0, 1.0, "steps so far / max_steps"),
+    ("sensor_a", 0.0, 1.0, "the robot's true-negative rate a_r"),
+    ("sensor_d", 0.0, 1.0, "the robot's true-positive rate d_r"),
+)
+#: Index of every entry by name.
+INDEX: dict[str, int] = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """The observation layout of one configuration, with its normalising constants.
+
+    Attributes:
+        n_robots: ``R``, the scale of line positions and lengths.
+        c_scale: ``max(|c_w|, |c_H(R)|)``, the scale of the two costs.
+        human_costs: ``c_H(1..R)``.
+        n_objects: ``K``, the scale of declared objects.
+    """
+
+    n_robots: int
+    c_scale: float
+    human_costs: NDArray[np.float64]
+    n_objects: int
+    cells: int
+    max_steps: int
+    version: int = OBSERVATION_VERSION
+
+    @classmethod
+    def for_config(cls, cfg: ScenarioConfig) -> ObservationLayout:
+        """The layout of a configuration."""
+        costs = cfg.schedule.values(cfg.n_robots)
+        scale = max(abs(cfg.c_wrong), abs(float(costs[-1])))
+        return cls(cfg.n_robots, scale, costs, cfg.n_objects, cfg.cells_per_region, cfg.max_steps)
+
+    @property
+    def size(self) -> int:
+        """Length of the vector."""
+        return len(OBSERVATION_FIELDS)
+
+    @property
+    def low(self) -> NDArray[np.float32]:
+        """Lower bounds of the ``Box``."""
+        return np.array([f[1] for f in OBSERVATION_FIELDS], dtype=np.float32)
+
+    @property
+    def high(self) -> NDArray[np.float32]:
+        """Upper bounds of the ``Box``."""
+        return np.array([f[2] for f in OBSERVATION_FIELDS], dtype=np.float32)
+
+    def next_human_cost(self, line_length: int) -> float:
+        """``c_H(L + 1)``: the cost of the next free position for a line of ``L`` robots."""
+        return float(self.human_costs[min(line_length, self.n_robots - 1)])
+
+    def line_length(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
+        """Recover the exact line length ``L`` from observations (any leading shape)."""
+        return np.rint(np.asarray(obs)[..., INDEX["line_length"]] * self.n_robots).astype(np.int64)
+
+    def build(self, env: Any) -> NDArray[np.float32]:
+        """The ``(R, D)`` observations of every robot of ``env`` (a ``RegretSearchEnv``)."""
+        from regret_search_env.env.regret_search import RobotStatus
+
+        n = self.n_robots
+        rows = np.arange(n)
+        cell = env._cell
+        status = env._status
+        pending = status == RobotStatus.PENDING
+        out = np.zeros((n, self.size), dtype=np.float64)
+        out[:, 0] = np.where(pending, env._p_correct_map[rows, cell], 0.0)
+        out[:, 1] = np.where(pending, env._obs_present[rows, cell], 0.0)
+        out[:, 2] = env._priors[rows, cell]
+        out[:, 3] = pending
+        out[:, 4] = status == RobotStatus.WAITING
+        out[:, 5] = status == RobotStatus.EXCHANGE
+        out[:, 6] = status == RobotStatus.FINISHED
+        line = env._line
+        if line:
+            out[np.asarray(line), 7] = np.arange(1, len(line) + 1) / n
+        out[:, 8] = len(line) / n
+        out[:, 9] = self.next_human_cost(len(line)) / self.c_scale
+        out[:, 10] = env.config.c_wrong / self.c_scale
+        k = env._k_target
+        out[:, 11] = min(1.0, np.count_nonzero(env._declared) / k) if k else 0.0
+        out[:, 12] = env._final.sum(axis=1) / self.cells
+        out[:, 13] = min(1.0, env._t / self.max_steps)
+        out[:, 14:16] = env._sensors
+        return out.astype(np.float32)

@@ -1,0 +1,609 @@
+"""The regret_search environment: one human, many search robots, a station that orders them.
+
+See :class:`RegretSearchEnv` for the full description (Gymnasium-style), and
+:mod:`regret_search_env.regret_search_v0` for the PettingZoo entry points.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+from pettingzoo import ParallelEnv
+
+from regret_search_env._validation import check_choice, fail
+from regret_search_env.beliefs import detection_accuracy, posterior_correct, posterior_present
+from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.presets import DEFAULT_PRESET
+from regret_search_env.env.config import ScenarioConfig
+from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLayout
+from regret_search_env.planners import make_planner, region_distances
+from regret_search_env.station import METHODS, LineOrder, order_from_matrix
+from regret_search_env.world import World
+
+
+class RobotStatus(IntEnum):
+    """What a robot is doing at the start of a step."""
+
+    #: It has observed its cell and must decide: R (0) or H (1).
+    PENDING = 0
+    #: It stands in the station's line.
+    WAITING = 1
+    #: It left the line (served or rejected) in the previous step and moves in this one.
+    EXCHANGE = 2
+    #: Its region has no unvisited cell left.
+    FINISHED = 3
+
+
+@dataclass
+class Finalisation:
+    """A cell's detection became final."""
+
+    robot: int
+    cell: int
+    declared_present: bool
+    correct: bool
+    #: ``"robot"`` (option R), ``"rejected"`` (the station turned it away) or ``"human"``.
+    by: str
+
+
+@dataclass
+class StepEvents:
+    """Everything that happened in one step, in the order of SPEC section 6."""
+
+    step: int
+    #: Robots that asked for the human this step.
+    requests: list[int] = field(default_factory=list)
+    #: Robots that accepted their own detection (option R) this step.
+    accepted: list[int] = field(default_factory=list)
+    #: The line after the station's ordering (robot ids, position 1 first) and their ``p_r``.
+    line: list[int] = field(default_factory=list)
+    line_p: list[float] = field(default_factory=list)
+    #: Robots the station turned away this step.
+    rejections: list[int] = field(default_factory=list)
+    #: ``(robot, position)`` of the robots admitted to the line for the first time.
+    admissions: list[tuple[int, int]] = field(default_factory=list)
+    #: Robots the human served this step.
+    services: list[int] = field(default_factory=list)
+    #: Robots that were waiting before this step and were placed behind a newcomer.
+    overtaken: list[int] = field(default_factory=list)
+    #: ``(robot, from_cell, to_cell, cost)`` of every move.
+    moves: list[tuple[int, int, int, float]] = field(default_factory=list)
+    finalised: list[Finalisation] = field(default_factory=list)
+
+
+class RegretSearchEnv(ParallelEnv):
+    """Human-multi-robot search where robots ask a human for help with a regret model.
+
+    ## Description
+
+    The model of L. Jiang and Y. Wang, *Respect Your Emotion: Human-Multi-Robot Teaming based
+    on Regret Decision Model* (IEEE CASE 2019), as fixed by ``SPEC.md``. ``R`` robots each
+    search their own rectangular region of ``H x W`` cells for objects (``K`` in the whole
+    domain, a known number). At every cell a robot's noisy sensor gives a detection; the
+    robot then either accepts it (option R: free if right, ``c_w`` if wrong) or asks the
+    human operator to check the cell (option H: a sure cost ``c_H(n)`` that grows with its
+    position ``n`` in the human's line). The station orders the line with its own decision
+    model (:mod:`regret_search_env.station`), may reject requests, and the human serves
+    ``k`` robots per step. Robots plan their path with a receding-horizon dynamic programme
+    that trades expected detection cost against travel (:mod:`regret_search_env.planners`).
+
+    ## Agents
+
+    ``robot_0 ... robot_{R-1}``. All agents live until the episode ends for all of them.
+
+    ## Action Space
+
+    ``Discrete(2)`` per robot: ``0`` = option R (accept own detection), ``1`` = option H
+    (request the human). Only a robot with a pending detection acts; every other robot's
+    action is ignored, which ``infos[agent]["action_mask"]`` says (``[1, 0]``: only the
+    no-op ``0`` is meaningful; ``[1, 1]`` when the robot decides). An action must be given
+    for every live agent.
+
+    ## Observation Space
+
+    A ``Box`` of ``float32``, the same layout for every robot, every entry normalised and
+    inside the declared bounds:
+
+    ====  ==================  =========  =====================================================
+    idx   name                range      meaning
+    ====  ==================  =========  =====================================================
+    0     p_correct           [0, 1]     ``p_r``: posterior that the pending detection is
+                                         correct (0 when nothing is pending)
+    1     observed_present    {0, 1}     the pending observation is ``o_p`` ("present")
+    2     cell_prior          [0, 1]     prior ``q`` of the robot's current cell
+    3     pending             {0, 1}     the robot must decide this step
+    4     waiting             {0, 1}     the robot stands in the line
+    5     exchange            {0, 1}     the robot left the line last step (moves this step)
+    6     finished            {0, 1}     the robot's region has no unvisited cell left
+    7     line_position       [0, 1]     own position / R (0 when not in the line)
+    8     line_length         [0, 1]     robots in the line / R
+    9     next_human_cost     [-1, 0]    ``c_H(L + 1) / c_scale``, ``L`` the line length
+    10    c_wrong             [-1, 0)    ``c_w / c_scale``
+    11    declared_objects    [0, 1]     cells the team declared "present" / K
+    12    region_progress     [0, 1]     finalised cells of the robot's region / (H W)
+    13    elapsed             [0, 1]     steps so far / max_steps
+    14    sensor_a            [0, 1]     the robot's true-negative rate ``a_r``
+    15    sensor_d            [0, 1]     the robot's true-positive rate ``d_r``
+    ====  ==================  =========  =====================================================
+
+    ``c_scale = max(|c_w|, |c_H(R)|)``. An agent that knows the configuration recovers the
+    exact costs: ``c_H(L + 1)`` from the line length, ``c_w`` and ``c_range`` from the
+    configuration (see :mod:`regret_search_env.agents`).
+
+    ## Rewards
+
+    Each robot's reward in a step is the cost it incurred in that step: ``c_w`` when a
+    detection of its region became final and is wrong (by its own choice, by the station's
+    rejection, or by a mistaken human check), ``c_H(n)`` when it is admitted to the line at
+    position ``n``, and ``kappa * dist`` for its move. The rewards of an episode sum to its
+    team cost (``metrics()["team_cost"]``).
+
+    ## Starting State
+
+    A world (priors ``q ~ U[prior_range]``, ``K`` objects drawn proportionally to ``q``, each
+    cell's sensor reading and human check) is drawn from the reset seed, or given
+    explicitly. Each robot stands on its start cell (default top-left) and has observed it.
+
+    ## Episode End
+
+    Termination (for all agents) when the team has declared ``K`` cells "present" (with
+    ``K >= 1``) or when every cell is finalised. Truncation at ``max_steps``.
+
+    ## Arguments
+
+    ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`), ``station``
+    (``"regret"``, ``"ev"`` or a :class:`~regret_search_env.decision.DecisionModel`),
+    ``regret_preset`` (the preset of a ``"regret"`` station), ``ordering`` (a method of
+    :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
+    ``"rgb_array"``, ``"human"``), ``world`` (an explicit
+    :class:`~regret_search_env.world.World`, used instead of drawing one at every reset).
+    Build it through :func:`regret_search_env.regret_search_v0.parallel_env`.
+
+    ## Scenarios
+
+    ``high_accuracy_low_cost`` (a = d = 0.7, ``c_H(n) = -1.5 n``), ``low_accuracy_high_cost``
+    (a = d = 0.5, ``c_H(n) = -10 n``) and ``path_planning`` (one robot, 20 x 20 cells, h = 50);
+    see :data:`regret_search_env.env.config.SCENARIOS`.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "regret_search_v0",
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 4,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        config: ScenarioConfig | None = None,
+        station: str | DecisionModel = "regret",
+        ordering: str = "paper",
+        render_mode: str | None = None,
+        regret_preset: str | None = None,
+        world: World | None = None,
+    ) -> None:
+        """Build the environment; see the class docstring for every argument."""
+        self.config = config if config is not None else ScenarioConfig.from_scenario()
+        if not isinstance(self.config, ScenarioConfig):
+            raise fail("config", config, "a ScenarioConfig")
+        self.station_model = _station_model(station, regret_preset)
+        self.ordering = check_choice("ordering", ordering, METHODS)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_mode = render_mode
+        if world is not None:
+            _check_world(world, self.config)
+        self._fixed_world = world
+
+        cfg = self.config
+        n = cfg.n_robots
+        self.possible_agents = [f"robot_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._agent_index = {a: i for i, a in enumerate(self.possible_agents)}
+        self.layout = ObservationLayout.for_config(cfg)
+        self._observation_spaces = {
+            a: spaces.Box(self.layout.low, self.layout.high, dtype=np.float32)
+            for a in self.possible_agents
+        }
+        self._action_spaces = {a: spaces.Discrete(2) for a in self.possible_agents}
+        self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
+        self._dist = region_distances(cfg.region_shape)
+        self._human_costs = cfg.schedule.values(n)  # c_H(1..R)
+        self._sensors = cfg.sensors
+        self.world: World | None = None
+        self._renderer: Any = None
+        self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
+        self.history: list[StepEvents] = []
+
+    # -- PettingZoo API ---------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The observation space of ``agent`` (see the class docstring's table)."""
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        """``Discrete(2)``: 0 = accept own detection (R), 1 = request the human (H)."""
+        return self._action_spaces[agent]
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, NDArray[np.float32]], dict[str, dict[str, Any]]]:
+        """Start an episode: draw (or take) the world and observe every start cell."""
+        cfg = self.config
+        if self._fixed_world is not None:
+            self.world = self._fixed_world
+        else:
+            rng = np.random.default_rng(seed)
+            self.world = World.generate(
+                rng,
+                n_robots=cfg.n_robots,
+                region_shape=cfg.region_shape,
+                n_objects=cfg.n_objects,
+                prior_range=cfg.prior_range,
+                sensors=self._sensors,
+                human_accuracy=cfg.human_accuracy,
+            )
+        w = self.world
+        n, cells = cfg.n_robots, cfg.cells_per_region
+        self._priors = w.priors.reshape(n, cells)
+        self._objects = w.objects.reshape(n, cells)
+        self._obs_present = w.observations.reshape(n, cells)
+        self._human_present = w.human_observations.reshape(n, cells)
+        a = self._sensors[:, 0:1]
+        d = self._sensors[:, 1:2]
+        self._p_correct_map = posterior_correct(self._priors, a, d, self._obs_present)
+        self._p_present_map = posterior_present(self._priors, a, d, self._obs_present)
+        self._local_cost = (1.0 - detection_accuracy(self._priors, a, d)) * cfg.c_wrong
+        self._k_target = (
+            int(np.count_nonzero(self._objects)) if self._fixed_world else cfg.n_objects
+        )
+
+        self._visited = np.zeros((n, cells), dtype=bool)
+        self._final = np.zeros((n, cells), dtype=bool)
+        self._declared = np.zeros((n, cells), dtype=bool)
+        self._belief = self._priors.copy()
+        self._cell = np.full(n, cfg.start_index, dtype=np.int64)
+        self._visited[:, cfg.start_index] = True
+        self._status = np.full(n, RobotStatus.PENDING, dtype=np.int64)
+        self._line: list[int] = []
+        self._paths: list[list[int]] = [[cfg.start_index] for _ in range(n)]
+        self._t = 0
+        self._services = 0
+        self._requests = 0
+        self._rejections = 0
+        self._queue_sum = 0
+        self._team_cost = 0.0
+        self._cost_parts = {"wrong": 0.0, "human": 0.0, "travel": 0.0}
+        self._returns = np.zeros(n)
+        self._terminated = False
+        self._truncated = False
+        self.history = []
+        self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
+        self.agents = list(self.possible_agents)
+        if self.render_mode == "human":
+            self.render()
+        return self._observations(), self._infos()
+
+    def step(
+        self, actions: dict[str, Any]
+    ) -> tuple[
+        dict[str, NDArray[np.float32]],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        """Advance one step (SPEC section 6): decide, order, serve, move."""
+        start = time.perf_counter()
+        if not self.agents:
+            raise RuntimeError(
+                "step() called after the episode ended (or before reset()): call reset() first"
+            )
+        acts = self._check_actions(actions)
+        cfg = self.config
+        n = cfg.n_robots
+        rewards = np.zeros(n)
+        self._t += 1
+        ev = StepEvents(step=self._t)
+        moves_now = list(np.flatnonzero(self._status == RobotStatus.EXCHANGE))
+
+        # 1. Robots with a pending detection act.
+        new_requests: list[int] = []
+        for r in np.flatnonzero(self._status == RobotStatus.PENDING):
+            if acts[r] == 1:
+                new_requests.append(int(r))
+            else:
+                ev.accepted.append(int(r))
+                rewards[r] += self._finalise(int(r), "robot", ev)
+                moves_now.append(int(r))
+        ev.requests = new_requests
+        self._requests += len(new_requests)
+
+        # 2. The station re-orders the whole line (earlier waiters first, in their order).
+        t0 = time.perf_counter()
+        waiting_before = list(self._line)
+        candidates = waiting_before + new_requests
+        order = self._order(candidates)
+        self.timings["station"] += time.perf_counter() - t0
+        line = [candidates[i] for i in order.line]
+        for i in order.rejected:
+            r = candidates[i]
+            ev.rejections.append(r)
+            rewards[r] += self._finalise(r, "rejected", ev)
+            self._status[r] = RobotStatus.EXCHANGE
+        self._rejections += len(ev.rejections)
+        fresh = set(new_requests)
+        for pos, r in enumerate(line, start=1):
+            if r in fresh:
+                ev.admissions.append((r, pos))
+                cost = float(self._human_costs[pos - 1])
+                rewards[r] += cost
+                self._cost_parts["human"] += cost
+                self._status[r] = RobotStatus.WAITING
+        first_new = next((i for i, r in enumerate(line) if r in fresh), len(line))
+        ev.overtaken = [r for r in line[first_new:] if r not in fresh]
+        ev.line = line
+        ev.line_p = [float(self._p_correct_map[r, self._cell[r]]) for r in line]
+
+        # 3. Record the line length after ordering.
+        self._queue_sum += len(line)
+
+        # 4. The human serves the first k robots.
+        served, self._line = line[: cfg.service_rate], line[cfg.service_rate :]
+        for r in served:
+            ev.services.append(r)
+            rewards[r] += self._finalise(r, "human", ev)
+            self._status[r] = RobotStatus.EXCHANGE
+        self._services += len(served)
+
+        # 5. Movement: robots that chose R now, and robots that left the line last step.
+        t0 = time.perf_counter()
+        for r in sorted(moves_now):
+            rewards[r] += self._move(int(r), ev)
+        self.timings["planner"] += time.perf_counter() - t0
+
+        # 6. Termination and truncation.
+        declared = int(np.count_nonzero(self._declared))
+        self._terminated = bool(
+            (self._k_target >= 1 and declared >= self._k_target) or self._final.all()
+        )
+        self._truncated = (not self._terminated) and self._t >= cfg.max_steps
+        self._returns += rewards
+        self._team_cost += float(rewards.sum())
+        self.history.append(ev)
+
+        obs = self._observations()
+        infos = self._infos()
+        rew = {a: float(rewards[i]) for i, a in enumerate(self.possible_agents)}
+        term = {a: self._terminated for a in self.possible_agents}
+        trunc = {a: self._truncated for a in self.possible_agents}
+        if self._terminated or self._truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        self.timings["total"] += time.perf_counter() - start
+        return obs, rew, term, trunc, infos
+
+    def render(self) -> str | NDArray[np.uint8] | None:
+        """Render the current state in the ``render_mode`` given at construction."""
+        from regret_search_env.env import rendering
+
+        if self.render_mode is None:
+            return None
+        if self.world is None:
+            raise RuntimeError("render() called before reset()")
+        if self.render_mode == "ansi":
+            return rendering.render_ansi(self)
+        frame = rendering.render_rgb(self)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._renderer is None:
+            self._renderer = rendering.HumanWindow(frame.shape, self.metadata["render_fps"])
+        self._renderer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Close the pygame window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def state(self) -> NDArray[np.float32]:
+        """Global state: every robot's observation, concatenated."""
+        obs = self._observations()
+        return np.concatenate([obs[a] for a in self.possible_agents])
+
+    # -- public inspection ------------------------------------------------------------------
+    @property
+    def line(self) -> list[int]:
+        """Robots waiting in the station's line now (position 1 first)."""
+        return list(self._line)
+
+    @property
+    def step_count(self) -> int:
+        """Steps taken in this episode."""
+        return self._t
+
+    def robot_status(self, robot: int) -> RobotStatus:
+        """What ``robot`` is doing at the start of the next step."""
+        return RobotStatus(int(self._status[robot]))
+
+    def robot_cell(self, robot: int) -> tuple[int, int]:
+        """``(row, col)`` of ``robot`` inside its region."""
+        return divmod(int(self._cell[robot]), self.config.region_shape[1])
+
+    def robot_path(self, robot: int) -> list[tuple[int, int]]:
+        """The cells ``robot`` has visited, in order, as ``(row, col)``."""
+        width = self.config.region_shape[1]
+        return [divmod(c, width) for c in self._paths[robot]]
+
+    def pending_p(self, robot: int) -> float:
+        """``p_r`` of ``robot``'s current detection."""
+        return float(self._p_correct_map[robot, self._cell[robot]])
+
+    def planned_path(self, robot: int) -> list[tuple[int, int]]:
+        """The planner's path for ``robot`` from its cell to the horizon's end, ``(row, col)``."""
+        unvisited = ~self._visited[robot]
+        path = self.planner.plan(int(self._cell[robot]), unvisited, self._local_cost[robot])
+        width = self.config.region_shape[1]
+        return [divmod(c, width) for c in path]
+
+    def belief_map(self, robot: int) -> NDArray[np.float64]:
+        """``(H, W)`` belief that each cell holds an object: prior, posterior, or 0/1."""
+        return self._belief[robot].reshape(self.config.region_shape).copy()
+
+    def expected_cost_map(self, robot: int) -> NDArray[np.float64]:
+        """``(H, W)`` expected local cost ``(1 - pbar) c_w`` the planner uses."""
+        return self._local_cost[robot].reshape(self.config.region_shape).copy()
+
+    def finalised_map(self, robot: int) -> NDArray[np.bool_]:
+        """``(H, W)`` cells of ``robot``'s region whose detection is final."""
+        return self._final[robot].reshape(self.config.region_shape).copy()
+
+    def declared_map(self, robot: int) -> NDArray[np.bool_]:
+        """``(H, W)`` cells of ``robot``'s region declared "present"."""
+        return self._declared[robot].reshape(self.config.region_shape).copy()
+
+    def metrics(self) -> dict[str, float]:
+        """Episode metrics so far (SPEC section 6); valid during and after an episode.
+
+        ``objects_found_pct`` (% of the K objects whose cell was declared present),
+        ``false_alarms`` (cells declared present without an object), ``misses`` (object cells
+        finalised as absent), ``human_services``, ``avg_queue_length`` (mean over steps of
+        the line length after ordering), ``duration_steps``, ``human_utilization``
+        (services / (k x steps)), ``team_cost`` (sum of all rewards), plus ``requests``,
+        ``rejections``, ``declared``, ``cells_finalised_pct``, ``cost_wrong``,
+        ``cost_human``, ``cost_travel``.
+        """
+        if self.world is None:
+            raise RuntimeError("metrics() called before reset()")
+        k = max(int(np.count_nonzero(self._objects)), 1)
+        found = int(np.count_nonzero(self._declared & self._objects))
+        steps = max(self._t, 1)
+        return {
+            "objects_found_pct": 100.0 * found / k,
+            "false_alarms": float(np.count_nonzero(self._declared & ~self._objects)),
+            "misses": float(np.count_nonzero(self._final & ~self._declared & self._objects)),
+            "human_services": float(self._services),
+            "avg_queue_length": self._queue_sum / steps if self._t else 0.0,
+            "duration_steps": float(self._t),
+            "human_utilization": self._services / (self.config.service_rate * steps),
+            "team_cost": float(self._team_cost),
+            "requests": float(self._requests),
+            "rejections": float(self._rejections),
+            "declared": float(np.count_nonzero(self._declared)),
+            "cells_finalised_pct": 100.0 * float(self._final.mean()),
+            "cost_wrong": self._cost_parts["wrong"],
+            "cost_human": self._cost_parts["human"],
+            "cost_travel": self._cost_parts["travel"],
+        }
+
+    # -- mechanics --------------------------------------------------------------------------
+    def _order(self, candidates: list[int]) -> LineOrder:
+        """Let the station order ``candidates`` (arrival order) with its model."""
+        idx = np.asarray(candidates, dtype=np.int64)
+        p = self._p_correct_map[idx, self._cell[idx]] if idx.size else np.zeros(0)
+        cfg = self.config
+        e = self.station_model._net_advantage(
+            p[:, None],
+            self._human_costs[None, : idx.size],
+            np.float64(cfg.c_wrong),
+            np.float64(cfg.cost_range),
+        )
+        return order_from_matrix(e, p, self.ordering)
+
+    def _finalise(self, r: int, by: str, ev: StepEvents) -> float:
+        """Make robot ``r``'s current detection final; return the cost it incurs."""
+        c = int(self._cell[r])
+        if by == "human":
+            declared = bool(self._human_present[r, c])
+            self._belief[r, c] = 1.0 if declared else 0.0
+        else:
+            declared = bool(self._obs_present[r, c])
+            self._belief[r, c] = self._p_present_map[r, c]
+        correct = declared == bool(self._objects[r, c])
+        self._final[r, c] = True
+        self._declared[r, c] = declared
+        ev.finalised.append(Finalisation(r, c, declared, correct, by))
+        if correct:
+            return 0.0
+        self._cost_parts["wrong"] += self.config.c_wrong
+        return self.config.c_wrong
+
+    def _move(self, r: int, ev: StepEvents) -> float:
+        """Move robot ``r`` to its planner's next cell and observe it; return the cost."""
+        cur = int(self._cell[r])
+        unvisited = ~self._visited[r]
+        nxt = (
+            self.planner.next_cell(cur, unvisited, self._local_cost[r]) if unvisited.any() else None
+        )
+        if nxt is None:
+            self._status[r] = RobotStatus.FINISHED
+            return 0.0
+        cost = self.config.kappa * float(self._dist[cur, nxt])
+        self._cell[r] = nxt
+        self._visited[r, nxt] = True
+        self._paths[r].append(int(nxt))
+        self._status[r] = RobotStatus.PENDING
+        self._cost_parts["travel"] += cost
+        ev.moves.append((r, cur, int(nxt), cost))
+        return cost
+
+    def _check_actions(self, actions: Any) -> NDArray[np.int64]:
+        if not isinstance(actions, dict):
+            raise fail("actions", actions, "a dict {agent name: 0 or 1} with every live agent")
+        unknown = set(actions) - set(self._agent_index)
+        if unknown:
+            raise fail("actions", sorted(unknown)[0], f"agent names in {self.possible_agents}")
+        out = np.zeros(self.config.n_robots, dtype=np.int64)
+        for agent in self.agents:
+            if agent not in actions:
+                raise fail(
+                    f"actions[{agent!r}]", "missing", "an action for every live agent (0 or 1)"
+                )
+            a = actions[agent]
+            if isinstance(a, np.ndarray) and a.size == 1:
+                a = a.item()
+            if isinstance(a, bool) or not isinstance(a, (int, np.integer)) or a not in (0, 1):
+                raise fail(f"actions[{agent!r}]", a, "0 (accept own detection) or 1 (ask human)")
+            out[self._agent_index[agent]] = int(a)
+        return out
+
+    def _observations(self) -> dict[str, NDArray[np.float32]]:
+        obs = self.layout.build(self)
+        return {a: obs[i] for i, a in enumerate(self.possible_agents)}
+
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        pending = self._status == RobotStatus.PENDING
+        return {
+            a: {"action_mask": np.array([1, int(pending[i])], dtype=np.int8)}
+            for i, a in enumerate(self.possible_agents)
+        }
+
+
+def _station_model(station: str | DecisionModel, regret_preset: str | None) -> DecisionModel:
+    if isinstance(station, DecisionModel):
+        return station
+    check_choice("station", station, ("regret", "ev"))
+    if station == "ev":
+        return ExpectedValueModel()
+    return RegretModel.preset(regret_preset or DEFAULT_PRESET)
+
+
+def _check_world(world: World, cfg: ScenarioConfig) -> None:
+    if not isinstance(world, World):
+        raise fail("world", world, "a regret_search_env.world.World")
+    if world.n_robots != cfg.n_robots or tuple(world.region_shape) != cfg.region_shape:
+        raise fail(
+            "world",
+            f"{world.n_robots} robots x {world.region_shape}",
+            f"{cfg.n_robots} robots x {cfg.region_shape} as configured",
+        )
+
+
+__all__ = ["OBSERVATION_FIELDS", "RegretSearchEnv", "RobotStatus", "StepEvents"]

@@ -1,0 +1,455 @@
+"""The station: which waiting robots the human serves, and in what order (SPEC section 5).
+
+The station holds the line of robots waiting for the human, each with the probability
+``p_r`` that its own detection is correct. Given a decision model ``e(p, c_H(n))`` it decides
+which requests to reject (those robots fall back to option R) and the order of the rest, to
+maximise the team's total net advantage
+
+    ``G = sum over kept robots r of e(p_r, c_H(position of r))``  (a rejected robot adds 0).
+
+:func:`order_line` offers five methods:
+
+``"paper"``
+    Algorithm 1 of the paper with its length rule repaired (see :func:`_order_paper`).
+``"optimal"``
+    The exact maximiser of ``G``, as a rectangular linear assignment (robots x positions,
+    plus one zero-valued reject slot per robot) solved by
+    :func:`scipy.optimize.linear_sum_assignment`. Polynomial, not ``N!``.
+``"brute_force"``
+    Enumeration of every admissible line; a test oracle, refused above 8 robots.
+``"fifo"``
+    First come, first served: robots in the given order, each rejected only if its own model
+    says R at the position it would hold.
+``"sorted"``
+    The same optimum as ``"optimal"``, found from the structure of the two models instead of
+    an assignment solver (see :func:`_order_sorted`); ``O(N log N)`` once ``e`` is known.
+
+The structure behind ``"sorted"``. Both models have the form
+``e(p_r, c_H(n)) = B_n - x_r D_n`` with ``x_r`` non-decreasing in ``p_r`` and ``D_n > 0``:
+expected value with ``x_r = p_r``, ``D_n = |c_w|``; regret with ``x_r = w(p_r)``,
+``B_n = Q((c_H(n) - c_w) / c_range)`` and ``D_n = B_n - Q(c_H(n) / c_range)``. For a line of
+length ``M`` the sum of the ``B_n`` is fixed, so ``G`` is largest when ``sum x_r D_n`` is
+smallest: by the rearrangement inequality the kept robots are the ``M`` with the lowest ``p``
+(lowest ``x``; replacing a kept robot by one with a lower ``x`` never hurts, as ``D_n > 0``)
+and the lowest ``x`` stands where ``D_n`` is largest. Because ``Q`` is odd with ``Q'`` even
+and growing in ``|D|``, ``D_n`` only depends on, and grows with, ``|c_H(n) - c_w / 2|``; so
+``D_n`` falls along the line until ``c_H(n)`` passes ``c_w / 2`` and rises after it, and the
+optimal line is Λ-shaped in ``p``: ascending up to that threshold, descending after it. Which
+robots stand before and which after the threshold is *not* a split of the sorted ``p`` at one
+place: the two branches interleave by ``D_n`` (the lowest ``p`` goes to whichever end of the
+line is farther from ``c_w / 2``). Finally the best value ``G(M)`` of a line of length ``M``
+is the value of a maximum-weight matching of size ``M`` (Theorem 1 packs it into positions
+``1..M``), hence concave in ``M``, so the length is found by bisection on the sign of
+``G(M) - G(M - 1)``. The method relies on this structure and is refused for other models;
+it reads the order of the ``D_n`` off ``e`` itself, so it stays exact where the saturation of
+``Q`` (:data:`~regret_search_env.decision.SINH_ARGUMENT_CAP`) bends the Λ shape.
+
+Ties. The SPEC breaks every tie "by lower ``p_r``, then lower robot index". Values are
+compared with a relative tolerance of :data:`TIE_RTOL` so that floating-point noise (for
+instance in the expected-value model, whose differences ``e(n+1) - e(n)`` are equal for all
+robots in exact arithmetic) cannot decide a tie. For ``"optimal"`` and ``"brute_force"``
+(and ``"sorted"``) the SPEC does not say which of several lines of equal ``G`` to return;
+we choose, and document, the *shortest* such line (a tie between serving and not serving is
+R) and among those the one whose robots, read from position 1, have the lexicographically
+smallest keys ``(p_r, index)``: the less sure a robot is, the earlier it stands.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linear_sum_assignment
+
+from regret_search_env._validation import check_choice, check_probabilities, fail
+from regret_search_env.decision.models import (
+    DecisionModel,
+    ExpectedValueModel,
+    RegretModel,
+    check_cost_scalars,
+)
+from regret_search_env.decision.schedules import HumanCostLike, as_human_cost
+
+#: The ordering methods accepted by :func:`order_line`.
+METHODS: tuple[str, ...] = ("paper", "optimal", "brute_force", "fifo", "sorted")
+#: Largest line ``"brute_force"`` accepts.
+BRUTE_FORCE_MAX = 8
+#: Relative tolerance under which two values count as a tie.
+TIE_RTOL = 1e-10
+#: Models whose net advantage has the structure ``"sorted"`` relies on (module docstring).
+SORTED_MODELS: tuple[type[DecisionModel], ...] = (RegretModel, ExpectedValueModel)
+
+
+@dataclass(frozen=True, eq=False)
+class LineOrder:
+    """The station's decision for one line.
+
+    Attributes:
+        line: Robot indices (into the ``p`` given to :func:`order_line`), position 1 first.
+        rejected: Indices of the robots turned away (ascending); they take option R.
+        value: ``G``, the sum of the kept robots' net advantages at their positions.
+        method: The ordering method that produced it.
+    """
+
+    line: NDArray[np.int64]
+    rejected: NDArray[np.int64]
+    value: float
+    method: str
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LineOrder):
+            return NotImplemented
+        return (
+            np.array_equal(self.line, other.line)
+            and np.array_equal(self.rejected, other.rejected)
+            and self.value == other.value
+            and self.method == other.method
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def length(self) -> int:
+        """Number of robots kept in the line."""
+        return int(self.line.size)
+
+    def position_of(self, robot: int) -> int:
+        """1-based position of ``robot`` in the line, or 0 if it was rejected."""
+        hits = np.flatnonzero(self.line == robot)
+        return int(hits[0]) + 1 if hits.size else 0
+
+
+def net_advantage_matrix(
+    p: ArrayLike,
+    model: DecisionModel,
+    human_cost: HumanCostLike | Callable[..., ArrayLike],
+    c_w: float,
+    c_range: float | None = None,
+    n_positions: int | None = None,
+) -> NDArray[np.float64]:
+    """``E[r, n - 1] = e(p_r, c_H(n))`` for every robot ``r`` and position ``n = 1..N``.
+
+    By Theorem 1 each row is strictly decreasing (the schedule is checked to be strictly
+    decreasing before use).
+    """
+    probs = check_probabilities("p", p)
+    if probs.ndim != 1:
+        raise fail("p", probs, "a 1-D array of probabilities, one per waiting robot")
+    if not isinstance(model, DecisionModel):
+        raise fail("model", model, "a DecisionModel (RegretModel, ExpectedValueModel, ...)")
+    cw, cr = check_cost_scalars(c_w, c_range)
+    n = probs.size if n_positions is None else n_positions
+    ch = as_human_cost(human_cost).values(n)
+    return model._net_advantage(probs[:, None], ch[None, :], np.float64(cw), np.float64(cr))
+
+
+def order_line(
+    p: ArrayLike,
+    model: DecisionModel,
+    human_cost: HumanCostLike | Callable[..., ArrayLike],
+    c_w: float,
+    method: str = "paper",
+    c_range: float | None = None,
+) -> LineOrder:
+    """Order the station's line: which robots the human serves, and in what order.
+
+    Args:
+        p: ``p_r`` of each waiting robot (1-D, in ``[0, 1]``), in arrival order (which is
+            the order ``"fifo"`` follows).
+        model: The station's decision model.
+        human_cost: ``c_H(n)``: a slope, a strictly decreasing table, a
+            :class:`~regret_search_env.decision.HumanCostSchedule` or a callable vectorised
+            over ``n``. A schedule that is not strictly decreasing is refused.
+        c_w: Cost of a wrong detection, ``< 0``.
+        method: One of :data:`METHODS`.
+        c_range: Normaliser of the regret model, ``> 0``; defaults to ``|c_w|``.
+
+    Returns:
+        A :class:`LineOrder` with the line, the rejected robots and ``G``.
+    """
+    check_choice("method", method, METHODS)
+    probs = check_probabilities("p", p)
+    if method == "brute_force" and probs.size > BRUTE_FORCE_MAX:
+        raise fail(
+            "len(p)", probs.size, f"at most {BRUTE_FORCE_MAX} robots for method 'brute_force'"
+        )
+    if method == "sorted" and not isinstance(model, SORTED_MODELS):
+        raise fail("model", model, "a RegretModel or an ExpectedValueModel for method 'sorted'")
+    e = net_advantage_matrix(probs, model, human_cost, c_w, c_range)
+    return order_from_matrix(e, probs, method)
+
+
+def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: str) -> LineOrder:
+    """Order a line from a precomputed net-advantage matrix (see :func:`order_line`).
+
+    ``e`` has one row per robot and one column per position; ``p`` gives the tie keys.
+    """
+    n = p.size
+    if n == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        return LineOrder(empty, empty, 0.0, method)
+    if method == "paper":
+        line = _order_paper(e, p)
+    elif method == "optimal":
+        line = _order_optimal(e, p)
+    elif method == "brute_force":
+        line = _order_brute_force(e, p)
+    elif method == "fifo":
+        line = _order_fifo(e)
+    elif method == "sorted":
+        line = _order_sorted(e, p)
+    else:  # pragma: no cover - guarded by check_choice in order_line
+        raise fail("method", method, "one of " + ", ".join(METHODS))
+    line = np.asarray(line, dtype=np.int64)
+    out = np.ones(n, dtype=bool)
+    out[line] = False
+    value = float(e[line, np.arange(line.size)].sum()) if line.size else 0.0
+    return LineOrder(line, np.flatnonzero(out).astype(np.int64), value, method)
+
+
+# -- tie handling ---------------------------------------------------------------------------
+def _tol(values: NDArray[np.float64]) -> float:
+    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    return TIE_RTOL * max(scale, 1e-300)
+
+
+def _pick_best(
+    values: NDArray[np.float64], cands: NDArray[np.int64], p: NDArray[np.float64]
+) -> int:
+    """Position in ``cands`` of the largest value; ties by lower ``p``, then lower index."""
+    best = values.max()
+    tied = np.flatnonzero(values >= best - _tol(values))
+    if tied.size == 1:
+        return int(tied[0])
+    order = np.lexsort((cands[tied], p[cands[tied]]))
+    return int(tied[order[0]])
+
+
+def _key_order(robots: NDArray[np.int64], p: NDArray[np.float64]) -> NDArray[np.int64]:
+    """``robots`` sorted by the tie key ``(p_r, index)``."""
+    return robots[np.lexsort((robots, p[robots]))]
+
+
+# -- the methods ----------------------------------------------------------------------------
+def _order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
+    """Algorithm 1 of the paper, with its length rule repaired (SPEC section 5).
+
+    Read literally, the paper's loop ``M <- M + 1`` while ``M < N_q`` (``N_q`` the robots
+    still willing at ``M``) steps past the last length anyone accepts and then rejects every
+    robot. As in the authors' later code we search from the top:
+
+    1. ``M`` is the largest ``m`` (0 if none) such that at least ``m`` robots have
+       ``e(m) > 0``;
+    2. keep the ``M`` robots with the largest ``e(M)`` (ties: lower ``p``, lower index);
+    3. for ``n = M`` down to 1, put at position ``n`` the kept robot with the largest
+       ``e(n + 1) - e(n)`` (``e(M + 1) := 0``, option R as the reference).
+    """
+    n = p.size
+    willing = (e > 0.0).sum(axis=0)  # willing[m - 1] = robots with e(m) > 0
+    ok = np.flatnonzero(willing >= np.arange(1, n + 1))
+    m = int(ok[-1]) + 1 if ok.size else 0
+    if m == 0:
+        return []
+    robots = np.arange(n, dtype=np.int64)
+    col = e[:, m - 1]
+    # Step 2 with a tolerant tie rule: rank by value, then p, then index.
+    kept = _rank_tolerant(col, robots, p)[:m]
+    line = [0] * m
+    cands = np.asarray(kept, dtype=np.int64)
+    for pos in range(m, 0, -1):
+        nxt = e[cands, pos] if pos < m else np.zeros(cands.size)
+        i = _pick_best(nxt - e[cands, pos - 1], cands, p)
+        line[pos - 1] = int(cands[i])
+        cands = np.delete(cands, i)
+    return line
+
+
+def _rank_tolerant(
+    values: NDArray[np.float64], robots: NDArray[np.int64], p: NDArray[np.float64]
+) -> list[int]:
+    """Robots by decreasing value, values within the tie tolerance ranked by ``(p, index)``."""
+    order = list(robots[np.lexsort((robots, p[robots], -values[robots]))])
+    tol = _tol(values[robots])
+    # Merge runs of near-equal values and re-sort each run by the tie key.
+    out: list[int] = []
+    i = 0
+    while i < len(order):
+        j = i + 1
+        while j < len(order) and values[order[i]] - values[order[j]] <= tol:
+            j += 1
+        run = np.asarray(order[i:j], dtype=np.int64)
+        out.extend(int(r) for r in _key_order(run, p))
+        i = j
+    return out
+
+
+def _order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
+    """Exact maximiser of ``G`` as a rectangular linear assignment (SPEC section 5).
+
+    Columns ``0..N-1`` are positions ``1..N`` (value ``e``), columns ``N..2N-1`` reject slots
+    (value 0). By Theorem 1 the optimum fills positions ``1..M`` without gaps; we compact the
+    positions anyway, which can only help, and then canonicalise ties (module docstring).
+    """
+    n = p.size
+    assigned = assign_optimal(e)
+    keep = (assigned < n) & (e[np.arange(n), np.minimum(assigned, n - 1)] > 0.0)
+    kept = np.flatnonzero(keep)
+    line = kept[np.argsort(assigned[kept], kind="stable")]
+    line = _canonical_ties(e, p, line)
+    return [int(r) for r in line]
+
+
+def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Raw optimal assignment: each robot's 0-based position, or ``N`` if rejected.
+
+    Solves ``max sum e[r, slot(r)]`` over robots x (positions + one zero-valued reject slot
+    per robot) with :func:`scipy.optimize.linear_sum_assignment`. Only robots willing at
+    position 1 can gain anywhere (rows decrease, Theorem 1), and no position beyond the last
+    one at which some robot is still willing can be used, so the problem is first cut down
+    to those rows and columns; the answer is the same.
+    """
+    n = e.shape[0]
+    assigned = np.full(n, n, dtype=np.int64)
+    cand = np.flatnonzero(e[:, 0] > 0.0)
+    k = cand.size
+    if k == 0:
+        return assigned
+    sub = e[cand]
+    cols = min(int((sub > 0.0).any(axis=0).sum()), k)  # rows decrease: willing columns lead
+    value = np.zeros((k, cols + k))
+    value[:, :cols] = sub[:, :cols]
+    rows, slots = linear_sum_assignment(value, maximize=True)
+    assigned[cand[rows]] = np.where(slots < cols, slots, n)
+    return assigned
+
+
+def _canonical_ties(
+    e: NDArray[np.float64], p: NDArray[np.float64], line: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """Apply the documented tie rule to an optimal line without changing ``G`` (beyond noise).
+
+    Position by position from the front, the robot placed there is the one with the smallest
+    key ``(p, index)`` among those that can be swapped into it (from a later position or from
+    the rejected set) without changing ``G``. Such ties are real, not only numerical: robots
+    with equal ``p``; a weight ``w`` saturated at ``gamma0`` (the ``yg`` preset below
+    ``p ~ 0.3``); every pair under expected value, whose ``G`` ignores the order of the kept
+    robots; and, under regret, pairs of positions whose cost differences mirror each other
+    (``c_H(n) = -10 n`` with ``c_w = -30`` makes ``e(1) - e(2)`` independent of ``w``).
+    Finally ties are R: trailing robots whose net advantage is within tolerance of 0 leave.
+    """
+    n = p.size
+    tol = _tol(e)
+    line = line.copy()
+    m = line.size
+    out = np.ones(n, dtype=bool)
+    out[line] = False
+    if m and _has_ties(e, line, np.flatnonzero(out), tol):
+        where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
+        where[line] = np.arange(m)
+        for i in range(m):
+            a = line[i]
+            later = line[i + 1 :]
+            j = np.arange(i + 1, m)
+            rejected = np.flatnonzero(out)
+            # G change when a (at i) and a later robot b (at j) trade places, or when an
+            # outsider c takes position i and a leaves.
+            swap = e[later, i] + e[a, j] - e[a, i] - e[later, j]
+            trade = e[rejected, i] - e[a, i]
+            cands = np.concatenate(
+                [[a], later[np.abs(swap) <= tol], rejected[np.abs(trade) <= tol]]
+            ).astype(np.int64)
+            if cands.size == 1:
+                continue
+            b = int(_key_order(cands, p)[0])
+            if b == a:
+                continue
+            if where[b] >= 0:
+                k = int(where[b])
+                line[i], line[k] = b, a
+                where[a], where[b] = k, i
+            else:
+                line[i] = b
+                out[b], out[a] = False, True
+                where[a], where[b] = -1, i
+    while line.size and e[line[-1], line.size - 1] <= tol:
+        line = line[:-1]
+    return line
+
+
+def _has_ties(
+    e: NDArray[np.float64], line: NDArray[np.int64], rejected: NDArray[np.int64], tol: float
+) -> bool:
+    """Whether any swap of two kept robots, or of a kept and a rejected one, keeps ``G``."""
+    m = line.size
+    cross = e[line, :m]  # cross[i, j] = e[line[i], j]
+    diag = cross.diagonal()
+    swap = cross.T + cross - diag[:, None] - diag[None, :]
+    # The diagonal (a robot swapped with itself) is always 0: more than m zeros is a tie.
+    if np.count_nonzero(np.abs(swap) <= tol) > m:
+        return True
+    return bool(rejected.size) and bool((np.abs(e[rejected, :m] - diag) <= tol).any())
+
+
+def _order_brute_force(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
+    """Enumerate every admissible line (positions ``1..M``, all ``M``); pick by the tie rule."""
+    n = p.size
+    tol = _tol(e) * n
+    lines: list[tuple[float, tuple[int, ...]]] = [(0.0, ())]
+    for m in range(1, n + 1):
+        perms = np.array(list(itertools.permutations(range(n), m)), dtype=np.int64)
+        vals = e[perms, np.arange(m)].sum(axis=1)
+        near = vals >= vals.max() - tol  # only lines that can be tied for the best
+        lines.extend(zip(vals[near].tolist(), map(tuple, perms[near].tolist()), strict=True))
+    top = max(v for v, _ in lines)
+    tied = [line for v, line in lines if v >= top - tol]
+    # Shortest first (ties are R), then lexicographically smallest (p, index) keys.
+    tied.sort(key=lambda line: (len(line), [(p[r], r) for r in line]))
+    return list(tied[0])
+
+
+def _order_fifo(e: NDArray[np.float64]) -> list[int]:
+    """First come, first served; a robot is rejected iff ``e <= 0`` where it would stand."""
+    line: list[int] = []
+    for r in range(e.shape[0]):
+        if e[r, len(line)] > 0.0:
+            line.append(r)
+    return line
+
+
+def _order_sorted(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
+    """The optimal line from the models' structure alone (module docstring), no solver.
+
+    ``e = B_n - x_r D_n`` with ``x`` non-decreasing in ``p`` and ``D > 0``, so
+    ``e[lowest p] - e[highest p] = (x_max - x_min) D_n`` ranks the positions by ``D_n`` (if
+    ``x_max = x_min`` every order has the same ``G``). For a length ``m`` the line keeps the
+    ``m`` robots with the smallest keys ``(p, index)`` and gives them, in that order, the
+    positions ``1..m`` by decreasing ``D_n``; ``G(m)`` is concave, so the length is the
+    largest ``m`` whose gain ``G(m) - G(m - 1)`` exceeds the tie tolerance (a tie is R),
+    found by bisection: ``O(N log N)`` after the one sort of robots and of positions. The
+    result then goes through :func:`_canonical_ties`, like ``"optimal"``'s.
+    """
+    n = p.size
+    robots = _key_order(np.arange(n, dtype=np.int64), p)
+    slots = np.argsort(e[robots[-1]] - e[robots[0]], kind="stable")  # decreasing D_n
+    # Scale of the tie tolerance for a line of length m: the entries it can use.
+    scale = np.maximum.accumulate(np.abs(e).max(axis=0))
+
+    def line_of(m: int) -> NDArray[np.int64]:
+        line = np.empty(m, dtype=np.int64)
+        line[slots[slots < m]] = robots[:m]
+        return line
+
+    def value(m: int) -> float:
+        return float(e[line_of(m), np.arange(m)].sum()) if m else 0.0
+
+    lo, hi = 0, n  # gain(m) > tol exactly for m <= M; bisect for M in [lo, hi]
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if value(mid) - value(mid - 1) > TIE_RTOL * max(float(scale[mid - 1]), 1e-300):
+            lo = mid
+        else:
+            hi = mid - 1
+    return [int(r) for r in _canonical_ties(e, p, line_of(lo))]

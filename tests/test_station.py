@@ -1,0 +1,190 @@
+"""Layer 2: the station's orderings (SPEC section 5)."""
+
+import numpy as np
+import pytest
+
+from regret_search_env.decision import (
+    ExpectedValueModel,
+    LinearHumanCost,
+    RegretModel,
+    TabularHumanCost,
+)
+from regret_search_env.station import (
+    METHODS,
+    assign_optimal,
+    net_advantage_matrix,
+    order_line,
+)
+
+EV = ExpectedValueModel()
+YG = RegretModel.preset("yg")
+# An inverse-S regret model in the literature's ranges, to exercise non-separable structure.
+INV_S = RegretModel(alpha1=0.6, alpha2=1.8, alpha3=0.4, beta1=1.0, beta2=0.6)
+MODELS = [EV, YG, INV_S]
+
+
+def random_instance(rng):
+    n = int(rng.integers(1, 8))
+    p = rng.uniform(0.0, 1.0, n)
+    if rng.random() < 0.3:  # duplicated probabilities: exact ties
+        p = rng.choice(np.round(rng.uniform(0.2, 1.0, 3), 2), n)
+    slope = -float(rng.choice([0.5, 1.5, 3.0, 10.0]))
+    if rng.random() < 0.3:
+        sched = TabularHumanCost(-np.cumsum(rng.uniform(0.2, 8.0, n)))
+    else:
+        sched = LinearHumanCost(slope)
+    c_w = -float(rng.choice([5.0, 30.0, 60.0]))
+    return p, sched, c_w
+
+
+def test_five_robot_case_is_pinned():
+    """SPEC section 5: EV, c_w = -30, c_H(n) = -10 n, five robots at p = 0.1: two served.
+
+    The paper's literal loop ends at M = 3 and serves nobody; the repaired rule keeps two.
+    """
+    for method in METHODS:
+        res = order_line([0.1] * 5, EV, -10, -30, method)
+        assert res.length == 2, method
+        assert res.value == pytest.approx(17.0 + 7.0)
+        assert sorted(res.rejected.tolist() + res.line.tolist()) == [0, 1, 2, 3, 4]
+    # The literal tie rule of step 3: position 2 is filled first and robot 0 wins the tie.
+    assert order_line([0.1] * 5, EV, -10, -30, "paper").line.tolist() == [1, 0]
+    # Our documented rule for exact methods: lower (p, index) stands earlier.
+    assert order_line([0.1] * 5, EV, -10, -30, "optimal").line.tolist() == [0, 1]
+
+
+@pytest.mark.parametrize("model", [EV, INV_S], ids=["ev", "regret"])
+def test_optimal_equals_brute_force_on_1000_instances(model):
+    rng = np.random.default_rng(12345)
+    same_line = 0
+    for _ in range(1000):
+        p, sched, c_w = random_instance(rng)
+        opt = order_line(p, model, sched, c_w, "optimal")
+        bf = order_line(p, model, sched, c_w, "brute_force")
+        paper = order_line(p, model, sched, c_w, "paper")
+        scale = max(1.0, abs(bf.value))
+        assert opt.value == pytest.approx(bf.value, rel=1e-9, abs=1e-9 * scale)
+        assert paper.value <= opt.value + 1e-9 * scale
+        # Every kept robot gains from its place, and the line has positions 1..M.
+        e = net_advantage_matrix(p, model, sched, c_w)
+        assert (e[opt.line, np.arange(opt.length)] > 0).all()
+        same_line += opt.line.tolist() == bf.line.tolist()
+    # Both exact methods follow the same documented tie rule.
+    assert same_line == 1000
+
+
+def test_yg_optimal_equals_brute_force():
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        p, sched, c_w = random_instance(rng)
+        opt = order_line(p, YG, sched, c_w, "optimal")
+        bf = order_line(p, YG, sched, c_w, "brute_force")
+        assert opt.value == pytest.approx(bf.value, rel=1e-9, abs=1e-9)
+        assert opt.line.tolist() == bf.line.tolist()
+
+
+def test_raw_assignment_occupies_positions_one_to_m():
+    """By Theorem 1 the assignment solver's optimum has no gaps (checked before compaction)."""
+    rng = np.random.default_rng(3)
+    for model in MODELS:
+        for _ in range(300):
+            n = int(rng.integers(1, 40))
+            p = rng.uniform(0.0, 1.0, n)
+            e = net_advantage_matrix(p, model, -float(rng.uniform(0.5, 10)), -30.0)
+            slots = assign_optimal(e)
+            used = np.sort(slots[(slots < n) & (e[np.arange(n), np.minimum(slots, n - 1)] > 0)])
+            assert used.tolist() == list(range(used.size))
+
+
+def test_paper_and_optimal_on_large_lines():
+    rng = np.random.default_rng(11)
+    for model in MODELS:
+        p = rng.uniform(0.2, 1.0, 200)
+        opt = order_line(p, model, -0.2, -30, "optimal")
+        paper = order_line(p, model, -0.2, -30, "paper")
+        assert paper.value <= opt.value + 1e-9 * abs(opt.value)
+        assert opt.length > 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("model", MODELS, ids=["ev", "yg", "inv_s"])
+def test_methods_are_deterministic(method, model):
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        p, sched, c_w = random_instance(rng)
+        a = order_line(p, model, sched, c_w, method)
+        b = order_line(p.copy(), model, sched, c_w, method)
+        assert a.line.tolist() == b.line.tolist() and a.value == b.value
+
+
+def test_ties_break_by_lower_p_then_lower_index():
+    # Keep step: three robots willing, only two kept; equal values -> lower index kept.
+    res = order_line([0.5, 0.5, 0.5], EV, -10, -30, "paper")  # e(n) = 15 - 10 n
+    assert res.line.size == 1 and res.line.tolist() == [0]
+    # EV with distinct p: the exact methods serve the least sure robot first.
+    res = order_line([0.4, 0.1, 0.3], EV, -1.0, -30, "optimal")
+    assert res.line.tolist() == [1, 2, 0]
+    res = order_line([0.4, 0.1, 0.3], EV, -1.0, -30, "brute_force")
+    assert res.line.tolist() == [1, 2, 0]
+
+
+def test_paper_step_three_uses_marginal_loss():
+    """Step 3: from the back, place the robot that loses least by standing later."""
+    p = np.array([0.2, 0.6, 0.9])
+    res = order_line(p, INV_S, -1.5, -30, "paper")
+    e = net_advantage_matrix(p, INV_S, -1.5, -30)
+    m = res.length
+    remaining = list(res.line)
+    for pos in range(m, 0, -1):
+        nxt = e[remaining, pos] if pos < m else np.zeros(len(remaining))
+        diff = nxt - e[remaining, pos - 1]
+        assert remaining[int(np.argmax(diff))] == res.line[pos - 1]
+        remaining.remove(res.line[pos - 1])
+
+
+def test_fifo_keeps_arrival_order_and_rejects_by_own_model():
+    # e(n) = -10 n + 30 (1 - p): p = 0.1 -> 17, 7, -3; p = 0.9 -> -7 ...
+    res = order_line([0.1, 0.9, 0.1, 0.1], EV, -10, -30, "fifo")
+    assert res.line.tolist() == [0, 2]
+    assert res.rejected.tolist() == [1, 3]
+    assert res.value == pytest.approx(17 + 7)
+
+
+def test_empty_line():
+    for method in METHODS:
+        res = order_line([], YG, -1.5, -30, method)
+        assert res.length == 0 and res.value == 0.0
+
+
+def test_nobody_willing():
+    for method in METHODS:
+        res = order_line([1.0, 1.0], EV, -1.5, -30, method)
+        assert res.length == 0 and res.rejected.tolist() == [0, 1]
+
+
+def test_callable_schedule():
+    a = order_line([0.2, 0.3, 0.6], YG, lambda n: -1.5 * n, -30, "optimal")
+    b = order_line([0.2, 0.3, 0.6], YG, -1.5, -30, "optimal")
+    assert a == b
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"method": "greedy"}, r"^method = 'greedy' .*'paper'"),
+        ({"p": [0.5, 1.2]}, r"^p = .*\[0, 1\]"),
+        ({"c_w": 0.0}, r"^c_w = 0.0 .*\(-inf, 0\)"),
+        ({"c_range": -1.0}, r"^c_range = -1.0"),
+        ({"human_cost": [-1.0, -1.0, -2.0]}, r"^human_cost = .*strictly decreasing"),
+        ({"human_cost": lambda n: 0.0 * n - 1.0}, r"^human_cost = .*strictly decreasing"),
+        ({"human_cost": [-1.0, -2.0]}, r"^number of line positions = 3 .*at most 2"),
+        ({"human_cost": 1.5}, r"^human_cost slope = 1.5"),
+        ({"model": "regret"}, r"^model = 'regret'"),
+        ({"p": [0.5] * 9, "method": "brute_force"}, r"^len\(p\) = 9 .*at most 8"),
+    ],
+)
+def test_invalid_arguments_are_named(kwargs, pattern):
+    args = {"p": [0.2, 0.5, 0.7], "model": YG, "human_cost": -1.5, "c_w": -30.0}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=pattern):
+        order_line(**args)
