@@ -4,6 +4,8 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 
 ``perf station``
     Speed and optimality of the station's orderings.
+``perf env``
+    Robot-steps per second of every scenario and team against the PettingZoo API floor.
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
     station = perf_sub.add_parser("station", help="speed and optimality of the line orderings")
     station.add_argument("--json", action="store_true", help="print one JSON object")
     station.add_argument("--quick", action="store_true", help="short timings (for tests)")
+    env = perf_sub.add_parser("env", help="robot-steps per second against the API floor")
+    env.add_argument("--json", action="store_true", help="print one JSON object")
+    env.add_argument("--quick", action="store_true", help="short episodes (for tests)")
     return parser
 
 
@@ -35,6 +40,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from baselines import perf_station
 
         perf_station.main(as_json=args.json, quick=args.quick)
+    elif args.command == "perf" and args.target == "env":
+        from baselines import perf_env
+
+        perf_env.main(as_json=args.json, quick=args.quick)
     return 0
 
 

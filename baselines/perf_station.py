@@ -126,7 +126,7 @@ def measure(quick: bool = False, seed: int = 0) -> dict[str, Any]:
 
 def report(results: dict[str, Any], console: Console | None = None) -> None:
     """Print the results as tables."""
-    console = console or Console()
+    console = console or Console(width=150)
     t = Table(title="Seconds per call, N = 4..8 (regret station)")
     t.add_column("N", justify="right")
     for m in METHODS:

@@ -1,0 +1,156 @@
+"""Analytic agents: decision models and simple baselines acting from observations only.
+
+Every robot with a pending detection (observation entry ``pending``) decides; every other
+robot returns 0, which the environment ignores. The decision-model agents ask for the human
+iff the model's net advantage at the next free line position is positive:
+
+    ``e(p_r, c_H(L + 1), c_w, c_range) > 0``
+
+with ``p_r`` read from the observation, the line length ``L`` recovered exactly from it, and
+``c_H``, ``c_w``, ``c_range`` from the environment's public configuration.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from regret_search_env._validation import check_real
+from regret_search_env.agents.base import Agent
+from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.presets import DEFAULT_PRESET
+from regret_search_env.env.observation import INDEX, ObservationLayout
+
+_P = INDEX["p_correct"]
+_PENDING = INDEX["pending"]
+
+
+class _ObservationAgent(Agent):
+    """Shared plumbing: stack the observations, decide for the pending robots."""
+
+    def __init__(self, layout: ObservationLayout, c_wrong: float, c_range: float) -> None:
+        self.layout = layout
+        self.c_wrong = float(c_wrong)
+        self.c_range = float(c_range)
+
+    @classmethod
+    def for_env(cls, env: Any, **kwargs: Any) -> _ObservationAgent:
+        """Build the agent from ``env``'s public configuration (a wrapped env is fine)."""
+        base = getattr(env, "unwrapped", env)
+        cfg = base.config
+        return cls(layout=base.layout, c_wrong=cfg.c_wrong, c_range=cfg.cost_range, **kwargs)
+
+    def act(self, observations: dict[str, NDArray[np.float32]]) -> dict[str, int]:
+        """Actions for every agent in ``observations``."""
+        if not observations:
+            return {}
+        names = list(observations)
+        obs = np.stack([observations[a] for a in names])
+        decide = self.decide(obs) & (obs[:, _PENDING] > 0.5)
+        return {a: int(d) for a, d in zip(names, decide, strict=True)}
+
+    def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:
+        """Whether each robot (one row of ``obs``) asks for the human, if it is pending."""
+        raise NotImplementedError  # pragma: no cover - every concrete agent overrides it
+
+
+class DecisionModelAgent(_ObservationAgent):
+    """Asks for the human iff its decision model's net advantage is positive."""
+
+    def __init__(
+        self, layout: ObservationLayout, c_wrong: float, c_range: float, model: DecisionModel
+    ) -> None:
+        """Act with ``model``; costs and layout come from the environment's configuration."""
+        super().__init__(layout, c_wrong, c_range)
+        self.model = model
+
+    def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
+        p = np.clip(obs[:, _P].astype(np.float64), 0.0, 1.0)
+        lengths = self.layout.line_length(obs)
+        costs = self.layout.human_costs[np.minimum(lengths, self.layout.n_robots - 1)]
+        e = self.model.net_advantage(p, costs, self.c_wrong, self.c_range)
+        return np.asarray(e > 0.0)
+
+
+class RegretAgent(DecisionModelAgent):
+    """Robots that decide with the regret model (by default the env station's, if regret)."""
+
+    name = "regret"
+
+    @classmethod
+    def for_env(  # type: ignore[override]
+        cls, env: Any, model: RegretModel | None = None, regret_preset: str | None = None
+    ) -> RegretAgent:
+        """Use ``model``, else the env's regret station model, else ``regret_preset``."""
+        base = getattr(env, "unwrapped", env)
+        if model is None:
+            station = base.station_model
+            if isinstance(station, RegretModel) and regret_preset is None:
+                model = station
+            else:
+                model = RegretModel.preset(regret_preset or DEFAULT_PRESET)
+        cfg = base.config
+        return cls(base.layout, cfg.c_wrong, cfg.cost_range, model)
+
+
+class ExpectedValueAgent(DecisionModelAgent):
+    """Robots that decide with expected value: H iff ``c_H(L + 1) - (1 - p) c_w > 0``."""
+
+    name = "ev"
+
+    @classmethod
+    def for_env(cls, env: Any) -> ExpectedValueAgent:  # type: ignore[override]
+        """Build from ``env``'s configuration."""
+        base = getattr(env, "unwrapped", env)
+        cfg = base.config
+        return cls(base.layout, cfg.c_wrong, cfg.cost_range, ExpectedValueModel())
+
+
+class AlwaysRequestAgent(_ObservationAgent):
+    """Every pending robot asks for the human."""
+
+    name = "always"
+
+    def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
+        return np.ones(obs.shape[0], dtype=bool)
+
+
+class NeverRequestAgent(_ObservationAgent):
+    """No robot ever asks for the human (option R always)."""
+
+    name = "never"
+
+    def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
+        return np.zeros(obs.shape[0], dtype=bool)
+
+
+class RandomAgent(_ObservationAgent):
+    """Each pending robot asks for the human with probability ``p_request``.
+
+    Seeded by :meth:`reset` (``seed``) or at construction, so runs are reproducible.
+    """
+
+    name = "random"
+
+    def __init__(
+        self,
+        layout: ObservationLayout,
+        c_wrong: float,
+        c_range: float,
+        p_request: float = 0.5,
+        seed: int | None = None,
+    ) -> None:
+        """``p_request`` in [0, 1]; ``seed`` for the agent's own random stream."""
+        super().__init__(layout, c_wrong, c_range)
+        self.p_request = check_real("p_request", p_request, low=0.0, high=1.0)
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Reseed the agent's random stream."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+
+    def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
+        return self._rng.random(obs.shape[0]) < self.p_request

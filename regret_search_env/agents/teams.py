@@ -1,0 +1,125 @@
+"""Teams: an agent kind plus the station's model, under one name used everywhere.
+
+=========  ============================  ================
+team       robots                        station model
+=========  ============================  ================
+regret     :class:`RegretAgent`          regret (preset)
+ev         :class:`ExpectedValueAgent`   expected value
+always     :class:`AlwaysRequestAgent`   expected value
+never      :class:`NeverRequestAgent`    expected value
+random     :class:`RandomAgent`          expected value
+=========  ============================  ================
+
+The paper compares ``regret`` against ``ev``; the three simple baselines bracket them and
+let the station (risk-neutral) decide whom to serve. ``learned:PATH`` and ``ppo`` are added
+by :mod:`regret_search_env.agents.learned`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from regret_search_env._validation import fail
+from regret_search_env.agents.analytic import (
+    AlwaysRequestAgent,
+    ExpectedValueAgent,
+    NeverRequestAgent,
+    RandomAgent,
+    RegretAgent,
+)
+from regret_search_env.agents.base import Agent
+from regret_search_env.env.regret_search import RegretSearchEnv
+from regret_search_env.regret_search_v0 import parallel_env
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """How to build a team: the station's model and a factory for the robots' agent."""
+
+    station: str
+    build: Callable[..., Agent]
+    description: str
+
+
+def _regret(env: RegretSearchEnv, **kw: Any) -> Agent:
+    return RegretAgent.for_env(env, regret_preset=kw.get("regret_preset"))
+
+
+TEAMS: dict[str, TeamSpec] = {
+    "regret": TeamSpec("regret", _regret, "regret robots, regret station (the paper's team)"),
+    "ev": TeamSpec("ev", lambda env, **kw: ExpectedValueAgent.for_env(env), "expected value"),
+    "always": TeamSpec("ev", lambda env, **kw: AlwaysRequestAgent.for_env(env), "always ask"),
+    "never": TeamSpec("ev", lambda env, **kw: NeverRequestAgent.for_env(env), "never ask"),
+    "random": TeamSpec(
+        "ev",
+        lambda env, **kw: RandomAgent.for_env(env, seed=kw.get("seed")),
+        "ask with probability 1/2",
+    ),
+}
+
+
+def team_names() -> list[str]:
+    """Names accepted by :func:`make_team` (``learned:PATH`` and ``ppo`` included)."""
+    return [*TEAMS, "ppo", "learned:PATH"]
+
+
+def make_team(
+    team: str,
+    scenario: str = "high_accuracy_low_cost",
+    *,
+    ordering: str = "paper",
+    regret_preset: str | None = None,
+    seed: int | None = None,
+    render_mode: str | None = None,
+    **overrides: Any,
+) -> tuple[RegretSearchEnv, Agent]:
+    """Build the environment and the agent of a named team.
+
+    Args:
+        team: A name of :data:`TEAMS`, ``"ppo"`` (the shipped policy for ``scenario``) or
+            ``"learned:PATH"`` (a saved policy).
+        scenario: A scenario name; ``overrides`` change any of its fields.
+        ordering: The station's ordering method.
+        regret_preset: The regret preset of a ``regret`` team (robots and station).
+        seed: Seed of a stochastic agent (the world's seed goes to ``env.reset``).
+        render_mode: Passed to the environment.
+        **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`.
+    """
+    if team == "ppo" or team.startswith("learned:"):
+        from regret_search_env.agents.learned import make_learned_team
+
+        return make_learned_team(
+            team,
+            scenario,
+            ordering=ordering,
+            regret_preset=regret_preset,
+            render_mode=render_mode,
+            **overrides,
+        )
+    if team not in TEAMS:
+        raise fail("team", team, "one of " + ", ".join(repr(t) for t in team_names()))
+    spec = TEAMS[team]
+    env = parallel_env(
+        scenario,
+        station=spec.station,
+        ordering=ordering,
+        render_mode=render_mode,
+        regret_preset=regret_preset,
+        **overrides,
+    )
+    return env, spec.build(env, regret_preset=regret_preset, seed=seed)
+
+
+def run_episode(
+    env: RegretSearchEnv, agent: Agent, seed: int | None = None, max_steps: int | None = None
+) -> dict[str, float]:
+    """Play one episode of ``agent`` in ``env`` from ``reset(seed)``; return its metrics."""
+    observations, _ = env.reset(seed=seed)
+    agent.reset(seed)
+    steps = 0
+    while env.agents and (max_steps is None or steps < max_steps):
+        observations, *_ = env.step(agent.act(observations))
+        steps += 1
+    return env.metrics()
