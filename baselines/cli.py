@@ -2,16 +2,35 @@
 
 Sub-commands (``regret-search COMMAND --help`` for each):
 
-``perf station``
-    Speed and optimality of the station's orderings.
-``perf env``
-    Robot-steps per second of every scenario and team against the PettingZoo API floor.
+``run``
+    One episode of one team; its metrics as a table (``--render ansi``, ``--record F.gif``).
+``bench``
+    Many teams over many paired worlds, resumable, with summary, tables, claims and plots.
+``reproduce``
+    The paper's comparison: both paper scenarios and ``path_planning``, regret against
+    expected value, with every claim of SPEC section 9 checked. The README's main job.
+``calibrate``
+    Derive the ``calibrated`` regret preset by a search under the literature's ranges.
+``perf station`` / ``perf env``
+    Benchmarks that print figures: the station's orderings; the environment's speed.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+REPRODUCE_SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost", "path_planning")
+
+
+def _csv(value: str) -> tuple[str, ...]:
+    return tuple(v.strip() for v in value.split(",") if v.strip())
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -21,6 +40,45 @@ def build_parser() -> argparse.ArgumentParser:
         description="Human-multi-robot search with a regret model of human emotion.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="one episode, its metrics as a table")
+    run.add_argument("--scenario", default="high_accuracy_low_cost")
+    run.add_argument(
+        "--team", default="regret", help="regret, ev, always, never, random, ppo, learned:PATH"
+    )
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--ordering", default="paper")
+    run.add_argument("--regret-preset", default=None)
+    run.add_argument("--render", choices=["ansi"], default=None, help="print the text view")
+    run.add_argument("--record", type=Path, default=None, metavar="FILE.gif")
+
+    bench = sub.add_parser("bench", help="compare teams over paired worlds (resumable)")
+    bench.add_argument(
+        "--scenario", type=_csv, default=("high_accuracy_low_cost",), help="S[,S...]"
+    )
+    bench.add_argument("--teams", type=_csv, default=("regret", "ev"), help="T[,T...]")
+    bench.add_argument("--seeds", type=int, default=30)
+    bench.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    bench.add_argument("--backend", choices=["process", "ray"], default="process")
+    bench.add_argument("--ray-address", default=None)
+    bench.add_argument("--ordering", default="paper")
+    bench.add_argument("--regret-preset", default=None)
+    bench.add_argument("--out", type=Path, required=True)
+
+    rep = sub.add_parser("reproduce", help="the paper's comparison, tables, claims and plots")
+    rep.add_argument("--seeds", type=int, default=30)
+    rep.add_argument("--out", type=Path, default=Path("results/reproduce"))
+    rep.add_argument("--jobs", type=int, default=None)
+    rep.add_argument("--regret-preset", default=None)
+
+    cal = sub.add_parser("calibrate", help="derive the calibrated regret preset (SPEC 4)")
+    cal.add_argument("--candidates", type=int, default=48)
+    cal.add_argument("--refine", type=int, default=16)
+    cal.add_argument("--search-seeds", type=int, default=8)
+    cal.add_argument("--verify-seeds", type=int, default=30)
+    cal.add_argument("--seed", type=int, default=0)
+    cal.add_argument("--jobs", type=int, default=None)
+    cal.add_argument("--out", type=Path, default=None, help="default: beside the preset")
 
     perf = sub.add_parser("perf", help="performance benchmarks that print figures")
     perf_sub = perf.add_subparsers(dest="target", required=True)
@@ -36,15 +94,164 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``regret-search`` with ``argv`` (default: the process arguments)."""
     args = build_parser().parse_args(argv)
-    if args.command == "perf" and args.target == "station":
+    console = Console(width=150)
+    if args.command == "run":
+        return cmd_run(args, console)
+    if args.command == "bench":
+        return cmd_bench(args, console)
+    if args.command == "reproduce":
+        return cmd_reproduce(args, console)
+    if args.command == "calibrate":
+        return cmd_calibrate(args, console)
+    if args.target == "station":
         from baselines import perf_station
 
         perf_station.main(as_json=args.json, quick=args.quick)
-    elif args.command == "perf" and args.target == "env":
+    else:
         from baselines import perf_env
 
         perf_env.main(as_json=args.json, quick=args.quick)
     return 0
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search run``: one episode."""
+    from regret_search_env.agents import make_team
+
+    env, agent = make_team(
+        args.team,
+        args.scenario,
+        ordering=args.ordering,
+        regret_preset=args.regret_preset,
+        seed=args.seed,
+        render_mode=args.render,
+    )
+    observations, _ = env.reset(seed=args.seed)
+    agent.reset(args.seed)
+    while env.agents:
+        observations, *_ = env.step(agent.act(observations))
+        if args.render == "ansi":
+            console.print(env.render(), markup=False, highlight=False)
+    metrics = env.metrics()
+    table = Table(title=f"{args.scenario}, team {args.team}, seed {args.seed}")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for name, value in metrics.items():
+        table.add_row(name, f"{value:,.2f}")
+    console.print(table)
+    if args.record is not None:
+        from baselines.plots import record_gif
+
+        path = record_gif(
+            args.scenario,
+            args.team,
+            args.seed,
+            args.record,
+            ordering=args.ordering,
+            regret_preset=args.regret_preset,
+        )
+        console.print(f"animation written to {path}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search bench``."""
+    from baselines.bench import BenchSpec, run_bench
+
+    spec = BenchSpec(
+        scenarios=args.scenario,
+        teams=args.teams,
+        n_seeds=args.seeds,
+        ordering=args.ordering,
+        regret_preset=args.regret_preset,
+    )
+    summary = run_bench(
+        spec,
+        args.out,
+        jobs=args.jobs,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        console=console,
+    )
+    print_summary(summary, args.out, console)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search reproduce``: the paper's comparison with every claim checked."""
+    from baselines.bench import BenchSpec, run_bench
+
+    start = time.perf_counter()
+    spec = BenchSpec(
+        scenarios=REPRODUCE_SCENARIOS,
+        teams=("regret", "ev"),
+        n_seeds=args.seeds,
+        regret_preset=args.regret_preset,
+    )
+    summary = run_bench(spec, args.out, jobs=args.jobs, console=console)
+    print_summary(summary, args.out, console)
+    held = sum(c["holds"] for c in summary["claims"])
+    console.print(
+        f"{held} of {len(summary['claims'])} claims hold; "
+        f"finished in {time.perf_counter() - start:.1f} s"
+    )
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search calibrate``: search the regret parameters (see baselines.calibrate)."""
+    from baselines import calibrate
+
+    result = calibrate.calibrate(
+        candidates=args.candidates,
+        refine=args.refine,
+        search_seeds=args.search_seeds,
+        verify_seeds=args.verify_seeds,
+        seed=args.seed,
+        jobs=args.jobs,
+        out=args.out or calibrate.RESULT_PATH,
+        console=console,
+    )
+    table = Table(title="Calibrated regret parameters")
+    table.add_column("parameter")
+    table.add_column("value", justify="right")
+    for k, v in result["params"].items():
+        table.add_row(k, f"{v:g}")
+    console.print(table)
+    table = Table(title="Claim margins (t statistic of the paired difference, > 0 holds)")
+    for col in ("claim", "search", "verification"):
+        table.add_column(col, justify="right")
+    for k, v in result["verification"]["margins"].items():
+        table.add_row(k, f"{result['search']['margins'][k]:.2f}", f"{v:.2f}")
+    console.print(table)
+    return 0
+
+
+def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
+    """Print the tables of ``table.md`` and the claims."""
+    from baselines.bench import TABLE_COLUMNS
+
+    for scenario in dict.fromkeys(r["scenario"] for r in summary["rows"]):
+        rows = [r for r in summary["rows"] if r["scenario"] == scenario]
+        table = Table(title=f"{scenario} ({rows[0]['n_seeds']} paired seeds, mean [95% CI])")
+        table.add_column("team")
+        for _, heading in TABLE_COLUMNS:
+            table.add_column(heading, justify="right")
+        for r in rows:
+            cells = []
+            for metric, _ in TABLE_COLUMNS:
+                s = r["metrics"][metric]
+                cells.append(f"{s['mean']:.2f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]")
+            table.add_row(r["team"], *cells)
+        console.print(table)
+    if summary["claims"]:
+        table = Table(title="Claims of the paper (SPEC section 9): regret team vs ev team")
+        for col in ("scenario", "claim", "holds", "paired difference [95% CI]"):
+            table.add_column(col)
+        for c in summary["claims"]:
+            table.add_row(c["scenario"], c["claim"], "yes" if c["holds"] else "NO", c["detail"])
+        console.print(table)
+    console.print(f"results in {out}/ (runs.jsonl, summary.json, table.md, *.png)")
 
 
 if __name__ == "__main__":  # pragma: no cover

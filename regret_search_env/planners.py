@@ -199,9 +199,11 @@ class DPPlanner(Planner):
             cell other than ``current``.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
-        gain = self._gain_matrix(mask, cost)
-        values = self._values(gain, self.horizon - 1)
-        return _argmax_or_none(gain[cur] + values[-1])
+        idx, top, values = self._restricted(cur, mask, cost)
+        if idx.size == 0:
+            return None
+        best = _argmax_or_none(top + values[-1])
+        return None if best is None else int(idx[best])
 
     def plan(self, current: int, unvisited: ArrayLike, local_cost: ArrayLike) -> list[int]:
         """Greedy read-out of the argmax chain ``V_h, V_(h-1), ..., V_1`` from ``current``.
@@ -220,17 +222,46 @@ class DPPlanner(Planner):
             The planned cells, ``current`` excluded.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
-        gain = self._gain_matrix(mask, cost)
-        values = self._values(gain, self.horizon - 1)
+        idx, top, values = self._restricted(cur, mask, cost)
         path: list[int] = []
-        here = cur
+        if idx.size == 0:
+            return path
+        sub = self._sub_gain(idx, cost)
+        row = top
         for remaining in range(self.horizon - 1, -1, -1):
-            nxt = _argmax_or_none(gain[here] + values[remaining])
+            nxt = _argmax_or_none(row + values[remaining])
             if nxt is None:
                 break
-            path.append(nxt)
-            here = nxt
+            path.append(int(idx[nxt]))
+            row = sub[nxt]
         return path
+
+    def _sub_gain(self, idx: NDArray[np.int64], cost: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``c_ij + l_j`` for ``i, j`` in ``A`` (``-inf`` on the diagonal: ``j != i``)."""
+        sub = self.transition_cost[np.ix_(idx, idx)] + cost[idx][None, :]
+        np.fill_diagonal(sub, -np.inf)
+        return sub
+
+    def _restricted(
+        self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+        """The DP on the unvisited cells only: what :meth:`next_cell` and :meth:`plan` use.
+
+        ``V_(k-1)(j)`` is only ever read for ``j`` in ``A``, so the value functions are
+        computed on the ``|A| x |A|`` sub-problem: the same maxima over the same candidates
+        as :meth:`values` on the full ``H W x H W`` matrix, in ``O(h |A|^2)`` instead of
+        ``O(h (H W)^2)``. Returns ``A`` (ascending), the first-move gains from ``current``
+        (``-inf`` for ``current`` itself) and ``V_0 .. V_(h-1)`` on ``A``.
+        """
+        idx = np.flatnonzero(mask)
+        top = self.transition_cost[cur, idx] + cost[idx]
+        top[idx == cur] = -np.inf
+        values = np.zeros((self.horizon, idx.size))
+        if idx.size >= 2:  # otherwise no state of A has a move: every V_k is 0
+            sub = self._sub_gain(idx, cost)
+            for k in range(1, self.horizon):
+                values[k] = np.max(sub + values[k - 1][None, :], axis=1)
+        return idx, top, values
 
     def _gain_matrix(
         self, mask: NDArray[np.bool_], cost: NDArray[np.float64]

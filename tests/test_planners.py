@@ -463,3 +463,26 @@ def test_planners_do_not_modify_their_inputs():
         planner.plan(current, unvisited, cost)
     assert np.array_equal(unvisited, before[0])
     assert np.array_equal(cost, before[1])
+
+
+def test_restricted_dp_equals_the_full_reference():
+    """next_cell/plan (DP on A only) equal the read-out of the full-matrix reference values."""
+    from regret_search_env.planners import DPPlanner
+
+    rng = np.random.default_rng(2024)
+    for _ in range(150):
+        shape = (int(rng.integers(1, 7)), int(rng.integers(1, 7)))
+        n = shape[0] * shape[1]
+        planner = DPPlanner(shape, int(rng.integers(1, 8)), -float(rng.uniform(0, 3)))
+        mask = rng.random(n) < rng.uniform(0.1, 1.0)
+        cost = -rng.uniform(0, 30, n)
+        if rng.random() < 0.2:
+            cost = np.round(cost)  # exact ties
+        cur = int(rng.integers(n))
+        values = planner.values(mask, cost)  # full (H W x H W) reference
+        gain = np.where(mask, planner.transition_cost[cur] + cost, -np.inf)
+        gain[cur] = -np.inf
+        row = gain + values[planner.horizon - 1]
+        best = float(np.max(row))
+        expect = None if best == -np.inf else int(np.flatnonzero(row >= best - 1e-9 * max(1.0, abs(best)))[0])
+        assert planner.next_cell(cur, mask, cost) == expect
