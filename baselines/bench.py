@@ -23,6 +23,7 @@ local or existing Ray cluster (``--backend ray``, ``--ray-address``).
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import time
@@ -146,7 +147,7 @@ def episode_extras(env: Any) -> dict[str, float]:
     if env.config.n_robots == 1:
         cells = env._paths[0]
         dist = env._dist
-        moves = [dist[a, b] for a, b in zip(cells[:-1], cells[1:], strict=True)]
+        moves = [dist[a, b] for a, b in itertools.pairwise(cells)]
         unvisited = np.ones(env.config.cells_per_region, dtype=bool)
         alternatives = []
         for a in cells[:-1]:

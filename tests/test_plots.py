@@ -1,0 +1,229 @@
+"""Recorders and figures of baselines.plots: documented keys, consistent data, real images."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from baselines import plots
+
+TIMELINE_KEYS = {
+    "scenario",
+    "team",
+    "seed",
+    "n_robots",
+    "service_rate",
+    "max_steps",
+    "n_steps",
+    "steps",
+    "metrics",
+}
+STEP_KEYS = {
+    "step",
+    "line",
+    "line_p",
+    "requests",
+    "accepted",
+    "services",
+    "rejections",
+    "overtaken",
+    "admissions",
+}
+PATH_KEYS = {
+    "scenario",
+    "team",
+    "seed",
+    "robot",
+    "step",
+    "region_shape",
+    "horizon",
+    "kappa",
+    "c_wrong",
+    "expected_cost",
+    "finalised",
+    "objects",
+    "visited_path",
+    "current",
+    "planned_path",
+    "metrics",
+}
+#: A small path-planning problem (the scenario's 20 x 20, h = 50 would be slower).
+SMALL_PATH = {"region_shape": (8, 8), "n_objects": 8, "horizon": 8}
+
+
+@pytest.fixture(scope="module")
+def timelines() -> dict[str, dict]:
+    """Paired 25-step timelines of the regret and ev teams, where overtaking happens."""
+    return {
+        team: plots.record_queue_timeline("high_accuracy_low_cost", team, seed=0, max_steps=25)
+        for team in ("regret", "ev")
+    }
+
+
+@pytest.fixture(scope="module")
+def snapshot() -> dict:
+    return plots.record_path("path_planning", "regret", seed=0, at_step=12, **SMALL_PATH)
+
+
+def _check_png(path: Path, min_size: tuple[int, int] = (300, 200)) -> None:
+    assert path.is_file() and path.stat().st_size > 1000
+    with Image.open(path) as img:
+        assert img.format == "PNG"
+        assert img.width >= min_size[0] and img.height >= min_size[1]
+        pixels = np.asarray(img.convert("RGB")).reshape(-1, 3).astype(np.int32)
+    packed = (pixels[:, 0] << 16) | (pixels[:, 1] << 8) | pixels[:, 2]
+    assert np.unique(packed).size > 50, "the figure looks blank"
+
+
+# -- recorders -----------------------------------------------------------------------------
+def test_queue_timeline_keys_and_consistency(timelines: dict[str, dict]) -> None:
+    for team, tl in timelines.items():
+        assert set(tl) == TIMELINE_KEYS
+        assert tl["team"] == team and tl["seed"] == 0
+        assert tl["n_steps"] == len(tl["steps"]) == 25
+        assert tl["metrics"]["duration_steps"] == 25
+        k = tl["service_rate"]
+        for i, s in enumerate(tl["steps"], start=1):
+            assert set(s) == STEP_KEYS
+            assert s["step"] == i
+            assert len(s["line"]) == len(s["line_p"])
+            assert len(set(s["line"])) == len(s["line"])
+            assert all(0 <= r < tl["n_robots"] for r in s["line"])
+            assert all(0.0 <= p <= 1.0 for p in s["line_p"])
+            assert s["services"] == s["line"][:k]
+            assert set(s["overtaken"]) <= set(s["line"])
+            assert not set(s["rejections"]) & set(s["line"])
+            for r, pos in s["admissions"]:
+                assert r in s["requests"] and s["line"][pos - 1] == r
+        json.dumps(tl)  # plain JSON values only
+    # The paired runs of this seed exercise the dynamic line.
+    assert any(s["overtaken"] for tl in timelines.values() for s in tl["steps"])
+
+
+def test_queue_timeline_runs_to_the_end_and_forwards_overrides() -> None:
+    tl = plots.record_queue_timeline(
+        "low_accuracy_high_cost", "always", seed=3, n_robots=2, region_shape=(3, 3), n_objects=3
+    )
+    assert tl["n_robots"] == 2
+    assert tl["n_steps"] == len(tl["steps"]) == tl["metrics"]["duration_steps"]
+    assert tl["n_steps"] < tl["max_steps"]  # it ended by itself, not by truncation
+
+
+def test_record_path_keys_and_shapes(snapshot: dict) -> None:
+    assert set(snapshot) == PATH_KEYS
+    h, w = snapshot["region_shape"]
+    assert (h, w) == (8, 8)
+    for name in ("expected_cost", "finalised", "objects"):
+        assert np.asarray(snapshot[name]).shape == (h, w)
+    assert snapshot["step"] == 12
+    visited = snapshot["visited_path"]
+    assert visited[0] == [0, 0] and visited[-1] == snapshot["current"]
+    assert len({tuple(c) for c in visited}) == len(visited)  # the walk never repeats a cell
+    plan = snapshot["planned_path"]
+    assert 1 <= len(plan) <= snapshot["horizon"]
+    assert all(0 <= r < h and 0 <= c < w for r, c in plan)
+    assert snapshot["current"] not in plan[:1]
+    assert int(np.sum(snapshot["objects"])) == 8
+    finalised = np.asarray(snapshot["finalised"])
+    assert all(finalised[r, c] for r, c in visited[:-1] if [r, c] != snapshot["current"])
+    cost = np.asarray(snapshot["expected_cost"])
+    assert (cost <= 0).all() and (cost >= snapshot["c_wrong"]).all()
+    json.dumps(snapshot)
+
+
+def test_record_path_default_step_is_a_third_of_the_cells() -> None:
+    snap = plots.record_path(
+        "path_planning", "ev", seed=1, region_shape=(6, 6), n_objects=4, horizon=4
+    )
+    assert snap["step"] == 36 // 3
+
+
+# -- figures -------------------------------------------------------------------------------
+def test_plot_pareto(tmp_path: Path) -> None:
+    rows = []
+    for scenario, shift in (("high_accuracy_low_cost", 0.0), ("low_accuracy_high_cost", -40.0)):
+        for team, services, found in (("regret", 440.0, 78.0), ("ev", 340.0, 67.0)):
+            rows.append(
+                {
+                    "scenario": scenario,
+                    "team": team,
+                    "n_seeds": 30,
+                    "metrics": {
+                        "human_services": {
+                            "mean": services + 3 * shift,
+                            "ci95": [services + 3 * shift - 20, services + 3 * shift + 20],
+                        },
+                        "objects_found_pct": {
+                            "mean": found + shift,
+                            "ci95": [found + shift - 3, found + shift + 3],
+                        },
+                    },
+                }
+            )
+    out = plots.plot_pareto(rows, tmp_path / "sub" / "pareto.png")
+    assert out == tmp_path / "sub" / "pareto.png"
+    _check_png(out)
+    with pytest.raises(ValueError, match="at least one"):
+        plots.plot_pareto([], tmp_path / "empty.png")
+
+
+def test_plot_queue_timeline(timelines: dict[str, dict], tmp_path: Path) -> None:
+    out = plots.plot_queue_timeline(timelines, tmp_path / "queue.png", max_steps=20)
+    _check_png(out, min_size=(800, 500))
+    single = plots.plot_queue_timeline({"ev": timelines["ev"]}, tmp_path / "one.png")
+    _check_png(single)
+    # A saved (JSON round-tripped) timeline draws the same way.
+    loaded = json.loads(json.dumps(timelines))
+    _check_png(plots.plot_queue_timeline(loaded, tmp_path / "loaded.png"))
+
+
+def test_plot_path(snapshot: dict, tmp_path: Path) -> None:
+    out = plots.plot_path(snapshot, tmp_path / "path.png")
+    _check_png(out, min_size=(400, 400))
+    # The end of an episode: nothing left to plan.
+    done = dict(snapshot, planned_path=[])
+    _check_png(plots.plot_path(done, tmp_path / "done.png"))
+
+
+# -- animation -----------------------------------------------------------------------------
+def test_record_gif(tmp_path: Path) -> None:
+    out = plots.record_gif(
+        "high_accuracy_low_cost",
+        "regret",
+        seed=0,
+        path=tmp_path / "ep.gif",
+        max_steps=6,
+        n_robots=3,
+    )
+    with Image.open(out) as img:
+        assert img.format == "GIF"
+        assert img.n_frames == 7  # after reset, then one frame per step
+        assert img.width > 200 and img.height > 100
+
+
+def test_record_gif_subsamples(tmp_path: Path) -> None:
+    out = plots.record_gif(
+        "high_accuracy_low_cost",
+        "ev",
+        seed=0,
+        path=tmp_path / "short.gif",
+        max_frames=3,
+        fps=2,
+        n_robots=2,
+        max_steps=8,
+    )
+    with Image.open(out) as img:
+        assert img.n_frames == 3
+        assert img.info.get("duration") == 500
+
+
+def test_frame_steps_keeps_the_ends() -> None:
+    assert plots._frame_steps(5, 80) == set(range(6))
+    picks = plots._frame_steps(1000, 80)
+    assert {0, 1000} <= picks and len(picks) <= 80
+    with pytest.raises(ValueError, match="max_frames"):
+        plots._frame_steps(10, 1)
