@@ -22,7 +22,8 @@ maximise the team's total net advantage
     says R at the position it would hold.
 ``"sorted"``
     The same optimum as ``"optimal"``, found from the structure of the two models instead of
-    an assignment solver (see :func:`_order_sorted`); ``O(N log N)`` once ``e`` is known.
+    an assignment solver (see :func:`_sorted_line`): ``O(N log N)`` beyond one pass over
+    ``e``, then the ``O(N^2)`` tie pass it shares with ``"optimal"``.
 
 The structure behind ``"sorted"``. Both models have the form
 ``e(p_r, c_H(n)) = B_n - x_r D_n`` with ``x_r`` non-decreasing in ``p_r`` and ``D_n > 0``:
@@ -420,21 +421,28 @@ def _order_fifo(e: NDArray[np.float64]) -> list[int]:
 
 
 def _order_sorted(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
+    """``"sorted"``: :func:`_sorted_line`, then the tie rule of ``"optimal"``."""
+    return [int(r) for r in _canonical_ties(e, p, _sorted_line(e, p))]
+
+
+def _sorted_line(e: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.int64]:
     """The optimal line from the models' structure alone (module docstring), no solver.
 
     ``e = B_n - x_r D_n`` with ``x`` non-decreasing in ``p`` and ``D > 0``, so
-    ``e[lowest p] - e[highest p] = (x_max - x_min) D_n`` ranks the positions by ``D_n`` (if
+    ``e[highest p] - e[lowest p] = -(x_max - x_min) D_n`` ranks the positions by ``D_n`` (if
     ``x_max = x_min`` every order has the same ``G``). For a length ``m`` the line keeps the
     ``m`` robots with the smallest keys ``(p, index)`` and gives them, in that order, the
     positions ``1..m`` by decreasing ``D_n``; ``G(m)`` is concave, so the length is the
     largest ``m`` whose gain ``G(m) - G(m - 1)`` exceeds the tie tolerance (a tie is R),
-    found by bisection: ``O(N log N)`` after the one sort of robots and of positions. The
-    result then goes through :func:`_canonical_ties`, like ``"optimal"``'s.
+    found by bisection: ``O(N log N)`` (one sort of the robots, one of the positions, and
+    ``O(log N)`` evaluations of ``G(m)`` in ``O(N)``) beyond one pass over ``e`` for the
+    tolerance. Equal-``G`` alternatives are then ordered by :func:`_sorted_ties`.
     """
     n = p.size
     robots = _key_order(np.arange(n, dtype=np.int64), p)
-    slots = np.argsort(e[robots[-1]] - e[robots[0]], kind="stable")  # decreasing D_n
-    # Scale of the tie tolerance for a line of length m: the entries it can use.
+    spread = e[robots[-1]] - e[robots[0]]  # -(x_max - x_min) D_n
+    slots = np.argsort(spread, kind="stable")  # positions by decreasing D_n
+    # Tolerance scale for a line of length m: the largest entry it can use.
     scale = np.maximum.accumulate(np.abs(e).max(axis=0))
 
     def line_of(m: int) -> NDArray[np.int64]:
@@ -452,4 +460,40 @@ def _order_sorted(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
             lo = mid
         else:
             hi = mid - 1
-    return [int(r) for r in _canonical_ties(e, p, line_of(lo))]
+    if lo == 0:
+        return np.zeros(0, dtype=np.int64)
+    tol = TIE_RTOL * max(float(scale[lo - 1]), 1e-300)
+    return _sorted_ties(e[:, :lo], robots[:lo], spread[:lo], tol)
+
+
+def _sorted_ties(
+    e: NDArray[np.float64], kept: NDArray[np.int64], spread: NDArray[np.float64], tol: float
+) -> NDArray[np.int64]:
+    """The line of ``"sorted"`` with its equal-``G`` freedom spent on the tie rule.
+
+    ``kept`` are the ``m`` robots kept, by increasing key ``(p, index)``; ``e`` and ``spread``
+    are cut to positions ``1..m``. Robots whose rows of ``e`` agree within ``tol`` form
+    classes (consecutive in key order, as ``x`` grows with ``p``), positions whose ``D_n``
+    agree within ``tol`` form classes too. Every line that pairs the robot classes with the
+    position classes as the sorted line does has the same ``G``; among them the one with the
+    smallest keys from position 1 gives each position class its robot classes in increasing
+    order, and each robot class its positions in increasing order.
+    """
+    m = kept.size
+    rows = e[kept]
+    robot_class = np.concatenate(
+        [[0], np.cumsum(np.abs(np.diff(rows, axis=0)).max(axis=1, initial=0.0) > tol)]
+    )
+    slots = np.argsort(spread, kind="stable")
+    slot_class = np.empty(m, dtype=np.int64)
+    slot_class[slots] = np.concatenate([[0], np.cumsum(np.diff(spread[slots]) > tol)])
+    pos = np.arange(m)
+    cls_at = np.empty(m, dtype=np.int64)  # robot class standing at each position
+    cls_at[slots] = robot_class
+    # Within each position class: lower robot classes to earlier positions.
+    by_slot = np.lexsort((pos, slot_class))
+    cls_at[by_slot] = cls_at[np.lexsort((cls_at, slot_class))]
+    # Within each robot class: smaller keys to earlier positions (kept is in key order).
+    line = np.empty(m, dtype=np.int64)
+    line[np.lexsort((pos, cls_at))] = kept
+    return line

@@ -4,7 +4,6 @@ import json
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -159,7 +158,7 @@ def test_claims_fail_on_constructed_data():
     no_overtake = fake_runs(+1)
     for r in no_overtake:
         r["metrics"]["overtakes"] = 0.0
-    assert not [c for c in check_claims(no_overtake) if c["scenario"] == "all"][0]["holds"]
+    assert not next(c for c in check_claims(no_overtake) if c["scenario"] == "all")["holds"]
 
 
 def test_claims_need_two_paired_seeds():

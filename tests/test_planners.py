@@ -484,5 +484,9 @@ def test_restricted_dp_equals_the_full_reference():
         gain[cur] = -np.inf
         row = gain + values[planner.horizon - 1]
         best = float(np.max(row))
-        expect = None if best == -np.inf else int(np.flatnonzero(row >= best - 1e-9 * max(1.0, abs(best)))[0])
+        expect = (
+            None
+            if best == -np.inf
+            else int(np.flatnonzero(row >= best - 1e-9 * max(1.0, abs(best)))[0])
+        )
         assert planner.next_cell(cur, mask, cost) == expect

@@ -69,6 +69,16 @@ class ScenarioConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        # Fields whose default is derived from others (``layout`` from ``n_robots``,
+        # ``max_steps`` from ``region_shape``). :meth:`replace` derives them again unless
+        # they are overridden: a scenario's frozen 2 x 5 layout or 20 x 100 steps must not
+        # survive an override of ``n_robots`` or ``region_shape`` (it refused n_robots=11 and
+        # kept max_steps = 2000 for a 2 x 2 region, against SPEC section 8).
+        set_(
+            self,
+            "_derived",
+            frozenset(f for f in ("layout", "max_steps") if getattr(self, f) is None),
+        )
         r = check_int("n_robots", self.n_robots, low=1)
         set_(self, "n_robots", r)
         h, w = _pair_of_ints("region_shape", self.region_shape, low=1)
@@ -84,11 +94,26 @@ class ScenarioConfig:
         lo, hi = _pair_of_reals("prior_range", self.prior_range, 0.0, 1.0)
         if lo > hi:
             raise fail("prior_range", self.prior_range, "low <= high, both in [0, 1]")
+        if hi == 0.0 and self.n_objects > 0:
+            # Every prior is 0, so no cell can hold an object (SPEC section 1): refuse K > 0
+            # here rather than only when the first world is drawn at reset().
+            raise fail(
+                "n_objects",
+                self.n_objects,
+                "0 when prior_range = (0, 0) (no cell can hold an object)",
+            )
         set_(self, "prior_range", (lo, hi))
         set_(self, "sensor", _check_sensor(self.sensor, r))
         set_(self, "c_wrong", check_real("c_wrong", self.c_wrong, high=0.0, high_open=True))
         schedule = as_human_cost(self.human_cost)
-        schedule.values(r)  # refuses a non-decreasing or too short schedule
+        if schedule.max_position is not None and schedule.max_position < r:
+            # Name the field (the schedule's own message only speaks of "line positions").
+            raise fail(
+                "human_cost",
+                self.human_cost,
+                f"a strictly decreasing schedule with at least n_robots = {r} entries",
+            )
+        schedule.values(r)  # refuses a non-decreasing schedule
         set_(self, "human_cost", schedule)
         if self.c_range is not None:
             set_(self, "c_range", check_real("c_range", self.c_range, low=0.0, low_open=True))
@@ -136,10 +161,16 @@ class ScenarioConfig:
         return self.start_cell[0] * self.region_shape[1] + self.start_cell[1]
 
     def replace(self, **overrides: Any) -> ScenarioConfig:
-        """A copy with some fields replaced (validated again)."""
+        """A copy with some fields replaced (validated again).
+
+        ``layout`` and ``max_steps``, when they were left at their derived default, are
+        derived again from the new fields unless they are overridden too.
+        """
         unknown = set(overrides) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise fail("override", sorted(unknown)[0], "a field of ScenarioConfig: " + FIELDS)
+        for name in getattr(self, "_derived", ()):
+            overrides.setdefault(name, None)  # derive it again from the new fields
         return dataclasses.replace(self, **overrides)
 
     @classmethod
@@ -218,7 +249,8 @@ SCENARIOS: dict[str, ScenarioConfig] = {
     "path_planning": ScenarioConfig(
         n_robots=1,
         region_shape=(20, 20),
-        layout=(1, 1),
+        # No explicit layout: the default for one robot is 1 x 1 (SPEC section 8), and an
+        # explicit one would refuse an override of n_robots.
         n_objects=40,
         sensor=(0.7, 0.9),
         human_cost=-1.5,

@@ -200,6 +200,7 @@ class RegretSearchEnv(ParallelEnv):
         if world is not None:
             _check_world(world, self.config)
         self._fixed_world = world
+        self._np_random: np.random.Generator | None = None
 
         cfg = self.config
         n = cfg.n_robots
@@ -212,6 +213,11 @@ class RegretSearchEnv(ParallelEnv):
             for a in self.possible_agents
         }
         self._action_spaces = {a: spaces.Discrete(2) for a in self.possible_agents}
+        # state() is every observation concatenated; PettingZoo pairs state() with a
+        # state_space (its state_test and wrappers read it), which was missing.
+        self.state_space = spaces.Box(
+            np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
+        )
         self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
         self._dist = region_distances(cfg.region_shape)
         self._human_costs = cfg.schedule.values(n)  # c_H(1..R)
@@ -238,9 +244,14 @@ class RegretSearchEnv(ParallelEnv):
         if self._fixed_world is not None:
             self.world = self._fixed_world
         else:
-            rng = np.random.default_rng(seed)
+            # Gymnasium/PettingZoo convention: a seed re-seeds the generator; ``seed=None``
+            # continues it (a fresh one only on the very first reset), so the worlds of a
+            # run seeded once, as vectorised trainers do, are reproducible. Drawing a
+            # fresh unseeded generator at every reset made them irreproducible.
+            if seed is not None or self._np_random is None:
+                self._np_random = np.random.default_rng(seed)
             self.world = World.generate(
-                rng,
+                self._np_random,
                 n_robots=cfg.n_robots,
                 region_shape=cfg.region_shape,
                 n_objects=cfg.n_objects,
