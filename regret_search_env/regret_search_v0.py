@@ -47,7 +47,8 @@ def parallel_env(
     Args:
         scenario: A name of :data:`~regret_search_env.env.config.SCENARIOS`.
         station: The station's model: ``"regret"``, ``"ev"`` or a ``DecisionModel``.
-        ordering: ``"paper"``, ``"optimal"``, ``"brute_force"`` or ``"fifo"``.
+        ordering: ``"paper"``, ``"optimal"``, ``"sorted"``, ``"brute_force"`` (at most 8
+            robots) or ``"fifo"``.
         render_mode: ``None``, ``"ansi"``, ``"rgb_array"`` or ``"human"``.
         regret_preset: Preset of a ``"regret"`` station (default: the library's default).
         world: An explicit world used at every reset instead of drawing one from the seed.

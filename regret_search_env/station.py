@@ -217,6 +217,18 @@ def _tol(values: NDArray[np.float64]) -> float:
     return TIE_RTOL * max(scale, 1e-300)
 
 
+def _usable_tol(e: NDArray[np.float64]) -> float:
+    """Tie tolerance of a whole line: scaled by the entries a line can actually use.
+
+    Only positions at which some robot is still willing (``e > 0``) can be occupied, and
+    rows decrease (Theorem 1), so they are a prefix of the columns. Scaling by every
+    position instead lets the huge ``sinh`` values of unreachable positions (``|e| ~ 1e10``
+    at position 200 under ``yg``) swallow real differences.
+    """
+    usable = max(int((e > 0.0).any(axis=0).sum()), 1)
+    return _tol(e[:, :usable])
+
+
 def _pick_best(
     values: NDArray[np.float64], cands: NDArray[np.int64], p: NDArray[np.float64]
 ) -> int:
@@ -342,7 +354,7 @@ def _canonical_ties(
     Finally ties are R: trailing robots whose net advantage is within tolerance of 0 leave.
     """
     n = p.size
-    tol = _tol(e)
+    tol = _usable_tol(e)
     line = line.copy()
     m = line.size
     out = np.ones(n, dtype=bool)
@@ -397,7 +409,7 @@ def _has_ties(
 def _order_brute_force(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     """Enumerate every admissible line (positions ``1..M``, all ``M``); pick by the tie rule."""
     n = p.size
-    tol = _tol(e) * n
+    tol = _usable_tol(e) * n
     lines: list[tuple[float, tuple[int, ...]]] = [(0.0, ())]
     for m in range(1, n + 1):
         perms = np.array(list(itertools.permutations(range(n), m)), dtype=np.int64)
