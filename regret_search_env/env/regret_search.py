@@ -23,7 +23,13 @@ from regret_search_env.decision.presets import DEFAULT_PRESET
 from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLayout
 from regret_search_env.planners import make_planner, region_distances
-from regret_search_env.station import METHODS, LineOrder, order_from_matrix
+from regret_search_env.station import (
+    BRUTE_FORCE_MAX,
+    METHODS,
+    SORTED_MODELS,
+    LineOrder,
+    order_from_matrix,
+)
 from regret_search_env.world import World
 
 
@@ -194,6 +200,20 @@ class RegretSearchEnv(ParallelEnv):
             raise fail("config", config, "a ScenarioConfig")
         self.station_model = _station_model(station, regret_preset)
         self.ordering = check_choice("ordering", ordering, METHODS)
+        # The env orders through order_from_matrix, which skips order_line's own guards:
+        # repeat them here, or "brute_force" enumerates R! lines at every step (10 robots:
+        # millions) and "sorted" silently misorders a model without its structure.
+        if ordering == "brute_force" and self.config.n_robots > BRUTE_FORCE_MAX:
+            raise fail(
+                "ordering",
+                ordering,
+                f"'brute_force' only with n_robots <= {BRUTE_FORCE_MAX} "
+                f"(n_robots = {self.config.n_robots})",
+            )
+        if ordering == "sorted" and not isinstance(self.station_model, SORTED_MODELS):
+            raise fail(
+                "ordering", ordering, "'sorted' only with a RegretModel or ExpectedValueModel"
+            )
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
