@@ -27,7 +27,7 @@ from rich.table import Table
 
 from regret_search_env.beliefs import posterior_correct
 from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, RegretModel
-from regret_search_env.station import METHODS, order_line
+from regret_search_env.station import METHODS, net_advantage_matrix, order_from_matrix, order_line
 
 #: (sensor a, sensor d, human-cost slope) of the two paper scenarios (SPEC section 8).
 PAPER_LINES = {
@@ -76,7 +76,15 @@ def measure(quick: bool = False, seed: int = 0) -> dict[str, Any]:
             m: time_per_call(lambda m=m, p=p: order_line(p, regret, slope, C_W, m), budget)
             for m in METHODS
         }
+    # The algorithms alone, from the same precomputed net-advantage matrix (the part that
+    # differs between methods; validation and the matrix cost the same for all of them).
     p8 = draw_line(rng, 8, a, d)
+    e8 = net_advantage_matrix(p8, regret, slope, C_W)
+    algorithm_n8 = {
+        m: time_per_call(lambda m=m: order_from_matrix(e8, p8, m), budget)
+        for m in ("optimal", "sorted", "brute_force")
+        if m in METHODS
+    }
     identical = all(
         order_line(pp, model, slope, C_W, "optimal").value
         == order_line(pp, model, slope, C_W, "brute_force").value
@@ -115,7 +123,9 @@ def measure(quick: bool = False, seed: int = 0) -> dict[str, Any]:
     return {
         "seconds_per_call_small": small,
         "seconds_per_call_large": large,
-        "speedup_vs_brute_force_n8": small["8"]["brute_force"] / small["8"]["optimal"],
+        "speedup_vs_brute_force_n8": algorithm_n8["brute_force"] / algorithm_n8["optimal"],
+        "speedup_vs_brute_force_n8_full_call": small["8"]["brute_force"] / small["8"]["optimal"],
+        "seconds_per_ordering_n8": algorithm_n8,
         "optimal_equals_brute_force_n8": identical,
         "optimal_seconds_n1000": large["1000"]["optimal"],
         "paper_optimal_share": float(np.mean(shares)),
@@ -135,8 +145,12 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         t.add_row(n, *[f"{row[m]:.2e}" for m in METHODS])
     console.print(t)
     console.print(
-        f"optimal vs brute force at N = 8: [bold]{results['speedup_vs_brute_force_n8']:.0f}x[/]"
-        f" faster, identical values: {results['optimal_equals_brute_force_n8']}"
+        "optimal vs brute force at N = 8, ordering from the same matrix: "
+        f"[bold]{results['speedup_vs_brute_force_n8']:.0f}x[/] faster "
+        f"({results['seconds_per_ordering_n8']['optimal'] * 1e6:.0f} us vs "
+        f"{results['seconds_per_ordering_n8']['brute_force'] * 1e3:.1f} ms); whole "
+        f"order_line call: {results['speedup_vs_brute_force_n8_full_call']:.0f}x; "
+        f"identical values: {results['optimal_equals_brute_force_n8']}"
     )
     large = results["seconds_per_call_large"]
     t = Table(title="Seconds per call, long lines")

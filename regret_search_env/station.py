@@ -359,7 +359,9 @@ def _canonical_ties(
     m = line.size
     out = np.ones(n, dtype=bool)
     out[line] = False
-    if m and _has_ties(e, line, np.flatnonzero(out), tol):
+    if m and m * n <= _SMALL_LINE:
+        line = np.asarray(_canonical_ties_small(e, p, line, out, tol), dtype=np.int64)
+    elif m and _has_ties(e, line, np.flatnonzero(out), tol):
         where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
         where[line] = np.arange(m)
         for i in range(m):
@@ -390,6 +392,58 @@ def _canonical_ties(
     while line.size and e[line[-1], line.size - 1] <= tol:
         line = line[:-1]
     return line
+
+
+#: Lines with ``m * N`` at most this go through the pure-Python tie pass (numpy's per-call
+#: overhead dominates on the station's usual lines of a few robots).
+_SMALL_LINE = 256
+
+
+def _canonical_ties_small(
+    e: NDArray[np.float64],
+    p: NDArray[np.float64],
+    line: NDArray[np.int64],
+    out: NDArray[np.bool_],
+    tol: float,
+) -> list[int]:
+    """The tie pass of :func:`_canonical_ties` on Python lists: same arithmetic, same result.
+
+    Each sum is evaluated in the same order as the numpy version, in float64, so both give
+    bit-identical decisions (a test compares them).
+    """
+    rows = e.tolist()
+    keys = p.tolist()
+    order = line.tolist()
+    rejected = [int(r) for r in np.flatnonzero(out)]
+    where = {r: i for i, r in enumerate(order)}
+    m = len(order)
+    for i in range(m):
+        a = order[i]
+        row_a = rows[a]
+        own = row_a[i]
+        cands = [a]
+        for j in range(i + 1, m):
+            row_b = rows[order[j]]
+            if abs(row_b[i] + row_a[j] - own - row_b[j]) <= tol:
+                cands.append(order[j])
+        cands.extend(c for c in rejected if abs(rows[c][i] - own) <= tol)
+        if len(cands) == 1:
+            continue
+        b = min(cands, key=lambda r: (keys[r], r))
+        if b == a:
+            continue
+        if b in where:
+            k = where[b]
+            order[i], order[k] = b, a
+            where[a], where[b] = k, i
+        else:
+            order[i] = b
+            rejected.remove(b)
+            rejected.append(a)
+            rejected.sort()
+            del where[a]
+            where[b] = i
+    return order
 
 
 def _has_ties(

@@ -188,3 +188,19 @@ def test_invalid_arguments_are_named(kwargs, pattern):
     args.update(kwargs)
     with pytest.raises(ValueError, match=pattern):
         order_line(**args)
+
+
+def test_small_and_large_tie_passes_agree(monkeypatch):
+    """The pure-Python tie pass for short lines equals the vectorised one, line for line."""
+    import regret_search_env.station as station
+
+    rng = np.random.default_rng(99)
+    cases = []
+    for _ in range(400):
+        p, sched, c_w = random_instance(rng)
+        for model in MODELS:
+            cases.append((p, model, sched, c_w))
+    small = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    monkeypatch.setattr(station, "_SMALL_LINE", -1)
+    large = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    assert small == large
