@@ -7,7 +7,8 @@ SPEC section 9 holds with a clear margin, **within the ranges the literature rep
 * ``Q(D) = alpha1 sinh(alpha2 D) + alpha3 D`` with ``alpha1`` in [0.2, 2], ``alpha2`` in
   [0.5, 3], ``alpha3`` in [0.01, 1];
 * Prelec's weight ``w(p) = exp(-beta1 (-ln p) ** beta2)`` (``gamma0 = 0, gamma1 = 1``) with
-  ``beta1`` in [0.5, 1.5] and an inverse-S curvature ``beta2`` in [0.3, 1).
+  ``beta1`` in [0.5, 1.5] and an inverse-S curvature ``beta2`` in [0.35, 0.95], strictly
+  inside the range (0.3, 1) the literature reports.
 
 It never touches the mechanics: only the parameters of the regret team (robots and station)
 change; the expected-value team and the worlds are fixed by the seeds.
@@ -46,7 +47,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "alpha2": (0.5, 3.0),
     "alpha3": (0.01, 1.0),
     "beta1": (0.5, 1.5),
-    "beta2": (0.3, 0.99),
+    "beta2": (0.35, 0.95),  # strictly inside the literature's (0.3, 1)
 }
 #: Where the result is kept (beside the presets).
 RESULT_PATH = (
@@ -178,6 +179,9 @@ def calibrate(
             "margins": verified,
         },
         "bounds": {k: list(v) for k, v in BOUNDS.items()},
+        "runners_up": [
+            {"min_margin": score, "params": params} for score, params, _ in scored[1:6]
+        ],
         "command": (
             f"regret-search calibrate --candidates {candidates} --refine {refine} "
             f"--search-seeds {search_seeds} --verify-seeds {verify_seeds} --seed {seed}"

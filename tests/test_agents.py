@@ -13,7 +13,7 @@ from regret_search_env.agents import (
     make_team,
     run_episode,
 )
-from regret_search_env.decision import ExpectedValueModel, RegretModel
+from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, RegretModel
 from regret_search_env.env.regret_search import RobotStatus
 from regret_search_env.regret_search_v0 import parallel_env
 
@@ -32,7 +32,7 @@ def internal_choice(env, model, r):
 @pytest.mark.parametrize("scenario", SCENARIOS)
 @pytest.mark.parametrize(
     ("agent_cls", "model"),
-    [(RegretAgent, RegretModel.preset("yg")), (ExpectedValueAgent, ExpectedValueModel())],
+    [(RegretAgent, RegretModel.preset(DEFAULT_PRESET)), (ExpectedValueAgent, ExpectedValueModel())],
 )
 def test_agent_choices_match_the_model_on_internal_state(scenario, agent_cls, model):
     env = parallel_env(scenario, station="regret" if agent_cls is RegretAgent else "ev")
@@ -58,7 +58,8 @@ def test_regret_agent_uses_the_env_model_unless_given_another():
     assert RegretAgent.for_env(env).model is custom
     other = RegretModel.preset("yg")
     assert RegretAgent.for_env(env, model=other).model is other
-    assert RegretAgent.for_env(parallel_env(station="ev")).model == RegretModel.preset("yg")
+    default = RegretModel.preset(DEFAULT_PRESET)
+    assert RegretAgent.for_env(parallel_env(station="ev")).model == default
 
 
 def test_simple_baselines():
@@ -92,7 +93,8 @@ def test_teams_are_reproducible(team):
 
 
 def test_team_stations():
-    assert make_team("regret")[0].station_model == RegretModel.preset("yg")
+    assert make_team("regret")[0].station_model == RegretModel.preset(DEFAULT_PRESET)
+    assert make_team("regret", regret_preset="yg")[0].station_model == RegretModel.preset("yg")
     for team in ("ev", "always", "never", "random"):
         assert isinstance(make_team(team)[0].station_model, ExpectedValueModel)
 

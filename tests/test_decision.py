@@ -224,12 +224,29 @@ def test_q_and_w_functions_validate_their_parameters():
 
 
 def test_presets():
-    assert set(PRESETS) >= {"yg"}
+    assert set(PRESETS) >= {"yg", "calibrated"}
     m = RegretModel.preset("yg")
     assert (m.alpha1, m.alpha2, m.alpha3) == (1.305, 2.388, 8.541e-9)
     assert (m.beta1, m.beta2, m.gamma0, m.gamma1) == (3.26, 5.215, 0.0575, 0.8853)
     with pytest.raises(ValueError, match="preset = 'nope'"):
         RegretModel.preset("nope")
+
+
+def test_calibrated_preset_is_the_committed_calibration_output():
+    import json
+    from pathlib import Path
+
+    import regret_search_env.decision as decision
+
+    path = Path(decision.__file__).parent / "calibration.json"
+    result = json.loads(path.read_text())
+    assert PRESETS["calibrated"] == result["params"]
+    assert result["verification"]["min_margin"] > 3.0  # every claim with a clear margin
+    assert len(result["verification"]["seeds"]) >= 30
+    m = RegretModel.preset("calibrated")
+    assert 0.3 < m.beta2 < 1.0 and m.gamma0 == 0.0 and m.gamma1 == 1.0  # inverse-S Prelec
+    for name, (lo, hi) in result["bounds"].items():
+        assert lo <= getattr(m, name) <= hi
 
 
 def test_model_json_round_trip(tmp_path):
