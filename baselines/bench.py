@@ -199,8 +199,10 @@ def run_bench(
             sink.flush()
             done[(record["scenario"], record["team"], record["seed"])] = record
             bar.advance(task_id)
-    wanted = {(t["scenario"], t["team"], t["seed"]) for t in spec.tasks()}
-    runs = [r for key, r in done.items() if key in wanted]
+    # In the spec's order (scenario, team, seed), whatever order the runs finished in.
+    runs = [
+        done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in range(spec.n_seeds)
+    ]
     summary = {"rows": summarise(runs), "claims": check_claims(runs)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "table.md").write_text(markdown_tables(summary["rows"]))
