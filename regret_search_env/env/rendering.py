@@ -50,9 +50,8 @@ def render_ansi(env: RegretSearchEnv) -> str:
 
 def render_rgb(env: RegretSearchEnv, dpi: int = 80) -> NDArray[np.uint8]:
     """An ``(H, W, 3)`` ``uint8`` frame of the whole team and the station's line."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    # Drawn on a Figure with an Agg canvas directly: no pyplot, no global backend switch
+    # (which would break Jupyter's inline backend).
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
