@@ -1,10 +1,10 @@
 """Rendering of :class:`~regret_search_env.env.regret_search.RegretSearchEnv`.
 
 * ``"ansi"``: a compact text view (one line per robot, the station's line, the metrics);
-* ``"rgb_array"``: a matplotlib frame showing every region (expected local cost as shading,
-  finalised cells, declared objects, true objects, each robot with its id) and a panel with
-  the station's ordered line (each waiting robot's position and ``p_r``), with a legend and
-  the step counter;
+* ``"rgb_array"``: a matplotlib frame showing every region (the robot's belief as shading,
+  finalised cells, declared objects, true objects, each robot with its id and status) and a
+  panel with the station's ordered line (each waiting robot's position and ``p_r``), the
+  step counter, the running metrics and a legend;
 * ``"human"``: the same frame in a pygame window (the ``render`` extra).
 """
 
@@ -48,78 +48,114 @@ def render_ansi(env: RegretSearchEnv) -> str:
     return "\n".join(lines)
 
 
-def render_rgb(env: RegretSearchEnv, dpi: int = 80) -> NDArray[np.uint8]:
-    """An ``(H, W, 3)`` ``uint8`` frame of the whole team and the station's line."""
+def render_rgb(env: RegretSearchEnv, dpi: int = 90) -> NDArray[np.uint8]:
+    """An ``(H, W, 3)`` ``uint8`` frame of the whole team and the station's line.
+
+    Each region shows the robot's belief that a cell holds an object (prior for unvisited
+    cells, posterior for cells it finalised, 0 or 1 for cells the human checked) as
+    shading, finalised cells greyed, cells declared "present", the true objects, the path
+    and the robot with its id; the side panel lists the station's ordered line (position,
+    robot, ``p_r``), the step counter and the running metrics, above a legend.
+    """
     # Drawn on a Figure with an Agg canvas directly: no pyplot, no global backend switch
     # (which would break Jupyter's inline backend).
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import PowerNorm
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     cfg = env.config
+    world = env.world
+    assert world is not None
     rows, cols = cfg.layout
-    fig = Figure(figsize=(2.2 * cols + 2.6, 2.2 * rows + 0.9), dpi=dpi)
-    grid = fig.add_gridspec(rows, cols + 1, width_ratios=[1.0] * cols + [1.1])
-    vmin = float(cfg.c_wrong)
+    height, width = cfg.region_shape
+    size = 2.3 if rows * cols > 1 else 4.3  # one region: draw it larger
+    fig = Figure(figsize=(size * cols + 3.0, max((size + 0.05) * rows + 0.6, 5.0)), dpi=dpi)
+    grid = fig.add_gridspec(rows, cols + 1, width_ratios=[1.0] * cols + [1.25])
+    norm = PowerNorm(0.5, vmin=0.0, vmax=1.0)
+    line = env.line
+    image = None
     for r in range(cfg.n_robots):
         ax = fig.add_subplot(grid[r // cols, r % cols])
-        cost = env.expected_cost_map(r)
-        final = env.finalised_map(r)
-        shaded = np.where(final, np.nan, cost)
-        ax.imshow(shaded, cmap="magma", vmin=vmin, vmax=0.0, interpolation="nearest")
-        fy, fx = np.nonzero(final)
-        ax.scatter(fx, fy, marker="s", s=14, c="#9ecae1", linewidths=0)
-        world = env.world
-        assert world is not None
+        image = ax.imshow(env.belief_map(r), cmap="viridis", norm=norm, interpolation="nearest")
+        final = env.finalised_map(r).astype(float)
+        ax.imshow(
+            np.where(final > 0, 1.0, np.nan),
+            cmap="Greys",
+            vmin=0,
+            vmax=1.4,
+            alpha=0.55,
+            interpolation="nearest",
+        )
         oy, ox = np.nonzero(world.objects[r])
         ax.scatter(
-            ox, oy, marker="o", s=10, facecolors="none", edgecolors="#31a354", linewidths=0.8
+            ox, oy, marker="o", s=16, facecolors="none", edgecolors="#00e5ff", linewidths=0.9
         )
         dy, dx = np.nonzero(env.declared_map(r))
-        ax.scatter(dx, dy, marker="x", s=12, c="#e6550d", linewidths=0.8)
+        ax.scatter(dx, dy, marker="x", s=18, c="#d62728", linewidths=1.3)
         path = np.asarray(env.robot_path(r))
-        ax.plot(path[:, 1], path[:, 0], c="white", lw=0.6, alpha=0.6)
+        ax.plot(path[:, 1], path[:, 0], c="white", lw=0.7, alpha=0.8)
         cy, cx = env.robot_cell(r)
-        ax.scatter([cx], [cy], marker="*", s=90, c="#3182bd", edgecolors="white", linewidths=0.6)
-        pos = env.line.index(r) + 1 if r in env.line else 0
-        title = f"robot {r}" + (f"  [line {pos}]" if pos else "")
-        ax.set_title(title, fontsize=8)
+        ax.scatter([cx], [cy], marker="*", s=140, c="#d62728", edgecolors="white", linewidths=0.8)
+        ax.annotate(
+            str(r),
+            (cx, cy),
+            xytext=(4, 4),
+            textcoords="offset points",
+            color="white",
+            fontsize=8,
+            fontweight="bold",
+        )
+        status = int(env.robot_status(r))
+        label = {
+            0: "deciding",
+            1: f"in line at {line.index(r) + 1}" if r in line else "waiting",
+            2: "leaving line",
+            3: "finished",
+        }[status]
+        done = int(final.sum())
+        ax.set_title(f"robot {r}: {label}\n{done}/{height * width} cells done", fontsize=8)
         ax.set_xticks([])
         ax.set_yticks([])
     panel = fig.add_subplot(grid[:, cols])
     panel.set_axis_off()
-    text = [f"step {env.step_count} / {cfg.max_steps}", "", "station line:"]
-    if env.line:
-        text += [
-            f" {i + 1:>2}. robot {r:<3d} p={env.pending_p(r):.2f}" for i, r in enumerate(env.line)
-        ]
+    text = [f"step {env.step_count} / {cfg.max_steps}", "", "station line (after service):"]
+    if line:
+        text.append("  pos  robot   p_r")
+        text += [f"  {i + 1:>3}  {r:>5}  {env.pending_p(r):.2f}" for i, r in enumerate(line)]
     else:
         text.append("  (empty)")
     m = env.metrics()
     text += [
         "",
-        f"found    {m['objects_found_pct']:5.1f} %",
-        f"f.alarms {m['false_alarms']:5.0f}",
-        f"services {m['human_services']:5.0f}",
-        f"avg line {m['avg_queue_length']:5.2f}",
-        f"cost     {m['team_cost']:7.1f}",
+        f"objects found {m['objects_found_pct']:5.1f} %",
+        f"false alarms  {m['false_alarms']:5.0f}",
+        f"human services{m['human_services']:6.0f}",
+        f"avg line      {m['avg_queue_length']:5.2f}",
+        f"team cost   {m['team_cost']:8.1f}",
     ]
-    panel.text(0.02, 0.98, "\n".join(text), va="top", ha="left", family="monospace", fontsize=8)
+    panel.text(0.0, 1.0, "\n".join(text), va="top", ha="left", family="monospace", fontsize=8)
     handles = [
-        Line2D([], [], marker="*", ls="", c="#3182bd", label="robot"),
-        Patch(color="#9ecae1", label="finalised"),
-        Line2D([], [], marker="x", ls="", c="#e6550d", label="declared present"),
-        Line2D([], [], marker="o", ls="", mfc="none", c="#31a354", label="true object"),
-        Patch(color="#3b0f70", label="exp. cost (dark = high)"),
+        Line2D([], [], marker="*", ls="", c="#d62728", ms=10, label="robot (id)"),
+        Line2D([], [], c="white", marker="", lw=1.5, label="path so far"),
+        Patch(color="#9a9a9a", label="finalised cell"),
+        Line2D([], [], marker="x", ls="", c="#d62728", label='declared "present"'),
+        Line2D([], [], marker="o", ls="", mfc="none", c="#00e5ff", label="true object"),
     ]
-    panel.legend(handles=handles, loc="lower left", fontsize=7, frameon=False)
-    fig.tight_layout()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
+    legend = panel.legend(handles=handles, loc="lower left", fontsize=7, frameon=True)
+    legend.get_frame().set_facecolor("#444444")
+    for t in legend.get_texts():
+        t.set_color("white")
+    if image is not None:
+        cax = panel.inset_axes([0.05, 0.36, 0.85, 0.03])
+        bar = fig.colorbar(image, cax=cax, orientation="horizontal")
+        bar.set_label("belief: object present", fontsize=7)
+        bar.ax.tick_params(labelsize=6)
+    fig.subplots_adjust(left=0.01, right=0.99, top=0.9, bottom=0.02, wspace=0.08, hspace=0.35)
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
-    frame = np.asarray(canvas.buffer_rgba())[..., :3].copy()
-    return frame
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 class HumanWindow:
