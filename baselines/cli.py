@@ -11,6 +11,12 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     expected value, with every claim of SPEC section 9 checked. The README's main job.
 ``calibrate``
     Derive the ``calibrated`` regret preset by a search under the literature's ranges.
+``train``
+    Train one policy shared by all robots: PPO or DQN with Stable-Baselines3 and SuperSuit,
+    or PPO with RLlib (``--backend rllib``, locally or on a Ray cluster).
+``elicit``
+    Measure a person: a resumable questionnaire of sure-versus-risky choices, fitted into a
+    regret profile (``--out PROFILE.json``).
 ``perf station`` / ``perf env``
     Benchmarks that print figures: the station's orderings; the environment's speed.
 """
@@ -80,6 +86,37 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--jobs", type=int, default=None)
     cal.add_argument("--out", type=Path, default=None, help="default: beside the preset")
 
+    tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)")
+    tr.add_argument("--backend", choices=["sb3", "rllib"], default="sb3")
+    tr.add_argument("--algo", choices=["ppo", "dqn"], default="ppo", help="dqn: sb3 only")
+    tr.add_argument("--scenario", default="high_accuracy_low_cost")
+    tr.add_argument("--station", choices=["regret", "ev"], default="regret")
+    tr.add_argument("--timesteps", type=int, default=500_000, help="robot-steps")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--out", type=Path, required=True, help="directory for the model")
+    tr.add_argument("--reward", choices=["team", "own"], default="team")
+    tr.add_argument("--ordering", default="paper")
+    tr.add_argument("--regret-preset", default=None)
+    tr.add_argument("--n-envs", type=int, default=8, help="sb3: env copies")
+    tr.add_argument("--num-cpus", type=int, default=0, help="sb3: processes stepping them")
+    tr.add_argument("--checkpoint-freq", type=int, default=100_000, help="sb3: robot-steps")
+    tr.add_argument("--tensorboard", type=Path, default=None, metavar="DIR", help="sb3 logs")
+    tr.add_argument("--no-progress", action="store_true", help="sb3: no progress bar")
+    tr.add_argument("--ray-address", default=None, help="rllib: an existing Ray cluster")
+    tr.add_argument("--num-env-runners", type=int, default=0, help="rllib: sampling workers")
+    tr.add_argument("--checkpoint-every", type=int, default=10, help="rllib: iterations")
+
+    eli = sub.add_parser("elicit", help="measure a person's regret model (a questionnaire)")
+    eli.add_argument("--out", type=Path, required=True, metavar="PROFILE.json")
+    eli.add_argument("--weight", choices=["affine", "prelec"], default="affine")
+    eli.add_argument("--steps", type=int, default=4, help="bisection questions per block")
+    eli.add_argument(
+        "--intervals", choices=["profile", "bootstrap", "parametric"], default="profile"
+    )
+    eli.add_argument("--n-boot", type=int, default=40, help="bootstrap replicates")
+    eli.add_argument("--seed", type=int, default=0, help="seed of the fit")
+    eli.add_argument("--restart", action="store_true", help="discard saved answers, start anew")
+
     perf = sub.add_parser("perf", help="performance benchmarks that print figures")
     perf_sub = perf.add_subparsers(dest="target", required=True)
     station = perf_sub.add_parser("station", help="speed and optimality of the line orderings")
@@ -103,6 +140,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return cmd_reproduce(args, console)
     if args.command == "calibrate":
         return cmd_calibrate(args, console)
+    if args.command == "train":
+        if args.backend == "rllib":
+            from baselines.train_rllib import cli_main
+        else:
+            from baselines.train import cli_main
+        return cli_main(args, console)
+    if args.command == "elicit":
+        from baselines import elicit
+
+        return elicit.main(args)
     if args.target == "station":
         from baselines import perf_station
 

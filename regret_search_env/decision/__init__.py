@@ -3,12 +3,14 @@
 * :func:`regret_q` and :func:`probability_weight`: the Q and w functions of regret theory;
 * :class:`RegretModel` (with :meth:`RegretModel.preset`) and :class:`ExpectedValueModel`:
   the net advantage ``e(n)`` of asking the human at line position ``n``;
+* :func:`fit` and :class:`FitResult`: maximum-likelihood fits of either model to choices;
 * human-cost schedules ``c_H(n)``: :class:`LinearHumanCost`, :class:`TabularHumanCost` and
   :func:`as_human_cost`.
 
 This layer imports nothing from the rest of the package.
 """
 
+from regret_search_env.decision.fit import FitResult, fit
 from regret_search_env.decision.functions import (
     ALPHA_MAX,
     D_CAP,
@@ -36,12 +38,14 @@ __all__ = [
     "CallableHumanCost",
     "DecisionModel",
     "ExpectedValueModel",
+    "FitResult",
     "HumanCostLike",
     "HumanCostSchedule",
     "LinearHumanCost",
     "RegretModel",
     "TabularHumanCost",
     "as_human_cost",
+    "fit",
     "probability_weight",
     "regret_q",
 ]

@@ -146,13 +146,24 @@ class RegretModel(DecisionModel):
         )
 
     def _net_advantage(self, p, c_h, c_w, c_range):
-        wp = _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+        wp = self._weight(p)
+        q_right, q_wrong = self._regrets(c_h, c_w, c_range)
+        return wp * q_right + (1.0 - wp) * q_wrong
+
+    # The two halves of _net_advantage, elementwise: the environment evaluates ``w`` once
+    # per cell and the regrets once per line position, and combines them as above.
+    def _weight(self, p):
+        """``w(p)``, unchecked."""
+        return _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+
+    def _regrets(self, c_h, c_w, c_range):
+        """``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)``, unchecked."""
         with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
             d_right = c_h / c_range
             d_wrong = (c_h - c_w) / c_range
         q_right = _regret_q(d_right, self.alpha1, self.alpha2, self.alpha3)
         q_wrong = _regret_q(d_wrong, self.alpha1, self.alpha2, self.alpha3)
-        return wp * q_right + (1.0 - wp) * q_wrong
+        return q_right, q_wrong
 
     # -- presets and profiles ----------------------------------------------------------
     @classmethod
@@ -177,6 +188,40 @@ class RegretModel(DecisionModel):
         """Read parameters written by :meth:`to_json` (or any file with a ``params`` dict)."""
         data: dict[str, Any] = json.loads(Path(path).read_text())
         return cls(**data.get("params", data))
+
+    @classmethod
+    def from_profile(cls, path: str | Path) -> RegretModel:
+        """Read the regret model of a measured person, a profile of ``regret-search elicit``.
+
+        The profile's ``params`` were fitted with ``alpha1 = 1`` (choices only reveal the
+        model up to a positive scale, which changes no decision and no ordering of the
+        station); ``tau``, the intervals and the answers it also holds are not needed here.
+        Any JSON file with ``"model": "regret"`` (or no ``model``) and a ``params`` dict of
+        the model's parameters is accepted, so files of :meth:`to_json` are too.
+
+        Raises:
+            ValueError: Naming the path, when the file cannot be read, is not JSON, is the
+                profile of another model or lacks parameters; or naming a parameter out of
+                its range.
+        """
+        where = str(path)
+        try:
+            data = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise fail("profile", where, f"a readable file ({exc.strerror})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise fail("profile", where, "a JSON file written by regret-search elicit") from None
+        if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
+            raise fail("profile", where, "a JSON object with a 'params' object")
+        if data.get("model", "regret") != "regret":
+            raise fail(f"profile {where!r} model", data.get("model"), "'regret'")
+        params = data["params"]
+        required = ("alpha1", "alpha2", "alpha3", "beta1", "beta2")
+        missing = [k for k in required if k not in params]
+        if missing:
+            raise fail(f"profile {where!r} params", sorted(params), f"all of {required}")
+        names = (*required, "gamma0", "gamma1")
+        return cls(**{k: params[k] for k in names if k in params})
 
 
 def _check_costs(

@@ -1,0 +1,585 @@
+"""``regret-search elicit``: measure a person's regret model with a terminal questionnaire.
+
+Every question is a choice between a sure cost and a risky one, the robot's dilemma of
+SPEC section 3 put to the person: a robot's detection is right with probability ``p``;
+**H** (ask the human) loses ``|c_H|`` points for sure, **R** (trust the robot) loses nothing
+if the robot is right and ``|c_w|`` points if it is wrong.
+
+The questionnaire follows the approach of the lab's measurement instrument: *probability
+questions* vary ``p`` at a fixed cost pair, which traces the weight ``w``, and *cost
+questions* vary the sure cost ``c_H`` at a fixed ``p``, over several stakes ``c_w``, which
+traces the regret function ``Q``. Each question block brackets the person's indifference
+point by bisection (a choice of H at ``p`` puts the indifference probability above ``p``; a
+choice of H at ``|c_H|`` puts the indifference cost above it); the blocks are interleaved
+so that no block is asked twice in a row.
+
+Every stake is expressed against one instrument range ``c_range = 100`` points: a
+question with ``c_w = -100`` is the environment's situation (``c_range = |c_w|``, a wrong
+detection costs one range), the others probe Q below and above it. Environment costs map
+to the instrument by ``D = cost / c_range``.
+
+Answers are saved after every question to ``PROFILE.json.partial``; running the same
+command again resumes from it. At the end the answers are fitted by maximum likelihood
+(:func:`regret_search_env.decision.fit`, the regret model and expected value) and the
+profile is written to ``PROFILE.json``, readable by
+:meth:`regret_search_env.decision.RegretModel.from_profile` (and ``from_json``).
+
+Layout: :class:`Elicitation` holds the state and the question logic (no terminal needed);
+:func:`run_session` is the thin terminal loop around it; :class:`SimulatedRespondent`
+answers like a known model, for tests and demonstrations.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+from scipy.special import expit
+
+from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env.decision import DecisionModel
+from regret_search_env.decision.fit import WEIGHTS, FitResult, fit
+
+#: The instrument's range: every question's costs are normalised by it.
+INSTRUMENT_RANGE = 100.0
+#: Version of the questionnaire and of the files it writes.
+INSTRUMENT_VERSION = 1
+#: Bisection steps per block by default.
+DEFAULT_STEPS = 4
+
+H_ANSWERS = frozenset({"h", "human", "1"})
+R_ANSWERS = frozenset({"r", "robot", "2"})
+QUIT_ANSWERS = frozenset({"q", "quit", "exit", "stop"})
+HELP_ANSWERS = frozenset({"?", "help"})
+HINT = (
+    "Please type H (or 1) to ask the human, R (or 2) to trust the robot, "
+    "or Q to stop and resume later."
+)
+
+
+@dataclass(frozen=True)
+class Block:
+    """A sequence of questions bracketing one indifference point.
+
+    ``kind="probability"``: ``p`` varies in ``(0, 1)`` at the fixed ``c_h`` and ``c_w``.
+    ``kind="cost"``: ``|c_H|`` varies in ``(0, |c_w|)`` at the fixed ``p`` and ``c_w``.
+    """
+
+    kind: str
+    c_w: float
+    p: float | None = None
+    c_h: float | None = None
+
+    def __post_init__(self) -> None:
+        check_choice("block kind", self.kind, ("probability", "cost"))
+        check_real("block c_w", self.c_w, high=0.0, high_open=True)
+        if self.kind == "probability":
+            if self.c_h is None or self.p is not None:
+                raise fail("block", self, "a probability block with c_h set and p unset")
+            check_real("block c_h", self.c_h, low=self.c_w, high=0.0, low_open=True, high_open=True)
+        else:
+            if self.p is None or self.c_h is not None:
+                raise fail("block", self, "a cost block with p set and c_h unset")
+            check_real("block p", self.p, low=0.0, high=1.0, low_open=True, high_open=True)
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """Initial bracket of the varied quantity: ``p`` or ``|c_H|``."""
+        return (0.0, 1.0) if self.kind == "probability" else (0.0, -self.c_w)
+
+
+#: The default questionnaire, 18 blocks: 6 probability blocks (the weight: five sure costs at
+#: the environment's stake ``c_w = -100`` and one at twice it) and 12 cost blocks (Q: robot
+#: accuracies 20%, 50%, 80% and 95%, each at the stakes 200, 100 and 30 points).
+DEFAULT_BLOCKS: tuple[Block, ...] = (
+    *(Block("probability", -100.0, c_h=c) for c in (-10.0, -30.0, -50.0, -70.0, -90.0)),
+    Block("probability", -200.0, c_h=-60.0),
+    *(Block("cost", c_w, p=p) for p in (0.2, 0.5, 0.8, 0.95) for c_w in (-200.0, -100.0, -30.0)),
+)
+
+
+@dataclass(frozen=True)
+class Question:
+    """One question: choose H (a sure ``c_h``) or R (0 with probability ``p``, else ``c_w``)."""
+
+    index: int
+    block: int
+    step: int
+    kind: str
+    p: float
+    c_h: float
+    c_w: float
+    c_range: float = INSTRUMENT_RANGE
+
+    def text(self) -> str:
+        """The question as shown to the person."""
+        right, wrong = _percent(self.p), _percent(1.0 - self.p)
+        return (
+            f"A robot's detection is correct with probability {right}.\n"
+            f"  H  ask the human to check it: you lose {_points(self.c_h)} for sure\n"
+            f"  R  trust the robot: you lose nothing if it is right ({right}),\n"
+            f"     {_points(self.c_w)} if it is wrong ({wrong})"
+        )
+
+
+def _percent(p: float) -> str:
+    return f"{100.0 * p:.1f}%"
+
+
+def _points(cost: float) -> str:
+    return f"{abs(cost):.1f} points"
+
+
+class Elicitation:
+    """State and question logic of the questionnaire (no terminal involved).
+
+    Blocks are interleaved round-robin; each asks ``steps`` bisection questions. Use
+    :meth:`next_question` and :meth:`answer`; :meth:`state` and :meth:`from_state` save and
+    restore a session (answers are replayed and checked against the questions they answer).
+    """
+
+    def __init__(
+        self,
+        blocks: Sequence[Block] = DEFAULT_BLOCKS,
+        steps: int = DEFAULT_STEPS,
+        c_range: float = INSTRUMENT_RANGE,
+    ) -> None:
+        """Start an empty session with ``blocks`` (at least one) of ``steps`` questions each."""
+        self.blocks = tuple(blocks)
+        if not self.blocks or not all(isinstance(b, Block) for b in self.blocks):
+            raise fail("blocks", blocks, "a non-empty sequence of Block")
+        self.steps = check_int("steps", steps, low=1, high=30)
+        self.c_range = check_real("c_range", c_range, low=0.0, low_open=True)
+        self.brackets = [list(b.span) for b in self.blocks]
+        self.answers: list[dict[str, Any]] = []
+
+    # -- progress --------------------------------------------------------------------
+    @property
+    def total(self) -> int:
+        """Number of questions of the whole session."""
+        return len(self.blocks) * self.steps
+
+    @property
+    def done(self) -> int:
+        """Questions answered so far."""
+        return len(self.answers)
+
+    @property
+    def finished(self) -> bool:
+        """Whether every question has been answered."""
+        return self.done >= self.total
+
+    # -- the questions ---------------------------------------------------------------
+    def next_question(self) -> Question | None:
+        """The next question to ask (``None`` when the session is complete)."""
+        if self.finished:
+            return None
+        i = self.done
+        b = i % len(self.blocks)
+        block = self.blocks[b]
+        lo, hi = self.brackets[b]
+        mid = 0.5 * (lo + hi)
+        # asked exactly as shown: p to 0.1%, costs to 0.1 point, never at the range's ends
+        if block.c_h is not None:  # a probability block
+            p, c_h = min(max(round(mid, 3), 0.001), 0.999), float(block.c_h)
+        else:
+            assert block.p is not None
+            p, c_h = float(block.p), -min(max(round(mid, 1), 0.1), -block.c_w - 0.1)
+        return Question(
+            i, b, i // len(self.blocks), block.kind, p, c_h + 0.0, block.c_w, self.c_range
+        )
+
+    def answer(self, chose_human: bool) -> Question:
+        """Record the answer to :meth:`next_question` and narrow its block's bracket."""
+        q = self.next_question()
+        if q is None:
+            raise fail("answer", chose_human, "no answer: the session is complete")
+        if not isinstance(chose_human, (bool, np.bool_)):
+            raise fail("chose_human", chose_human, "True (H) or False (R)")
+        value = q.p if q.kind == "probability" else -q.c_h
+        # H at p: indifference probability above p; H at |c_H|: indifference cost above it
+        self.brackets[q.block][0 if chose_human else 1] = value
+        self.answers.append({**asdict(q), "choice": "H" if chose_human else "R"})
+        return q
+
+    # -- data and results ------------------------------------------------------------
+    def data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The answers as arrays ``(p, c_h, c_w, chose_human)``."""
+        p = np.array([a["p"] for a in self.answers], dtype=np.float64)
+        c_h = np.array([a["c_h"] for a in self.answers], dtype=np.float64)
+        c_w = np.array([a["c_w"] for a in self.answers], dtype=np.float64)
+        y = np.array([a["choice"] == "H" for a in self.answers], dtype=bool)
+        return p, c_h, c_w, y
+
+    def indifference(self) -> list[dict[str, Any]]:
+        """Each block with the bracket ``[low, high]`` of its indifference point so far."""
+        return [
+            {
+                **asdict(b),
+                "varied": "p" if b.kind == "probability" else "|c_h|",
+                "bracket": list(br),
+            }
+            for b, br in zip(self.blocks, self.brackets, strict=True)
+        ]
+
+    def fit(
+        self,
+        weight: str = "affine",
+        interval: str = "profile",
+        n_boot: int = 40,
+        seed: int = 0,
+    ) -> tuple[FitResult, FitResult]:
+        """Fit the regret model and expected value to the answers.
+
+        Profile-likelihood intervals by default: they stay valid for the adaptive
+        questions (the likelihood does not depend on how the questions were chosen) and,
+        for a respondent who never contradicts themself, span the parameters consistent
+        with every answer.
+        """
+        if not self.answers:
+            raise fail("answers", 0, "at least one answer before fitting")
+        p, c_h, c_w, y = self.data()
+        kw: dict[str, Any] = {
+            "c_range": self.c_range,
+            "interval": interval,
+            "n_boot": n_boot,
+            "seed": seed,
+        }
+        regret = fit(p, c_h, c_w, y, model="regret", weight=weight, **kw)
+        ev = fit(p, c_h, c_w, y, model="ev", **kw)
+        return regret, ev
+
+    def profile(self, regret: FitResult, ev: FitResult) -> dict[str, Any]:
+        """The profile written to ``PROFILE.json``: the regret fit, the ev fit, the answers."""
+        return {
+            **regret.to_dict(),
+            "ev_fit": ev.to_dict(),
+            "preferred_by_aic": "regret" if regret.aic < ev.aic else "ev",
+            "instrument": self.design(),
+            "indifference": self.indifference(),
+            "answers": list(self.answers),
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        }
+
+    # -- saving and resuming ---------------------------------------------------------
+    def design(self) -> dict[str, Any]:
+        """The questionnaire's design (what a saved session must match to resume)."""
+        return {
+            "name": "regret-search elicit",
+            "version": INSTRUMENT_VERSION,
+            "c_range": self.c_range,
+            "steps": self.steps,
+            "blocks": [asdict(b) for b in self.blocks],
+        }
+
+    def state(self) -> dict[str, Any]:
+        """A JSON-serialisable snapshot: the design and the answers so far."""
+        return {"instrument": self.design(), "answers": list(self.answers)}
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any], source: str = "state") -> Elicitation:
+        """Rebuild a session from :meth:`state`, replaying and checking every answer."""
+        try:
+            design = state["instrument"]
+            if design.get("version") != INSTRUMENT_VERSION:
+                raise ValueError(f"questionnaire version {design.get('version')!r}")
+            blocks = [Block(**b) for b in design["blocks"]]
+            session = cls(blocks, steps=design["steps"], c_range=design["c_range"])
+            answers = list(state["answers"])
+        except (AttributeError, KeyError, TypeError, ValueError) as exc:
+            raise fail(source, str(exc), "a saved elicitation session") from None
+        for i, a in enumerate(answers):
+            q = session.next_question()
+            if q is None or not _answers(a, q):
+                raise fail(f"{source} answer {i}", a, f"the answer to question {q}")
+            session.answer(a["choice"] == "H")
+        return session
+
+
+def _answers(record: Any, q: Question) -> bool:
+    """Whether a saved answer ``record`` answers question ``q``."""
+    if not isinstance(record, dict) or record.get("choice") not in ("H", "R"):
+        return False
+    try:
+        return all(
+            math.isclose(float(record[k]), getattr(q, k), abs_tol=1e-9) for k in ("p", "c_h", "c_w")
+        )
+    except (KeyError, TypeError, ValueError):
+        return False
+
+
+# -- a simulated respondent --------------------------------------------------------------
+class SimulatedRespondent:
+    """Answers questions like a known decision model.
+
+    Deterministic (``tau=None``: H iff ``e > 0``) or logistic (H with probability
+    ``expit(e / tau)``, seeded).
+    """
+
+    def __init__(self, model: DecisionModel, tau: float | None = None, seed: int = 0) -> None:
+        """Answer with ``model``; ``tau`` in the units of its net advantage."""
+        if not isinstance(model, DecisionModel):
+            raise fail("model", model, "a DecisionModel")
+        self.model = model
+        self.tau = None if tau is None else check_real("tau", tau, low=0.0, low_open=True)
+        self.rng = np.random.default_rng(seed)
+
+    def chooses_human(self, q: Question) -> bool:
+        """The respondent's choice for question ``q``."""
+        e = float(self.model.net_advantage(q.p, q.c_h, q.c_w, q.c_range))
+        if self.tau is None:
+            return e > 0.0
+        return bool(self.rng.random() < expit(e / self.tau))
+
+    def script(self, session: Elicitation | None = None) -> list[str]:
+        """The lines (``"h"``/``"r"``) this respondent types through a whole session.
+
+        The questionnaire is deterministic given the answers, so the script can be
+        computed in advance and piped into ``regret-search elicit``. ``session`` (default
+        a fresh default questionnaire) is advanced to its end.
+        """
+        session = session or Elicitation()
+        lines = []
+        while (q := session.next_question()) is not None:
+            h = self.chooses_human(q)
+            session.answer(h)
+            lines.append("h" if h else "r")
+        return lines
+
+
+# -- the terminal loop -------------------------------------------------------------------
+def partial_path(out: str | Path) -> Path:
+    """Where a session's answers are kept until the profile is written."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically (a cut session never leaves a half-written file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _progress_line(done: int, total: int, width: int = 30) -> str:
+    filled = round(width * done / total) if total else width
+    return f"[{'#' * filled}{'-' * (width - filled)}] {done}/{total}"
+
+
+def _isatty(stream: Any) -> bool:
+    isatty = getattr(stream, "isatty", None)
+    try:
+        return bool(isatty and isatty())
+    except ValueError:  # a closed stream
+        return False
+
+
+class _Terminal:
+    """Prompts, progress and line input on a pair of text streams."""
+
+    def __init__(self, stdin: TextIO, stdout: TextIO) -> None:
+        self.stdin, self.stdout = stdin, stdout
+        self.tty = _isatty(stdout)
+        self.console = None
+        if self.tty:
+            from rich.console import Console
+
+            self.console = Console(file=stdout, highlight=False)
+
+    def say(self, text: str = "") -> None:
+        self.stdout.write(text + "\n")
+        self.stdout.flush()
+
+    def progress(self, done: int, total: int) -> None:
+        if self.console is not None:
+            from rich.progress_bar import ProgressBar
+            from rich.table import Table
+
+            row = Table.grid(padding=(0, 1))
+            row.add_row(ProgressBar(total=total, completed=done, width=40), f"{done}/{total}")
+            self.console.print(row)
+        else:
+            self.say(_progress_line(done, total))
+
+    def ask(self, prompt: str) -> str | None:
+        """One line of input without its newline; ``None`` at end of input."""
+        if self.tty and self.stdin is sys.stdin and self.stdout is sys.stdout:
+            try:
+                return input(prompt)
+            except EOFError:
+                return None
+        self.stdout.write(prompt)
+        self.stdout.flush()
+        line = self.stdin.readline()
+        if line == "":
+            return None
+        line = line.rstrip("\r\n")
+        if not _isatty(self.stdin):  # echo piped answers, so the transcript reads as typed
+            self.stdout.write(line + "\n")
+            self.stdout.flush()
+        return line
+
+
+INTRO = """\
+Measuring how you trade a sure cost against a risk.
+
+A robot searching for objects is not sure of its detections. For each question, choose:
+  H  ask the human (a sure cost: the human's time), or
+  R  trust the robot (no cost if it is right, a larger loss if it is wrong).
+There are no right answers: choose what you would prefer. Type H or R and press Enter
+(Q stops; your answers are kept and the same command resumes)."""
+
+
+def run_session(
+    out: str | Path,
+    stdin: TextIO | None = None,
+    stdout: TextIO | None = None,
+    *,
+    weight: str = "affine",
+    steps: int = DEFAULT_STEPS,
+    blocks: Sequence[Block] = DEFAULT_BLOCKS,
+    interval: str = "profile",
+    n_boot: int = 40,
+    restart: bool = False,
+    seed: int = 0,
+) -> int:
+    """Run (or resume) the questionnaire, then fit and write the profile ``out``.
+
+    Args:
+        out: The profile to write (JSON). Answers are kept in ``out + ".partial"`` after
+            every question; an existing partial file is resumed.
+        stdin: Where answers are read (default ``sys.stdin``).
+        stdout: Where questions are written (default ``sys.stdout``).
+        weight: Form of the fitted weight, ``"affine"`` or ``"prelec"``.
+        steps: Bisection questions per block (a new session only).
+        blocks: The questionnaire's blocks (a new session only).
+        interval: The fit's intervals: ``"profile"``, ``"bootstrap"`` or ``"parametric"``.
+        n_boot: Bootstrap replicates (the bootstrap intervals only).
+        restart: Discard a partial session and an existing profile, and start anew.
+        seed: Seed of the fit.
+
+    Returns:
+        The exit status: 0 when the profile was written, 1 when the session stopped early
+        (end of input, Q or Ctrl-C; answers kept), 2 when there was nothing to do (a profile
+        already exists) or the saved session could not be read.
+    """
+    check_choice("weight", weight, WEIGHTS)
+    check_choice("interval", interval, ("profile", "bootstrap", "parametric"))
+    check_int("steps", steps, low=1, high=30)
+    check_int("n_boot", n_boot, low=2)
+    check_int("seed", seed, low=0)
+    out = Path(out)
+    term = _Terminal(stdin or sys.stdin, stdout or sys.stdout)
+    partial = partial_path(out)
+    if restart:
+        partial.unlink(missing_ok=True)
+    if partial.exists():
+        try:
+            session = Elicitation.from_state(json.loads(partial.read_text()), str(partial))
+        except (ValueError, OSError) as exc:
+            term.say(f"cannot resume from {partial}: {exc}")
+            term.say("(move it away, or pass --restart to discard it)")
+            return 2
+        term.say(f"Resuming the session in {partial}: {session.done} of {session.total} answered.")
+    elif out.exists() and not restart:
+        term.say(f"{out} exists already; pass --restart to measure again and overwrite it.")
+        return 2
+    else:
+        session = Elicitation(blocks, steps=steps)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        _write_json(partial, session.state())
+    term.say(INTRO)
+    try:
+        while (q := session.next_question()) is not None:
+            term.say()
+            term.progress(session.done, session.total)
+            term.say(f"Question {q.index + 1} of {session.total}")
+            term.say(q.text())
+            choice = _read_choice(term)
+            if choice is None:
+                return _stopped(term, session, partial)
+            session.answer(choice)
+            _write_json(partial, session.state())
+    except KeyboardInterrupt:
+        return _stopped(term, session, partial)
+    term.progress(session.done, session.total)
+    term.say("All questions answered. Fitting your profile...")
+    try:
+        regret, ev = session.fit(weight=weight, interval=interval, n_boot=n_boot, seed=seed)
+    except KeyboardInterrupt:
+        return _stopped(term, session, partial)
+    _write_json(out, session.profile(regret, ev))
+    partial.unlink(missing_ok=True)
+    _report(term, regret, ev, out)
+    return 0
+
+
+def _read_choice(term: _Terminal) -> bool | None:
+    """Read until a valid answer: True (H), False (R), or None (stop / end of input)."""
+    while True:
+        line = term.ask("Your choice [H/R, Q to stop]: ")
+        if line is None:
+            return None
+        word = line.strip().lower()
+        if word in H_ANSWERS:
+            return True
+        if word in R_ANSWERS:
+            return False
+        if word in QUIT_ANSWERS:
+            return None
+        term.say(HINT if word not in HELP_ANSWERS else INTRO)
+
+
+def _stopped(term: _Terminal, session: Elicitation, partial: Path) -> int:
+    _write_json(partial, session.state())
+    term.say()
+    term.say(
+        f"Stopped after {session.done} of {session.total} questions; your answers are kept "
+        f"in {partial}. Run the same command again to resume."
+    )
+    return 1
+
+
+def _report(term: _Terminal, regret: FitResult, ev: FitResult, out: Path) -> None:
+    lines = [f"Profile written to {out} ({regret.n} answers; alpha1 = 1 by normalisation)."]
+    for key in ("alpha2", "alpha3", "beta1", "beta2", "gamma0", "gamma1", "tau"):
+        if key in regret.intervals:
+            value = regret.tau if key == "tau" else regret.params[key]
+            lo, hi = regret.intervals[key]
+            lines.append(f"  {key:7s} {value:10.4g}   [{lo:.4g}, {hi:.4g}]")
+    lines.append(
+        f"  regret fit: log-likelihood {regret.log_likelihood:.2f}, AIC {regret.aic:.1f}, "
+        f"BIC {regret.bic:.1f}"
+    )
+    lines.append(
+        f"  expected value: log-likelihood {ev.log_likelihood:.2f}, AIC {ev.aic:.1f}, "
+        f"BIC {ev.bic:.1f}"
+    )
+    better = "the regret model" if regret.aic < ev.aic else "expected value"
+    lines.append(f"  by AIC your choices are better described by {better}.")
+    term.say("\n".join(lines))
+
+
+def main(args: Any) -> int:
+    """Entry point of ``regret-search elicit`` (``args`` from :mod:`baselines.cli`)."""
+    try:
+        return run_session(
+            args.out,
+            weight=args.weight,
+            steps=args.steps,
+            interval=args.intervals,
+            n_boot=args.n_boot,
+            restart=args.restart,
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        print(f"regret-search elicit: {exc}", file=sys.stderr)
+        return 2
