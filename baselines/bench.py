@@ -73,6 +73,8 @@ class BenchSpec:
     ordering: str = "paper"
     regret_preset: str | None = None
     overrides: dict[str, Any] = field(default_factory=dict)
+    #: Parameters of a regret model used instead of the preset (a measured person's).
+    regret_params: dict[str, float] | None = None
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -88,6 +90,12 @@ class BenchSpec:
         check_choice("ordering", self.ordering, METHODS)
         for s in self.scenarios:  # validates the overrides against every scenario
             ScenarioConfig.from_scenario(s, **self.overrides)
+        if self.regret_params is not None:
+            RegretModel(**self.regret_params)  # validated
+
+    def regret_model(self) -> RegretModel | None:
+        """The regret model given by parameters, if any (else the preset is used)."""
+        return None if self.regret_params is None else RegretModel(**self.regret_params)
 
     def tasks(self) -> list[dict[str, Any]]:
         """Every run, seed-major so that paired runs finish close together."""
@@ -101,6 +109,7 @@ class BenchSpec:
     def fingerprint(self) -> dict[str, Any]:
         """Everything that defines the result of a run (the seed count excluded)."""
         preset = self.regret_preset or DEFAULT_PRESET
+        params = self.regret_params or RegretModel.preset(preset).params()
         return {
             "library_version": regret_search_env.__version__,
             "observation_version": OBSERVATION_VERSION,
@@ -110,8 +119,8 @@ class BenchSpec:
             },
             "teams": list(self.teams),
             "ordering": self.ordering,
-            "regret_preset": preset,
-            "regret_params": RegretModel.preset(preset).params(),
+            "regret_preset": None if self.regret_params else preset,
+            "regret_params": params,
             "overrides": {k: _jsonable(v) for k, v in sorted(self.overrides.items())},
         }
 
@@ -124,6 +133,7 @@ def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
         task["scenario"],
         ordering=spec.ordering,
         regret_preset=spec.regret_preset,
+        regret_model=spec.regret_model(),
         seed=task["seed"],
         **spec.overrides,
     )
@@ -219,7 +229,12 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     """
     from baselines import plots
 
-    kw = {"ordering": spec.ordering, "regret_preset": spec.regret_preset, **spec.overrides}
+    kw = {
+        "ordering": spec.ordering,
+        "regret_preset": spec.regret_preset,
+        "regret_model": spec.regret_model(),
+        **spec.overrides,
+    }
     written = [plots.plot_pareto(summary["rows"], out / "pareto.png")]
     multi = [s for s in spec.scenarios if SCENARIOS[s].n_robots > 1]
     teams = [t for t in ("regret", "ev") if t in spec.teams] or list(spec.teams[:2])

@@ -55,6 +55,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--ordering", default="paper")
     run.add_argument("--regret-preset", default=None)
+    run.add_argument(
+        "--regret-profile",
+        type=Path,
+        default=None,
+        metavar="PROFILE.json",
+        help="a measured person's regret model (regret-search elicit)",
+    )
     run.add_argument("--render", choices=["ansi"], default=None, help="print the text view")
     run.add_argument("--record", type=Path, default=None, metavar="FILE.gif")
 
@@ -69,6 +76,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--ray-address", default=None)
     bench.add_argument("--ordering", default="paper")
     bench.add_argument("--regret-preset", default=None)
+    bench.add_argument(
+        "--regret-profile",
+        type=Path,
+        default=None,
+        metavar="PROFILE.json",
+        help="a measured person's regret model (regret-search elicit)",
+    )
     bench.add_argument("--out", type=Path, required=True)
 
     rep = sub.add_parser("reproduce", help="the paper's comparison, tables, claims and plots")
@@ -165,11 +179,13 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     """``regret-search run``: one episode."""
     from regret_search_env.agents import make_team
 
+    regret_model = _profile_model(args)
     env, agent = make_team(
         args.team,
         args.scenario,
         ordering=args.ordering,
         regret_preset=args.regret_preset,
+        regret_model=regret_model,
         seed=args.seed,
         render_mode=args.render,
     )
@@ -196,21 +212,38 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
             args.record,
             ordering=args.ordering,
             regret_preset=args.regret_preset,
+            regret_model=regret_model,
         )
         console.print(f"animation written to {path}")
     return 0
+
+
+def _profile_model(args: argparse.Namespace) -> Any:
+    """The regret model of ``--regret-profile``, if given (refused with ``--regret-preset``)."""
+    if getattr(args, "regret_profile", None) is None:
+        return None
+    from regret_search_env._validation import fail
+    from regret_search_env.decision import RegretModel
+
+    if args.regret_preset is not None:
+        raise fail(
+            "--regret-profile", str(args.regret_profile), "not together with --regret-preset"
+        )
+    return RegretModel.from_profile(args.regret_profile)
 
 
 def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     """``regret-search bench``."""
     from baselines.bench import BenchSpec, run_bench
 
+    model = _profile_model(args)
     spec = BenchSpec(
         scenarios=args.scenario,
         teams=args.teams,
         n_seeds=args.seeds,
         ordering=args.ordering,
         regret_preset=args.regret_preset,
+        regret_params=None if model is None else model.params(),
     )
     summary = run_bench(
         spec,

@@ -252,3 +252,58 @@ def test_command_line_refuses_bad_options(tmp_path, capsys):
     assert "steps = 0" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["elicit", "--out", out, "--weight", "linear"])
+
+
+def test_regret_profile_drives_run_and_bench(tmp_path, capsys):
+    """--regret-profile gives a team that decides like the measured person."""
+    from baselines.bench import load_runs
+    from baselines.cli import main
+    from regret_search_env.decision import RegretModel
+
+    person = RegretModel(1.0, 2.0, 0.3, 0.7, 0.5)
+    profile = tmp_path / "person.json"
+    person.to_json(profile)
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "low_accuracy_high_cost",
+                "--seed",
+                "2",
+                "--regret-profile",
+                str(profile),
+            ]
+        )
+        == 0
+    )
+    assert "team_cost" in capsys.readouterr().out
+    out = tmp_path / "bench"
+    assert (
+        main(
+            [
+                "bench",
+                "--scenario",
+                "low_accuracy_high_cost",
+                "--teams",
+                "regret",
+                "--seeds",
+                "1",
+                "--jobs",
+                "1",
+                "--regret-profile",
+                str(profile),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    config = json.loads((out / "config.json").read_text())
+    assert config["regret_params"] == person.params() and config["regret_preset"] is None
+    from regret_search_env.agents import make_team, run_episode
+
+    env, agent = make_team("regret", "low_accuracy_high_cost", regret_model=person)
+    assert env.station_model == person and agent.model == person
+    recorded = load_runs(out / "runs.jsonl")[0]["metrics"]
+    assert {k: recorded[k] for k in run_episode(env, agent, seed=0)} == env.metrics()

@@ -30,6 +30,7 @@ from regret_search_env.agents.analytic import (
     RegretAgent,
 )
 from regret_search_env.agents.base import Agent
+from regret_search_env.decision.models import RegretModel
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.regret_search_v0 import parallel_env
 
@@ -44,7 +45,10 @@ class TeamSpec:
 
 
 def _regret(env: RegretSearchEnv, **kw: Any) -> Agent:
-    return RegretAgent.for_env(env, regret_preset=kw.get("regret_preset"))
+    model = kw.get("regret_model")
+    return RegretAgent.for_env(
+        env, model=model, regret_preset=None if model else kw.get("regret_preset")
+    )
 
 
 TEAMS: dict[str, TeamSpec] = {
@@ -71,6 +75,7 @@ def make_team(
     *,
     ordering: str = "paper",
     regret_preset: str | None = None,
+    regret_model: RegretModel | None = None,
     seed: int | None = None,
     render_mode: str | None = None,
     **overrides: Any,
@@ -83,6 +88,8 @@ def make_team(
         scenario: A scenario name; ``overrides`` change any of its fields.
         ordering: The station's ordering method.
         regret_preset: The regret preset of a ``regret`` team (robots and station).
+        regret_model: A regret model used instead of a preset (robots and station), e.g. a
+            measured person's, ``RegretModel.from_profile(path)``.
         seed: Seed of a stochastic agent (the world's seed goes to ``env.reset``).
         render_mode: Passed to the environment.
         **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`.
@@ -101,15 +108,18 @@ def make_team(
     if team not in TEAMS:
         raise fail("team", team, "one of " + ", ".join(repr(t) for t in team_names()))
     spec = TEAMS[team]
+    station: Any = spec.station
+    if station == "regret" and regret_model is not None:
+        station = regret_model
     env = parallel_env(
         scenario,
-        station=spec.station,
+        station=station,
         ordering=ordering,
         render_mode=render_mode,
         regret_preset=regret_preset,
         **overrides,
     )
-    return env, spec.build(env, regret_preset=regret_preset, seed=seed)
+    return env, spec.build(env, regret_preset=regret_preset, regret_model=regret_model, seed=seed)
 
 
 def run_episode(
