@@ -17,8 +17,9 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 ``elicit``
     Measure a person: a resumable questionnaire of sure-versus-risky choices, fitted into a
     regret profile (``--out PROFILE.json``).
-``perf station`` / ``perf env``
-    Benchmarks that print figures: the station's orderings; the environment's speed.
+``perf station`` / ``perf env`` / ``perf planner`` / ``perf scaling``
+    Benchmarks that print figures: the station's orderings; the environment's speed; the
+    DP kernel against its numpy reference; step time against robots and region size.
 """
 
 from __future__ import annotations
@@ -139,6 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
     env = perf_sub.add_parser("env", help="robot-steps per second against the API floor")
     env.add_argument("--json", action="store_true", help="print one JSON object")
     env.add_argument("--quick", action="store_true", help="short episodes (for tests)")
+    planner = perf_sub.add_parser("planner", help="DP kernel against the numpy reference")
+    planner.add_argument("--json", action="store_true", help="print one JSON object")
+    planner.add_argument("--quick", action="store_true", help="short runs (for tests)")
+    scaling = perf_sub.add_parser("scaling", help="step time against robots and region size")
+    scaling.add_argument("--json", action="store_true", help="print one JSON object")
+    scaling.add_argument("--quick", action="store_true", help="small configurations (for tests)")
     return parser
 
 
@@ -168,6 +175,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         from baselines import perf_station
 
         perf_station.main(as_json=args.json, quick=args.quick)
+    elif args.target == "planner":
+        from baselines import perf_planner
+
+        perf_planner.main(as_json=args.json, quick=args.quick)
+    elif args.target == "scaling":
+        from baselines import perf_scaling
+
+        perf_scaling.main(as_json=args.json, quick=args.quick)
     else:
         from baselines import perf_env
 

@@ -104,6 +104,10 @@ def measure(
         for team in teams:
             env, agent = make_team(team, scenario)
             floor = _floor_step_seconds(env) if floor is None else floor
+            # Warm-up: the first steps load (or compile) the numba kernels, once per process.
+            t0 = time.perf_counter()
+            _episode_time(env, agent, episodes, 20)
+            warmup = time.perf_counter() - t0
             total, steps, acting = 0.0, 0, 0.0
             parts = {"planner": 0.0, "station": 0.0, "total": 0.0}
             for seed in range(episodes):
@@ -118,6 +122,7 @@ def measure(
                 "robot_steps_per_s": env.config.n_robots / step_s,
                 "floor_ratio": step_s / floor,
                 "agent_seconds_per_step": acting / steps,
+                "warmup_seconds": warmup,
                 "split": {
                     "planner": parts["planner"] / parts["total"],
                     "station": parts["station"] / parts["total"],

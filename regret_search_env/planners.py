@@ -11,12 +11,37 @@ which cell to move to. The environment asks again after every move (receding hor
 :meth:`Planner.plan` returns the whole planned path, for plotting.
 
 * :class:`DPPlanner` — the SPEC's dynamic programme with horizon ``h``, trading the local
-  cost of the cells against the transition cost ``c_ij = kappa * dist(i, j)``. This is the
-  plain, vectorised numpy reference implementation; faster kernels are tested against it.
+  cost of the cells against the transition cost ``c_ij = kappa * dist(i, j)``. Its
+  :meth:`~DPPlanner.values` and :meth:`~DPPlanner.reference_next_cell` are the plain,
+  vectorised numpy reference; :meth:`~DPPlanner.next_cell` runs a compiled kernel (numba)
+  that makes the same choices bit for bit (see "The kernel" below), and
+  :meth:`~DPPlanner.next_cells` plans for many robots in one call, reusing each robot's
+  tables from its previous move (:class:`DPMemo`).
 * :class:`GreedyPlanner` — the same with ``h = 1`` (a baseline).
 * :class:`LawnmowerPlanner` — a boustrophedon sweep that ignores the costs (a baseline).
 
 All costs are non-positive rewards: planners *maximise* the summed cost.
+
+The kernel. Level ``k`` of the DP is a max-plus matrix-vector product on ``A``:
+``V_k(i) = max_j [(c_ij + l_j) + V_(k-1)(j)]``, ``O(|A|^2)`` per level. The kernel evaluates
+exactly the same floating-point expression for every candidate it looks at, and a maximum is
+exact whatever the order of evaluation, so it only has to make sure it never skips the
+maximiser. It does so with two exact devices:
+
+* **Pruning by distance.** Each row scans the cells in order of distance from ``i`` (a
+  table built once per region). As ``kappa <= 0``, every cell not yet scanned has
+  ``c_ij <= c`` (the current distance's cost), so its value is at most
+  ``c + max_j (l_j + V_(k-1)(j))``; once that bound, padded by a margin ``1e-10`` times the
+  magnitudes involved (rounding is below ``1e-15`` of them), falls below the best value
+  found, the row is done. Most rows stop after the nearest few cells.
+* **Reuse between moves.** Between two calls for the same robot ``A`` only loses cells
+  and ``l`` is unchanged, so every ``V_k`` can only decrease (floating-point addition is
+  monotone). A row whose recorded maximiser is still in ``A`` with an unchanged
+  ``V_(k-1)`` therefore keeps its value exactly; only the other rows are scanned again.
+
+The final choice is the same tolerant arg-max as the reference (``TIE_RTOL``, lowest index).
+Tests compare the kernel with the reference on many random regions, ties included, and the
+whole environment with and without it.
 """
 
 from __future__ import annotations
@@ -30,9 +55,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 
+try:  # the compiled kernel; without numba every planner falls back to the numpy reference
+    import numba as _numba
+except ImportError:  # pragma: no cover - numba is a core dependency
+    _numba = None
+
 __all__ = [
+    "COUNTER_NAMES",
+    "HAVE_KERNEL",
     "PLANNER_NAMES",
     "TIE_RTOL",
+    "DPMemo",
     "DPPlanner",
     "GreedyPlanner",
     "LawnmowerPlanner",
@@ -154,8 +187,10 @@ class DPPlanner(Planner):
     after every real move; only the look-ahead is affected (it values a region by the best
     ``h``-step walk through it, revisits allowed).
 
-    The implementation is the plain vectorised numpy broadcast: ``O(h * (H*W)^2)`` time
-    and ``O((H*W)^2)`` memory per call.
+    :meth:`values` and :meth:`reference_next_cell` are the plain vectorised numpy
+    broadcast, ``O(h |A|^2)`` time with ``|A| x |A|`` temporaries; :meth:`next_cell` and
+    :meth:`next_cells` run the compiled kernel of the module docstring (same choices, bit
+    for bit). :meth:`plan` (for plots) uses the numpy DP.
 
     Args:
         region_shape: ``(H, W)``, each ``>= 1``.
@@ -171,6 +206,9 @@ class DPPlanner(Planner):
         self.distances: NDArray[np.float64] = region_distances(self.region_shape)
         self.transition_cost: NDArray[np.float64] = self.kappa * self.distances
         self.transition_cost.setflags(write=False)
+        self._tables: tuple[Any, ...] | None = None  # the kernel's scan tables, built lazily
+        # next_cell's work space (a one-robot DPMemo and its inputs): not thread-safe.
+        self._scratch: tuple[Any, ...] | None = None
 
     def values(self, unvisited: ArrayLike, local_cost: ArrayLike) -> NDArray[np.float64]:
         """Value functions ``V_0 .. V_h`` of every cell, as an ``(h + 1, H*W)`` array.
@@ -199,6 +237,126 @@ class DPPlanner(Planner):
             cell other than ``current``.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
+        if not self._kernel_applies(cost):
+            return self._reference_choice(cur, mask, cost)
+        if self._scratch is None:
+            n = self.n_cells
+            self._scratch = (
+                self.memo(1), np.zeros(1, dtype=np.int64), np.zeros((1, n), dtype=np.bool_),
+                np.zeros((1, n)), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            )  # fmt: skip
+        memo, cells, visited, costs, robot, out = self._scratch
+        np.logical_not(mask, out=visited[0])
+        costs[0] = cost
+        cells[0] = cur
+        order, ts, cmax = self._tables or self._scan_tables()
+        _dp_batch(
+            order, ts, cmax, visited, costs, cells, robot, memo.values, memo.bound,
+            memo.bound_cell, memo.links, memo.previous, memo.valid, False, False, out,
+            memo.counters,
+        )  # fmt: skip
+        nxt = int(out[0])
+        return None if nxt < 0 else int(nxt)
+
+    def reference_next_cell(
+        self, current: int, unvisited: ArrayLike, local_cost: ArrayLike
+    ) -> int | None:
+        """:meth:`next_cell` computed by the plain numpy DP (the reference of the kernel).
+
+        Same arguments and result as :meth:`next_cell`; ``O(h |A|^2)`` with ``|A| x |A|``
+        temporaries at every level.
+        """
+        cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
+        return self._reference_choice(cur, mask, cost)
+
+    def next_cells(
+        self,
+        cells: NDArray[np.int64],
+        visited: NDArray[np.bool_],
+        local_cost: NDArray[np.float64],
+        robots: Sequence[int] | NDArray[np.int64],
+        memo: DPMemo | None = None,
+        move: bool = False,
+    ) -> NDArray[np.int64]:
+        """:meth:`next_cell` for several robots at once (the environment's hot path).
+
+        Robot ``r`` stands on ``cells[r]``, has visited ``visited[r]`` (so ``A`` is
+        ``~visited[r]``) and sees the local costs ``local_cost[r]``. The arguments are taken
+        as the environment holds them and are not validated: ``cells`` int64 ``(R,)``,
+        ``visited`` bool ``(R, H*W)``, ``local_cost`` finite float64 ``(R, H*W)``.
+
+        Args:
+            cells: Current cell of every robot.
+            visited: Visited flags of every robot.
+            local_cost: Local costs of every robot.
+            robots: The robots to plan for.
+            memo: Per-robot tables kept between calls (:meth:`memo`). A robot's tables are
+                reused only while its ``A`` only shrinks and its costs stay the same; call
+                :meth:`DPMemo.clear` when a new episode starts. ``None``: plan afresh.
+            move: Also move the robots: set ``cells[r]`` to the next cell and mark it in
+                ``visited[r]`` (the environment's step).
+
+        Returns:
+            int64 array, one entry per robot of ``robots``: the next cell, or ``-1`` where
+            :meth:`next_cell` returns ``None``.
+        """
+        rob = np.array(robots, dtype=np.int64)
+        out = np.empty(rob.size, dtype=np.int64)
+        reuse = memo is not None
+        if memo is None:
+            memo = self.memo(visited.shape[0])
+        if memo.safe is None:  # once per episode: the costs do not change within one
+            memo.safe = self._kernel_applies(local_cost)
+        if not memo.safe:
+            for q, r in enumerate(rob.tolist()):
+                nxt = self._reference_choice(int(cells[r]), ~visited[r], local_cost[r])
+                out[q] = -1 if nxt is None else nxt
+                if move and nxt is not None:
+                    cells[r] = nxt
+                    visited[r, nxt] = True
+            return out
+        order, ts, cmax = self._tables or self._scan_tables()
+        _dp_batch(
+            order, ts, cmax, visited, local_cost, cells, rob, memo.values, memo.bound,
+            memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move, out,
+            memo.counters,
+        )  # fmt: skip
+        return out
+
+    def memo(self, n_robots: int) -> DPMemo:
+        """Empty per-robot tables for :meth:`next_cells` (``O(R h H W)`` memory)."""
+        return DPMemo(check_int("n_robots", n_robots, low=1), self.horizon, self.n_cells)
+
+    def _kernel_applies(self, cost: NDArray[np.float64]) -> bool:
+        """Whether the compiled kernel runs (numba present, costs far from overflow)."""
+        if _numba is None:
+            return False
+        # The kernel's pruning bound adds magnitudes: stay far from float64 overflow.
+        scale = float(np.abs(cost).max(initial=0.0)) + abs(self.kappa) * self.n_cells
+        return scale * (self.horizon + 1) < 1e250
+
+    def _scan_tables(self) -> tuple[Any, ...]:
+        """The kernel's tables: cells by distance from each cell, their ``c_ij``, ``max |c|``.
+
+        Row ``i`` of the order starts with ``i`` itself (the only cell at distance 0), then
+        the others by distance, ties by index; ``sorted_cost[i, t]`` is ``c_ij`` of the
+        ``t``-th, the same float as ``transition_cost[i, j]``.
+        """
+        if self._tables is None:
+            order = np.argsort(self.distances, axis=1, kind="stable").astype(
+                _index_dtype(self.n_cells)
+            )
+            sorted_cost = np.ascontiguousarray(
+                np.take_along_axis(self.transition_cost, order, axis=1)
+            )
+            cmax = float(np.abs(self.transition_cost).max(initial=0.0))
+            self._tables = (order, sorted_cost, cmax)
+        return self._tables
+
+    def _reference_choice(
+        self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
+    ) -> int | None:
+        """The choice of the numpy reference DP (inputs already validated)."""
         idx, top, values = self._restricted(cur, mask, cost)
         if idx.size == 0:
             return None
@@ -297,6 +455,284 @@ class GreedyPlanner(DPPlanner):
     def __init__(self, region_shape: Sequence[int], kappa: float) -> None:
         """Validate the parameters (horizon fixed at 1)."""
         super().__init__(region_shape, 1, kappa)
+
+
+class DPMemo:
+    """Per-robot DP tables that :meth:`DPPlanner.next_cells` reuses between moves.
+
+    Attributes:
+        values: ``(R, h, H*W)`` float64, ``V_0 .. V_(h-1)`` of each robot's last call.
+        bound: ``(R, h)`` float64, ``max_j (l_j + V_k(j))`` over ``A`` (the pruning bound).
+        bound_cell: ``(R, h)`` int64, a cell attaining it.
+        links: ``(R, 4, h, H*W)`` int16 (int32 above 32767 cells): for each level, a
+            maximiser of each row and, for each cell ``j``, the rows whose recorded
+            maximiser is ``j`` (a linked list: head, next, previous).
+        previous: ``(R, H*W)`` bool, the ``A`` of each robot's last call.
+        valid: ``(R,)`` bool, whether a robot's tables are there to reuse.
+        counters: int64 work counters summed over calls (see :data:`COUNTER_NAMES`).
+        safe: Whether the kernel may run on the episode's costs (checked at the first call
+            after :meth:`clear`).
+    """
+
+    def __init__(self, n_robots: int, horizon: int, n_cells: int) -> None:
+        """Allocate empty tables for ``n_robots`` robots."""
+        self.values = np.zeros((n_robots, horizon, n_cells))
+        self.bound = np.zeros((n_robots, horizon))
+        self.bound_cell = np.full((n_robots, horizon), -1, dtype=np.int64)
+        self.links = np.full((n_robots, 4, horizon, n_cells), -1, dtype=_index_dtype(n_cells))
+        self.previous = np.zeros((n_robots, n_cells), dtype=np.bool_)
+        self.valid = np.zeros(n_robots, dtype=np.bool_)
+        self.counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        self.safe: bool | None = None
+
+    def clear(self) -> None:
+        """Forget every robot's tables (a new episode: new costs, a full ``A``)."""
+        self.valid[:] = False
+        self.safe = None
+
+    def work(self) -> dict[str, int]:
+        """The work counters as a dict (see :data:`COUNTER_NAMES`)."""
+        return dict(zip(COUNTER_NAMES, (int(c) for c in self.counters), strict=True))
+
+
+#: Names of the kernel's work counters: planner calls; max-plus operations of the levels
+#: as the dense DP on ``A`` performs them (``(h - 1) |A|^2`` per call); rows (states of a
+#: level) the kernel computed; candidates it evaluated (one max-plus operation each); cells
+#: it scanned (evaluated or skipped as visited).
+COUNTER_NAMES: tuple[str, ...] = ("calls", "dense_ops", "rows", "ops", "scanned")
+N_COUNTERS = len(COUNTER_NAMES)
+
+# Rows of DPMemo.links.
+_ARG, _HEAD, _NEXT, _PREV = 0, 1, 2, 3
+
+
+def _index_dtype(n_cells: int) -> type:
+    """The smallest signed integer type for cell indices (and -1): less memory to touch."""
+    return np.int16 if n_cells < 2**15 else np.int32
+
+
+def _dp_batch(
+    order, sorted_cost, cmax, visited, local_cost, cells, robots, values, bound, bound_cell,
+    links, previous, valid, reuse, move, out, counters,
+):  # fmt: skip
+    """The kernel of the module docstring for every robot of ``robots``; maybe move them.
+
+    Robot ``r`` plans on ``A = ~visited[r]`` from ``cells[r]`` with the costs
+    ``local_cost[r]``; ``out[q]`` receives the next cell of ``robots[q]`` (or -1), and with
+    ``move`` the robot goes there (``cells``, ``visited``). ``out`` may be ``robots``
+    itself: entry ``q`` is read before it is written. ``values`` (``(R, h, n)``),
+    ``bound`` and ``bound_cell`` (``(R, h)``: ``max_j (l_j + V_k(j))`` over ``A`` and a
+    cell attaining it), ``links`` (``(R, 4, h, n)``), ``previous`` (``(R, n)``) and
+    ``valid`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with ``reuse``, a robot's
+    tables from its previous call are updated instead of rebuilt when its ``A`` only
+    shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
+    again. Everything is written out in one function, without calls or array views in the
+    loops (numba would reference-count every array passed).
+    """
+    n = visited.shape[1]
+    horizon = values.shape[1]
+    mask = np.empty(n, dtype=np.bool_)
+    queued = np.zeros(n, dtype=np.bool_)
+    work = np.empty(n, dtype=np.int64)
+    dirty = np.empty(n, dtype=np.int64)
+    for q in range(robots.shape[0]):
+        r = robots[q]
+        # A, its size, the cells that left it since the last call, the scale of the costs.
+        m = 0
+        n_removed = 0
+        subset = reuse and valid[r]
+        lmax = 0.0
+        for j in range(n):
+            lmax = max(lmax, abs(local_cost[r, j]))
+            inside = not visited[r, j]
+            mask[j] = inside
+            if inside:
+                m += 1
+                if not previous[r, j]:
+                    subset = False  # A gained a cell: the old tables say nothing about it
+            elif previous[r, j]:
+                dirty[n_removed] = j
+                n_removed += 1
+        counters[0] += 1
+        if m >= 2:
+            counters[1] += (horizon - 1) * m * m
+        # |l_j| + |V_k(j)| <= lmax + h (cmax + lmax): the margin covers rounding many times.
+        margin = 1e-10 * (1.0 + cmax + lmax + horizon * (cmax + lmax))
+        fresh = m < 2 or not subset
+        if fresh:
+            gmax = -np.inf
+            gcell = -1
+            for j in range(n):
+                if mask[j] and local_cost[r, j] + 0.0 > gmax:
+                    gmax = local_cost[r, j] + 0.0
+                    gcell = j
+            for k in range(horizon):
+                bound[r, k] = gmax  # V = 0 at every level when fewer than two cells are left
+                bound_cell[r, k] = gcell
+                for j in range(n):
+                    values[r, k, j] = 0.0
+                    links[r, _HEAD, k, j] = -1
+                    links[r, _ARG, k, j] = -1
+        else:
+            _refresh_bound(r, 0, mask, local_cost, values, bound, bound_cell)
+            # Rows of removed cells are no states any more: off their maximisers' lists.
+            for d in range(n_removed):
+                i = dirty[d]
+                for k in range(1, horizon):
+                    a = links[r, _ARG, k, i]
+                    if a >= 0:
+                        before = links[r, _PREV, k, i]
+                        after = links[r, _NEXT, k, i]
+                        if before >= 0:
+                            links[r, _NEXT, k, before] = after
+                        else:
+                            links[r, _HEAD, k, a] = after
+                        if after >= 0:
+                            links[r, _PREV, k, after] = before
+                        links[r, _ARG, k, i] = -1
+        n_dirty = n_removed  # dirty[:n_dirty]: removed cells, then cells whose V changed
+        for k in range(1, horizon if m >= 2 else 1):
+            n_work = 0
+            if fresh:  # every row of A
+                for j in range(n):
+                    if mask[j]:
+                        work[n_work] = j
+                        n_work += 1
+            else:  # the rows whose maximiser is dirty (removed cells stay dirty)
+                for d in range(n_dirty):
+                    i = links[r, _HEAD, k, dirty[d]]
+                    while i >= 0:
+                        if not queued[i]:
+                            queued[i] = True
+                            work[n_work] = i
+                            n_work += 1
+                        i = links[r, _NEXT, k, i]
+            limit = bound[r, k - 1] + margin
+            gmax = -np.inf
+            gcell = -1
+            n_dirty = n_removed
+            for w in range(n_work):
+                i = work[w]
+                queued[i] = False
+                # Row i: max over j in A, j != i, of (c_ij + l_j) + V_(k-1)(j), scanning by
+                # distance until c + limit (a bound of every value left) is below the best.
+                best = -np.inf
+                arg = -1
+                evaluated = 0
+                t = 1  # position 0 is i itself (distance 0)
+                while t < n:
+                    c = sorted_cost[i, t]
+                    if c + limit < best:
+                        break
+                    j = order[i, t]
+                    if mask[j]:
+                        evaluated += 1
+                        x = (c + local_cost[r, j]) + values[r, k - 1, j]
+                        if x > best:
+                            best = x
+                            arg = j
+                    t += 1
+                counters[2] += 1
+                counters[3] += evaluated
+                counters[4] += t - 1
+                old = values[r, k, i]
+                values[r, k, i] = best
+                a = links[r, _ARG, k, i]
+                if arg != a:  # move row i to the list of its new maximiser
+                    if a >= 0:
+                        before = links[r, _PREV, k, i]
+                        after = links[r, _NEXT, k, i]
+                        if before >= 0:
+                            links[r, _NEXT, k, before] = after
+                        else:
+                            links[r, _HEAD, k, a] = after
+                        if after >= 0:
+                            links[r, _PREV, k, after] = before
+                    links[r, _ARG, k, i] = arg
+                    head = links[r, _HEAD, k, arg]
+                    links[r, _NEXT, k, i] = head
+                    links[r, _PREV, k, i] = -1
+                    if head >= 0:
+                        links[r, _PREV, k, head] = i
+                    links[r, _HEAD, k, arg] = i
+                if fresh:
+                    if local_cost[r, i] + best > gmax:
+                        gmax = local_cost[r, i] + best
+                        gcell = i
+                elif best != old:
+                    dirty[n_dirty] = i
+                    n_dirty += 1
+            if fresh:
+                bound[r, k] = gmax
+                bound_cell[r, k] = gcell
+            else:
+                _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell)
+        for j in range(n):
+            previous[r, j] = mask[j]
+        valid[r] = True
+        # The choice: the reference's tolerant arg-max of (c_cur,j + l_j) + V_(h-1)(j), over
+        # the cells by distance from cur until none can reach the tie threshold.
+        cur = cells[r]
+        last = horizon - 1
+        limit = bound[r, last] + margin
+        best = -np.inf
+        threshold = -np.inf
+        n_seen = 0
+        t = 1
+        while t < n and m > 0:
+            c = sorted_cost[cur, t]
+            if c + limit < threshold:
+                break
+            j = order[cur, t]
+            if mask[j]:
+                x = (c + local_cost[r, j]) + values[r, last, j]
+                if x >= threshold:
+                    work[n_seen] = t  # a candidate for the tie: kept by its scan position
+                    n_seen += 1
+                    if x > best:
+                        best = x
+                        threshold = best - TIE_RTOL * max(1.0, abs(best))
+            t += 1
+        choice = -1
+        if best > -np.inf:
+            choice = n
+            for w in range(n_seen):
+                t = work[w]
+                j = order[cur, t]
+                x = (sorted_cost[cur, t] + local_cost[r, j]) + values[r, last, j]
+                if j < choice and x >= threshold:
+                    choice = j
+        out[q] = choice
+        if move and choice >= 0:
+            cells[r] = choice
+            visited[r, choice] = True
+
+
+def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
+    """Keep ``bound[r, k]`` exact after an update of level ``k``.
+
+    Values only decrease, so the bound stays valid; it is still exact if the cell that
+    attained it is in ``A`` with the same value. Otherwise it is recomputed (``O(n)``).
+    """
+    j = bound_cell[r, k]
+    if j >= 0 and mask[j] and local_cost[r, j] + values[r, k, j] == bound[r, k]:
+        return
+    gmax = -np.inf
+    gcell = -1
+    for j in range(mask.shape[0]):
+        if mask[j] and local_cost[r, j] + values[r, k, j] > gmax:
+            gmax = local_cost[r, j] + values[r, k, j]
+            gcell = j
+    bound[r, k] = gmax
+    bound_cell[r, k] = gcell
+
+
+if _numba is not None:
+    _refresh_bound = _numba.njit(cache=True, nogil=True, inline="always")(_refresh_bound)
+    _dp_batch = _numba.njit(cache=True, nogil=True)(_dp_batch)
+
+#: Whether the compiled DP kernel is available (numba installed).
+HAVE_KERNEL: bool = _numba is not None
 
 
 class LawnmowerPlanner(Planner):

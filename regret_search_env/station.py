@@ -65,6 +65,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
+try:  # the compiled ordering of the environment's lines (see _line_kernel)
+    import numba as _numba
+except ImportError:  # pragma: no cover - numba is a core dependency
+    _numba = None
+
 from regret_search_env._validation import check_choice, check_probabilities, fail
 from regret_search_env.decision.models import (
     DecisionModel,
@@ -213,7 +218,8 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
 
 # -- tie handling ---------------------------------------------------------------------------
 def _tol(values: NDArray[np.float64]) -> float:
-    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    # max |x| = max(max x, -min x), without an |x| temporary
+    scale = max(float(values.max()), -float(values.min())) if values.size else 0.0
     return TIE_RTOL * max(scale, 1e-300)
 
 
@@ -225,7 +231,7 @@ def _usable_tol(e: NDArray[np.float64]) -> float:
     position instead lets the huge ``sinh`` values of unreachable positions (``|e| ~ 1e10``
     at position 200 under ``yg``) swallow real differences.
     """
-    usable = max(int((e > 0.0).any(axis=0).sum()), 1)
+    usable = max(int((e.max(axis=0) > 0.0).sum()), 1)  # columns where someone is willing
     return _tol(e[:, :usable])
 
 
@@ -262,7 +268,9 @@ def _order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     """
     n = p.size
     willing = (e > 0.0).sum(axis=0)  # willing[m - 1] = robots with e(m) > 0
-    ok = np.flatnonzero(willing >= np.arange(1, n + 1))
+    # e may hold fewer columns than robots when no robot is willing beyond them (the
+    # environment cuts them off); for the full matrix e.shape[1] == n.
+    ok = np.flatnonzero(willing >= np.arange(1, e.shape[1] + 1))
     m = int(ok[-1]) + 1 if ok.size else 0
     if m == 0:
         return []
@@ -278,6 +286,187 @@ def _order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
         line[pos - 1] = int(cands[i])
         cands = np.delete(cands, i)
     return line
+
+
+def _line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, monotone, out):
+    """``"paper"`` (``method`` 0) or ``"fifo"`` (1) for the environment, compiled.
+
+    The same comparisons and the same float64 arithmetic as :func:`_order_paper` and
+    :func:`_order_fifo` on the matrix ``e`` the environment would build (a test compares
+    them), without building it in numpy. Robot ``cand[i]`` stands on
+    ``cells[cand[i]]``; its net advantage at position ``c + 1`` is
+    ``w qx[c] + (1 - w) qy[c]`` with ``w = weight_map[robot, cell]`` (``kind`` 0, regret:
+    ``qx``, ``qy`` the two regrets) or ``qx[c] - (1 - p) c_w`` (``kind`` 1, expected value:
+    ``qx`` the human costs). With ``monotone`` (rows non-increasing along the line) only
+    the positions up to the last one at which someone is willing are evaluated: beyond
+    them nobody is, so neither ordering looks there. Writes the line (indices into ``cand``)
+    to ``out``, followed by the rejected candidates in ascending order, and returns the
+    line's length.
+    """
+    m = cand.shape[0]
+    a = np.empty(m)
+    p = np.empty(m)
+    for i in range(m):
+        r = cand[i]
+        a[i] = weight_map[r, cells[r]]
+        p[i] = p_map[r, cells[r]]
+    # e[i, c]: the models' own arithmetic, w qx + (1 - w) qy or qx - (1 - p) c_w.
+    width = m
+    if monotone:  # the leading positive entries of each row, at most
+        width = 0
+        for i in range(m):
+            c = 0
+            while c < m:
+                if kind == 0:
+                    x = a[i] * qx[c] + (1.0 - a[i]) * qy[c]
+                else:
+                    x = qx[c] - (1.0 - a[i]) * c_w
+                if not x > 0.0:
+                    break
+                c += 1
+            width = max(width, c)
+    e = np.empty((m, width))
+    for i in range(m):
+        for c in range(width):
+            if kind == 0:
+                e[i, c] = a[i] * qx[c] + (1.0 - a[i]) * qy[c]
+            else:
+                e[i, c] = qx[c] - (1.0 - a[i]) * c_w
+    kept = np.zeros(m, dtype=np.bool_)
+    length = 0
+    if method == 1:  # fifo: a robot is rejected iff e <= 0 where it would stand
+        for i in range(m):
+            if length < width and e[i, length] > 0.0:
+                out[length] = i
+                kept[i] = True
+                length += 1
+    else:  # paper: the length, the kept robots, then the positions from the back
+        for c in range(width):
+            willing = 0
+            for i in range(m):
+                if e[i, c] > 0.0:
+                    willing += 1
+            if willing > c:
+                length = c + 1
+        alive = np.arange(m)
+        if 0 < length < m:
+            # _rank_tolerant on e(length): lexsort((index, p, -value)), a strict order
+            # (any sort gives it: a bottom-up merge sort), then runs of values within the
+            # tolerance of their first re-sorted by (p, index).
+            col = e[:, length - 1]
+            order = np.arange(m)
+            spare = np.empty(m, dtype=np.int64)
+            step = 1
+            while step < m:
+                for lo in range(0, m, 2 * step):
+                    mid = min(lo + step, m)
+                    hi = min(lo + 2 * step, m)
+                    x, y, k = lo, mid, lo
+                    while x < mid or y < hi:
+                        take_y = False
+                        if x >= mid:
+                            take_y = True
+                        elif y < hi:
+                            u, v = order[y], order[x]
+                            take_y = col[u] > col[v] or (
+                                col[u] == col[v] and (p[u] < p[v] or (p[u] == p[v] and u < v))
+                            )
+                        if take_y:
+                            spare[k] = order[y]
+                            y += 1
+                        else:
+                            spare[k] = order[x]
+                            x += 1
+                        k += 1
+                order, spare = spare, order
+                step *= 2
+            scale = 0.0
+            for i in range(m):
+                scale = max(scale, abs(col[i]))
+            tol = TIE_RTOL * max(scale, 1e-300)
+            size = 0
+            i = 0
+            while i < m and size < length:
+                j = i + 1
+                while j < m and col[order[i]] - col[order[j]] <= tol:
+                    j += 1
+                start = size
+                for q in range(i, j):  # insertion by (p, index): runs are short
+                    u = order[q]
+                    k = size
+                    while k > start:
+                        v = alive[k - 1]
+                        if not (p[u] < p[v] or (p[u] == p[v] and u < v)):
+                            break
+                        alive[k] = v
+                        k -= 1
+                    alive[k] = u
+                    size += 1
+                i = j
+        count = length
+        d = np.empty(max(length, 1))
+        for pos in range(length, 0, -1):
+            hi = -np.inf
+            lo = np.inf
+            for q in range(count):
+                i = alive[q]
+                x = (e[i, pos] if pos < length else 0.0) - e[i, pos - 1]
+                d[q] = x
+                hi = max(hi, x)
+                lo = min(lo, x)
+            threshold = hi - TIE_RTOL * max(max(hi, -lo), 1e-300)
+            pick = -1
+            for q in range(count):
+                if d[q] >= threshold:
+                    u = alive[q]
+                    if pick < 0:
+                        pick = q
+                    else:
+                        v = alive[pick]
+                        if p[u] < p[v] or (p[u] == p[v] and u < v):
+                            pick = q
+            out[pos - 1] = alive[pick]
+            kept[alive[pick]] = True
+            count -= 1
+            alive[pick] = alive[count]  # the order of the candidates left does not matter
+    q = length
+    for i in range(m):  # the rejected, ascending
+        if not kept[i]:
+            out[q] = i
+            q += 1
+    return length
+
+
+if _numba is not None:
+    _line_kernel = _numba.njit(cache=True, nogil=True)(_line_kernel)
+
+
+def _has_ties_kernel(e, line, rejected, tol):
+    """:func:`_has_ties`, compiled: the same float expressions, evaluated in place."""
+    m = line.shape[0]
+    zeros = 0
+    for i in range(m):
+        for j in range(m):
+            # numpy: (cross.T + cross - diag[:, None]) - diag[None, :]
+            x = ((e[line[j], i] + e[line[i], j]) - e[line[i], i]) - e[line[j], j]
+            if abs(x) <= tol:
+                zeros += 1
+    if zeros > m:
+        return True
+    for q in range(rejected.shape[0]):
+        for j in range(m):
+            if abs(e[rejected[q], j] - e[line[j], j]) <= tol:
+                return True
+    return False
+
+
+if _numba is not None:
+    _has_ties_kernel = _numba.njit(cache=True, nogil=True)(_has_ties_kernel)
+else:  # pragma: no cover - numba is a core dependency
+    _has_ties_kernel = None
+
+#: Whether :func:`_line_kernel` is compiled (numba installed).
+HAVE_LINE_KERNEL: bool = _numba is not None
 
 
 def _rank_tolerant(
@@ -340,7 +529,10 @@ def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def _canonical_ties(
-    e: NDArray[np.float64], p: NDArray[np.float64], line: NDArray[np.int64]
+    e: NDArray[np.float64],
+    p: NDArray[np.float64],
+    line: NDArray[np.int64],
+    tol: float | None = None,
 ) -> NDArray[np.int64]:
     """Apply the documented tie rule to an optimal line without changing ``G`` (beyond noise).
 
@@ -354,7 +546,7 @@ def _canonical_ties(
     Finally ties are R: trailing robots whose net advantage is within tolerance of 0 leave.
     """
     n = p.size
-    tol = _usable_tol(e)
+    tol = _usable_tol(e) if tol is None else tol  # "sorted" passes the same value
     line = line.copy()
     m = line.size
     out = np.ones(n, dtype=bool)
@@ -450,6 +642,15 @@ def _has_ties(
     e: NDArray[np.float64], line: NDArray[np.int64], rejected: NDArray[np.int64], tol: float
 ) -> bool:
     """Whether any swap of two kept robots, or of a kept and a rejected one, keeps ``G``."""
+    if _has_ties_kernel is not None:  # the same sums, without the m x m temporaries
+        return bool(_has_ties_kernel(e, line, rejected, tol))
+    return _has_ties_numpy(e, line, rejected, tol)
+
+
+def _has_ties_numpy(
+    e: NDArray[np.float64], line: NDArray[np.int64], rejected: NDArray[np.int64], tol: float
+) -> bool:
+    """:func:`_has_ties` in numpy (the reference of the compiled one)."""
     m = line.size
     cross = e[line, :m]  # cross[i, j] = e[line[i], j]
     diag = cross.diagonal()
@@ -481,17 +682,28 @@ def _order_fifo(e: NDArray[np.float64]) -> list[int]:
     """First come, first served; a robot is rejected iff ``e <= 0`` where it would stand."""
     line: list[int] = []
     for r in range(e.shape[0]):
-        if e[r, len(line)] > 0.0:
+        # e may hold fewer columns than robots (see _order_paper); beyond them nobody is willing
+        if len(line) < e.shape[1] and e[r, len(line)] > 0.0:
             line.append(r)
     return line
 
 
 def _order_sorted(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
-    """``"sorted"``: :func:`_sorted_line`, then the tie rule of ``"optimal"``."""
-    return [int(r) for r in _canonical_ties(e, p, _sorted_line(e, p))]
+    """``"sorted"``: :func:`_sorted_line`, then the tie rule of ``"optimal"``.
+
+    Both need the largest ``|e|`` of each position; it is computed once (the same values
+    as :func:`_usable_tol` and the scale of :func:`_sorted_line` compute from ``e``).
+    """
+    col_max = e.max(axis=0)
+    col_abs = np.maximum(col_max, -e.min(axis=0))  # max |e| of each position
+    usable = max(int((col_max > 0.0).sum()), 1)
+    tol = TIE_RTOL * max(float(col_abs[:usable].max()), 1e-300)  # = _usable_tol(e)
+    return [int(r) for r in _canonical_ties(e, p, _sorted_line(e, p, col_abs), tol)]
 
 
-def _sorted_line(e: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.int64]:
+def _sorted_line(
+    e: NDArray[np.float64], p: NDArray[np.float64], col_abs: NDArray[np.float64] | None = None
+) -> NDArray[np.int64]:
     """The optimal line from the models' structure alone (module docstring), no solver.
 
     ``e = B_n - x_r D_n`` with ``x`` non-decreasing in ``p`` and ``D > 0``, so
@@ -509,7 +721,9 @@ def _sorted_line(e: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.i
     spread = e[robots[-1]] - e[robots[0]]  # -(x_max - x_min) D_n
     slots = np.argsort(spread, kind="stable")  # positions by decreasing D_n
     # Tolerance scale for a line of length m: the largest entry it can use.
-    scale = np.maximum.accumulate(np.abs(e).max(axis=0))
+    if col_abs is None:  # max |e| of each position
+        col_abs = np.maximum(e.max(axis=0), -e.min(axis=0))
+    scale = np.maximum.accumulate(col_abs)
 
     def line_of(m: int) -> NDArray[np.int64]:
         line = np.empty(m, dtype=np.int64)

@@ -42,6 +42,8 @@ OBSERVATION_FIELDS: tuple[tuple[str, float, float, str], ...] = (
 )
 #: Index of every entry by name.
 INDEX: dict[str, int] = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
+#: Entries 3..6 (pending, waiting, exchange, finished) for each robot status 0..3.
+_ONE_HOT = np.eye(4)
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,46 @@ class ObservationLayout:
         """Recover the exact line length ``L`` from observations (any leading shape)."""
         return np.rint(np.asarray(obs)[..., INDEX["line_length"]] * self.n_robots).astype(np.int64)
 
+    def build_fast(self, env: Any) -> NDArray[np.float32]:
+        """:meth:`build` from the fast path's per-episode tables (the same values).
+
+        Entries 0..6 depend only on the robot, its cell and its status: they are gathered
+        from ``env._obs_table`` (:meth:`entry_table`); the rest come from counters the fast
+        path keeps. A test compares it with :meth:`build` at every step.
+        """
+        line = env._line
+        buffer = env._line_buffer  # the line as int64, without building an array
+        for pos, r in enumerate(line):
+            buffer[pos] = r
+        k = env._k_target
+        out = np.empty((self.n_robots, self.size), dtype=np.float32)
+        _fill(
+            out, env._obs_table, env._obs_template, env._cell, env._status, buffer, len(line),
+            env._line_pos, env._final_frac,
+            len(line) / self.n_robots,
+            env._next_cost_obs[len(line)],  # next_human_cost(len(line)) / c_scale
+            min(1.0, env._n_declared / k) if k else 0.0,
+            min(1.0, env._t / self.max_steps),
+        )  # fmt: skip
+        return out
+
+    def entry_table(self, env: Any) -> NDArray[np.float32]:
+        """Entries 0..6 for every robot, cell and status: ``(R, H W, 4, 7)`` float32."""
+        n, cells = env._p_correct_map.shape
+        table = np.zeros((n, cells, 4, 7))
+        table[:, :, 0, 0] = env._p_correct_map  # p_correct and observed_present: pending only
+        table[:, :, 0, 1] = env._obs_present
+        table[:, :, :, 2] = env._priors[:, :, None]
+        table[:, :, :, 3:7] = _ONE_HOT
+        return table.astype(np.float32)
+
+    def template(self, env: Any) -> NDArray[np.float32]:
+        """The observations' constant part: zeros but ``c_wrong`` (10) and the sensors."""
+        out = np.zeros((self.n_robots, self.size))
+        out[:, 10] = env.config.c_wrong / self.c_scale
+        out[:, 14:16] = env._sensors
+        return out.astype(np.float32)
+
     def build(self, env: Any) -> NDArray[np.float32]:
         """The ``(R, D)`` observations of every robot of ``env`` (a ``RegretSearchEnv``)."""
         from regret_search_env.env.regret_search import RobotStatus
@@ -122,3 +164,29 @@ class ObservationLayout:
         out[:, 13] = min(1.0, env._t / self.max_steps)
         out[:, 14:16] = env._sensors
         return out.astype(np.float32)
+
+
+def _fill(out, table, template, cells, status, line, length, line_pos, final_frac, length_obs,
+          next_cost, declared, elapsed):  # fmt: skip
+    """The observations of :meth:`ObservationLayout.build_fast` (compiled with numba)."""
+    for r in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            out[r, c] = template[r, c]
+        cell, state = cells[r], status[r]
+        for c in range(7):
+            out[r, c] = table[r, cell, state, c]
+        out[r, 8] = length_obs
+        out[r, 9] = next_cost
+        out[r, 11] = declared
+        out[r, 12] = final_frac[r]
+        out[r, 13] = elapsed
+    for pos in range(length):
+        out[line[pos], 7] = line_pos[pos]
+
+
+try:
+    import numba as _numba
+except ImportError:  # pragma: no cover - numba is a core dependency
+    pass
+else:
+    _fill = _numba.njit(cache=True, nogil=True)(_fill)

@@ -7,6 +7,7 @@ See :class:`RegretSearchEnv` for the full description (Gymnasium-style), and
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any, ClassVar
@@ -22,12 +23,20 @@ from regret_search_env.decision.models import DecisionModel, ExpectedValueModel,
 from regret_search_env.decision.presets import DEFAULT_PRESET
 from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLayout
-from regret_search_env.planners import make_planner, region_distances
+from regret_search_env.planners import (
+    HAVE_KERNEL,
+    DPPlanner,
+    _dp_batch,
+    make_planner,
+    region_distances,
+)
 from regret_search_env.station import (
     BRUTE_FORCE_MAX,
+    HAVE_LINE_KERNEL,
     METHODS,
     SORTED_MODELS,
     LineOrder,
+    _line_kernel,
     order_from_matrix,
 )
 from regret_search_env.world import World
@@ -81,6 +90,56 @@ class StepEvents:
     #: ``(robot, from_cell, to_cell, cost)`` of every move.
     moves: list[tuple[int, int, int, float]] = field(default_factory=list)
     finalised: list[Finalisation] = field(default_factory=list)
+
+
+class EventLog(Sequence[StepEvents]):
+    """The fast path's ``history``: a read-only sequence of :class:`StepEvents`.
+
+    Each step is stored as one tuple of plain values; its :class:`StepEvents` (lists and
+    :class:`Finalisation` records, as the reference path builds them) is made the first
+    time it is read and then kept, so repeated reads return the same object. Tuples of
+    plain values cost less to make than the step's dozen containers, and the garbage
+    collector stops tracking them, so a long history does not slow collections down.
+    """
+
+    __slots__ = ("_built", "_records")
+
+    def __init__(self) -> None:
+        """An empty history."""
+        self._records: list[tuple[Any, ...]] = []
+        self._built: dict[int, StepEvents] = {}
+
+    def _append_record(self, record: tuple[Any, ...]) -> None:
+        self._records.append(record)
+
+    def __len__(self) -> int:
+        return len(self._records)
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self._records)))]
+        i = index + len(self._records) if index < 0 else index
+        if not 0 <= i < len(self._records):
+            raise IndexError("history index out of range")
+        ev = self._built.get(i)
+        if ev is None:
+            t, req, acc, line, line_p, rej, adm, srv, ovt, mov, fin = self._records[i]
+            ev = StepEvents(
+                t, list(req), list(acc), list(line), list(line_p), list(rej), list(adm),
+                list(srv), list(ovt), list(mov), [Finalisation(*f) for f in fin],
+            )  # fmt: skip
+            self._built[i] = ev
+        return ev
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (EventLog, list, tuple)):
+            return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=True))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"EventLog({len(self)} steps)"
 
 
 class RegretSearchEnv(ParallelEnv):
@@ -168,8 +227,11 @@ class RegretSearchEnv(ParallelEnv):
     ``regret_preset`` (the preset of a ``"regret"`` station), ``ordering`` (a method of
     :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
     ``"rgb_array"``, ``"human"``), ``world`` (an explicit
-    :class:`~regret_search_env.world.World`, used instead of drawing one at every reset).
-    Build it through :func:`regret_search_env.regret_search_v0.parallel_env`.
+    :class:`~regret_search_env.world.World`, used instead of drawing one at every reset),
+    ``reference`` (keyword, default False: step with the plain reference implementation
+    instead of the fast path, whose numba kernels plan, order the ``paper``/``fifo`` line
+    and fill the observations; trajectories are identical, a test checks it). Build it
+    through :func:`regret_search_env.regret_search_v0.parallel_env`.
 
     ## Scenarios
 
@@ -193,8 +255,13 @@ class RegretSearchEnv(ParallelEnv):
         render_mode: str | None = None,
         regret_preset: str | None = None,
         world: World | None = None,
+        *,
+        reference: bool = False,
     ) -> None:
         """Build the environment; see the class docstring for every argument."""
+        #: Step with the plain reference implementation (numpy DP, numpy station, array
+        #: bookkeeping) instead of the fast path; both give identical trajectories.
+        self.reference = bool(reference)
         self.config = config if config is not None else ScenarioConfig.from_scenario()
         if not isinstance(self.config, ScenarioConfig):
             raise fail("config", config, "a ScenarioConfig")
@@ -245,7 +312,10 @@ class RegretSearchEnv(ParallelEnv):
         self.world: World | None = None
         self._renderer: Any = None
         self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
-        self.history: list[StepEvents] = []
+        #: The events of every step of the episode (a list on the reference path, an
+        #: :class:`EventLog` on the fast path: the same events, read-only).
+        self.history: Sequence[StepEvents] = []
+        self._setup_fast_path()
 
     # -- PettingZoo API ---------------------------------------------------------------------
     def observation_space(self, agent: str) -> spaces.Box:
@@ -316,6 +386,9 @@ class RegretSearchEnv(ParallelEnv):
         self.history = []
         self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
         self.agents = list(self.possible_agents)
+        if not self.reference:
+            self.history = EventLog()
+        self._reset_fast_path()
         if self.render_mode == "human":
             self.render()
         return self._observations(), self._infos()
@@ -330,6 +403,20 @@ class RegretSearchEnv(ParallelEnv):
         dict[str, dict[str, Any]],
     ]:
         """Advance one step (SPEC section 6): decide, order, serve, move."""
+        if not self.reference:
+            return self._step_fast(actions)
+        return self._step_reference(actions)
+
+    def _step_reference(
+        self, actions: dict[str, Any]
+    ) -> tuple[
+        dict[str, NDArray[np.float32]],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        """The reference step: the plain implementation the fast path is tested against."""
         start = time.perf_counter()
         if not self.agents:
             raise RuntimeError(
@@ -570,9 +657,8 @@ class RegretSearchEnv(ParallelEnv):
         """Move robot ``r`` to its planner's next cell and observe it; return the cost."""
         cur = int(self._cell[r])
         unvisited = ~self._visited[r]
-        nxt = (
-            self.planner.next_cell(cur, unvisited, self._local_cost[r]) if unvisited.any() else None
-        )
+        choose = getattr(self.planner, "reference_next_cell", self.planner.next_cell)
+        nxt = choose(cur, unvisited, self._local_cost[r]) if unvisited.any() else None
         if nxt is None:
             self._status[r] = RobotStatus.FINISHED
             return 0.0
@@ -609,12 +695,387 @@ class RegretSearchEnv(ParallelEnv):
         obs = self.layout.build(self)
         return {a: obs[i] for i, a in enumerate(self.possible_agents)}
 
+    # -- the fast path ----------------------------------------------------------------------
+    # The same mechanics as _step_reference, in the same order and with the same float64
+    # arithmetic, so trajectories, rewards, metrics and histories are identical (tests check
+    # it on many seeds of every scenario). What it saves: the compiled DP kernel for all
+    # moving robots in one call, reusing their tables between moves; Python floats and lists
+    # for the per-robot bookkeeping; the station's net advantages from w(p) evaluated once per
+    # cell and the regrets once per position, and the paper's ordering on Python lists;
+    # counters instead of whole-array reductions; observations from a few gathers.
+    def _setup_fast_path(self) -> None:
+        """Constants of the fast path (built once per environment)."""
+        cfg = self.config
+        self._n = cfg.n_robots
+        self._c_wrong = float(cfg.c_wrong)
+        self._kappa = float(cfg.kappa)
+        self._human_cost_list = [float(c) for c in self._human_costs]
+        self._dist_list = self._dist.tolist()
+        self._use_kernel = HAVE_KERNEL and isinstance(self.planner, DPPlanner)
+        self._memo = self.planner.memo(cfg.n_robots) if self._use_kernel else None
+        model = self.station_model
+        cw, cr = np.float64(cfg.c_wrong), np.float64(cfg.cost_range)
+        # Only the two models whose _net_advantage the fast path mirrors exactly; a subclass
+        # (or any other model) is evaluated by its own _net_advantage at every step.
+        self._station_kind: str | None = None
+        if type(model) is RegretModel:
+            self._station_kind = "regret"
+            q_right, q_wrong = model._regrets(self._human_costs, cw, cr)
+            self._q_right, self._q_wrong = q_right, q_wrong
+            # e = w q_right + (1 - w) q_wrong with w >= 0 and 1 - w >= 0 is non-increasing
+            # along the line, in floating point too, whenever both regrets are.
+            self._monotone = bool(
+                (np.diff(q_right) <= 0.0).all() and (np.diff(q_wrong) <= 0.0).all()
+            )
+        elif type(model) is ExpectedValueModel:
+            self._station_kind = "ev"
+            self._monotone = bool((np.diff(self._human_costs) <= 0.0).all())
+        self._cw64 = cw
+        # The compiled paper/fifo ordering (station._line_kernel); other orderings go through
+        # order_from_matrix on the same matrix as the reference.
+        self._line_method = {"paper": 0, "fifo": 1}.get(self.ordering, -1)
+        if self._station_kind is None or not HAVE_LINE_KERNEL:
+            self._line_method = -1
+        regret = self._station_kind == "regret"
+        self._line_kind = 0 if regret else 1
+        self._line_x = self._q_right if regret else self._human_costs
+        self._line_y = self._q_wrong if regret else self._human_costs
+        self._line_out = np.zeros(cfg.n_robots, dtype=np.int64)
+        layout = self.layout
+        self._next_cost_obs = [
+            layout.next_human_cost(m) / layout.c_scale for m in range(cfg.n_robots + 1)
+        ]
+
+    def _reset_fast_path(self) -> None:
+        """Per-episode tables of the fast path (the world is fixed for the episode)."""
+        n, cells = self._n, self.config.cells_per_region
+        self._obs_list = self._obs_present.tolist()
+        self._human_list = self._human_present.tolist()
+        self._object_list = self._objects.tolist()
+        self._p_present_list = self._p_present_map.tolist()
+        self._p_list = self._p_correct_map.tolist()
+        self._obs_table = self.layout.entry_table(self)
+        self._obs_template = self.layout.template(self)
+        self._line_pos = (np.arange(1, n + 1) / n).astype(np.float32)
+        self._line_buffer = np.zeros(n, dtype=np.int64)
+        self._robot_buffer = np.zeros(n, dtype=np.int64)  # robots handed to a kernel
+        self._final_frac = np.zeros(n, dtype=np.float32)
+        self._rows = np.arange(n)
+        self._returns_list = [0.0] * n
+        self._final_count = [0] * n
+        self._n_final = 0
+        self._n_declared = 0
+        self._cells = cells
+        self._n_cells_total = n * cells
+        if self._station_kind == "regret":
+            self._w_map = self.station_model._weight(self._p_correct_map)
+        self._line_weights = self._w_map if self._station_kind == "regret" else self._p_correct_map
+        self._plan_args: tuple[tuple[Any, ...], ...] | None = None
+        if self._memo is not None:
+            self._memo.clear()
+            planner = self.planner
+            if planner._kernel_applies(self._local_cost):  # what next_cells checks
+                memo = self._memo
+                memo.safe = True
+                order, ts, cmax = planner._scan_tables()
+                self._plan_args = (
+                    (order, ts, cmax, self._visited, self._local_cost, self._cell),
+                    (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
+                    (memo.valid, True, True),
+                )
+
+    def _step_fast(
+        self, actions: dict[str, Any]
+    ) -> tuple[
+        dict[str, NDArray[np.float32]],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        """:meth:`_step_reference`, fast (same results)."""
+        start = time.perf_counter()
+        if not self.agents:
+            raise RuntimeError(
+                "step() called after the episode ended (or before reset()): call reset() first"
+            )
+        acts = self._fast_actions(actions)
+        n = self._n
+        rewards = [0.0] * n
+        self._t += 1
+        finalised: list[tuple[int, int, bool, bool, str]] = []  # StepEvents.finalised
+        status = self._status.tolist()  # the truth during the step, written back below
+        cells = self._cell.tolist()
+        moves_now = [r for r in range(n) if status[r] == _EXCHANGE]
+        finalise = self._finalise_fast
+
+        # 1. Robots with a pending detection act.
+        new_requests: list[int] = []
+        accepted: list[int] = []
+        for r in range(n):
+            if status[r] == _PENDING:
+                if acts[r] == 1:
+                    new_requests.append(r)
+                else:
+                    accepted.append(r)
+                    rewards[r] += finalise(r, cells[r], "robot", finalised)
+                    moves_now.append(r)
+        self._requests += len(new_requests)
+
+        # 2. The station re-orders the whole line (earlier waiters first, in their order).
+        t0 = time.perf_counter()
+        candidates = self._line + new_requests
+        order, rejected = self._order_fast(candidates, cells)
+        self.timings["station"] += time.perf_counter() - t0
+        line = [candidates[i] for i in order]
+        rejections: list[int] = []
+        for i in rejected:
+            r = candidates[i]
+            rejections.append(r)
+            rewards[r] += finalise(r, cells[r], "rejected", finalised)
+            status[r] = _EXCHANGE
+        self._rejections += len(rejections)
+        fresh = set(new_requests)
+        human = self._cost_parts
+        admissions: list[tuple[int, int]] = []
+        overtaken: list[int] = []
+        for pos, r in enumerate(line, start=1):
+            if r in fresh:
+                admissions.append((r, pos))
+                cost = self._human_cost_list[pos - 1]
+                rewards[r] += cost
+                human["human"] += cost
+                status[r] = _WAITING
+            elif admissions:  # a waiting robot behind a newcomer
+                overtaken.append(r)
+        p_list = self._p_list
+        line_p = [p_list[r][cells[r]] for r in line]
+
+        # 3. Record the line length after ordering.
+        self._queue_sum += len(line)
+
+        # 4. The human serves the first k robots.
+        k = self.config.service_rate
+        served, self._line = line[:k], line[k:]
+        for r in served:
+            rewards[r] += finalise(r, cells[r], "human", finalised)
+            status[r] = _EXCHANGE
+        self._services += len(served)
+
+        # 5. Movement: robots that chose R now, and robots that left the line last step.
+        t0 = time.perf_counter()
+        robots = sorted(moves_now)
+        moves: list[tuple[int, int, int, float]] = []
+        if robots:
+            nexts = self._plan_fast(robots, cells)  # also moves them (cells, visited)
+            kappa, dist, paths = self._kappa, self._dist_list, self._paths
+            travel = human["travel"]
+            for r, nxt in zip(robots, nexts, strict=True):
+                if nxt < 0:
+                    status[r] = _FINISHED
+                    rewards[r] += 0.0
+                    continue
+                cur = cells[r]
+                cost = kappa * dist[cur][nxt]
+                paths[r].append(nxt)
+                status[r] = _PENDING
+                travel += cost
+                moves.append((r, cur, nxt, cost))
+                rewards[r] += cost
+            human["travel"] = travel
+        self.timings["planner"] += time.perf_counter() - t0
+        status_arr = self._status
+        status_arr[:] = status
+
+        # 6. Termination and truncation.
+        declared = self._n_declared
+        self._terminated = bool(
+            (self._k_target >= 1 and declared >= self._k_target)
+            or self._n_final == self._n_cells_total
+        )
+        self._truncated = (not self._terminated) and self._t >= self.config.max_steps
+        returns = self._returns_list
+        for r, x in enumerate(rewards):
+            returns[r] += x
+        self._team_cost += _numpy_sum(rewards)
+        record = (self._t, tuple(new_requests), tuple(accepted), tuple(line), tuple(line_p))
+        record += (tuple(rejections), tuple(admissions), tuple(served), tuple(overtaken))
+        self.history._append_record((*record, tuple(moves), tuple(finalised)))
+
+        agents = self.possible_agents
+        obs = dict(zip(agents, self.layout.build_fast(self), strict=True))
+        infos = {a: {"action_mask": _ACTION_MASKS[s]} for a, s in zip(agents, status, strict=True)}
+        rew = dict(zip(agents, rewards, strict=True))
+        term = dict.fromkeys(agents, self._terminated)
+        trunc = dict.fromkeys(agents, self._truncated)
+        if self._terminated or self._truncated:
+            self.agents = []
+            self._returns[:] = returns  # kept on a list during the episode
+        if self.render_mode == "human":
+            self.render()
+        self.timings["total"] += time.perf_counter() - start
+        return obs, rew, term, trunc, infos
+
+    def _fast_actions(self, actions: Any) -> list[int]:
+        """The actions by robot index; anything unusual goes through :meth:`_check_actions`."""
+        if type(actions) is dict and len(actions) == len(self.agents):
+            try:
+                acts = [actions[a] for a in self.agents]
+            except KeyError:
+                acts = None
+            if acts is not None and len(acts) == self._n:
+                for a in acts:
+                    if type(a) is not int or (a != 0 and a != 1):
+                        break
+                else:
+                    return acts
+        return self._check_actions(actions).tolist()
+
+    def _finalise_fast(
+        self, r: int, c: int, by: str, finalised: list[tuple[int, int, bool, bool, str]]
+    ) -> float:
+        """:meth:`_finalise` on the per-episode lists (same effects, same cost)."""
+        if by == "human":
+            declared = self._human_list[r][c]
+            self._belief[r, c] = 1.0 if declared else 0.0
+        else:
+            declared = self._obs_list[r][c]
+            self._belief[r, c] = self._p_present_list[r][c]
+        correct = declared == self._object_list[r][c]
+        # A detection is final once: the robot then moves (R, rejected, served) or is done,
+        # so the counters need no look at the arrays.
+        self._final[r, c] = True
+        self._final_count[r] += 1
+        self._final_frac[r] = self._final_count[r] / self._cells
+        self._n_final += 1
+        if declared:
+            self._declared[r, c] = True
+            self._n_declared += 1
+        finalised.append((r, c, declared, correct, by))
+        if correct:
+            return 0.0
+        self._cost_parts["wrong"] += self._c_wrong
+        return self._c_wrong
+
+    def _plan_fast(self, robots: list[int], cells: list[int]) -> list[int]:
+        """Move each robot of ``robots`` as :meth:`_move` plans; its new cell (``-1``: none).
+
+        Updates ``_cell`` and ``_visited``; the caller does the rest of :meth:`_move`.
+        """
+        if self._plan_args is not None:  # the kernel itself, without next_cells' checks
+            head, tables, tail = self._plan_args
+            buffer = self._robot_buffer
+            for q, r in enumerate(robots):
+                buffer[q] = r
+            rob = buffer[: len(robots)]
+            _dp_batch(*head, rob, *tables, *tail, rob, self._memo.counters)  # rob in place
+            return rob.tolist()
+        if self._use_kernel:
+            return self.planner.next_cells(
+                self._cell, self._visited, self._local_cost, robots, self._memo, move=True
+            ).tolist()
+        out = []
+        for r in robots:
+            unvisited = ~self._visited[r]
+            nxt = (
+                self.planner.next_cell(cells[r], unvisited, self._local_cost[r])
+                if unvisited.any()
+                else None
+            )
+            if nxt is not None:
+                self._cell[r] = nxt
+                self._visited[r, nxt] = True
+            out.append(-1 if nxt is None else int(nxt))
+        return out
+
+    def _order_fast(self, candidates: list[int], cells: list[int]) -> tuple[list[int], list[int]]:
+        """:meth:`_order`'s line and rejections (indices into ``candidates``), fast."""
+        m = len(candidates)
+        if m == 0:
+            return [], []
+        if self._station_kind is None:
+            order = self._order(candidates)
+            return order.line.tolist(), order.rejected.tolist()
+        if self._line_method >= 0:
+            buffer = self._robot_buffer
+            for q, r in enumerate(candidates):
+                buffer[q] = r
+            size = _line_kernel(
+                self._line_kind, self._line_method, buffer[:m],
+                self._cell, self._line_weights, self._p_correct_map, self._line_x,
+                self._line_y, self._c_wrong, self._monotone, self._line_out,
+            )  # fmt: skip
+            both = self._line_out[:m].tolist()
+            return both[:size], both[size:]
+        p = np.array([self._p_list[r][cells[r]] for r in candidates])
+        order = order_from_matrix(self._e_matrix(candidates), p, self.ordering)
+        return order.line.tolist(), order.rejected.tolist()
+
+    def _e_matrix(self, candidates: list[int]) -> NDArray[np.float64]:
+        """The candidates' net advantages at positions ``1..m``, as :meth:`_order` has them."""
+        m = len(candidates)
+        idx = np.asarray(candidates, dtype=np.int64)
+        where = self._cell[idx]
+        if self._station_kind == "regret":
+            wp = self._w_map[idx, where][:, None]
+            return wp * self._q_right[None, :m] + (1.0 - wp) * self._q_wrong[None, :m]
+        p = self._p_correct_map[idx, where][:, None]
+        return self._human_costs[None, :m] - (1.0 - p) * self._cw64
+
     def _infos(self) -> dict[str, dict[str, Any]]:
         pending = self._status == RobotStatus.PENDING
         return {
             a: {"action_mask": np.array([1, int(pending[i])], dtype=np.int8)}
             for i, a in enumerate(self.possible_agents)
         }
+
+
+_PENDING = int(RobotStatus.PENDING)
+_WAITING = int(RobotStatus.WAITING)
+_EXCHANGE = int(RobotStatus.EXCHANGE)
+_FINISHED = int(RobotStatus.FINISHED)
+#: ``infos[agent]["action_mask"]`` by status on the fast path: only a pending robot decides.
+#: Shared between steps, hence read-only (the reference path builds new arrays each step).
+_ACTION_MASKS = [np.array([1, 1], dtype=np.int8), *[np.array([1, 0], dtype=np.int8)] * 3]
+for _mask in _ACTION_MASKS:
+    _mask.setflags(write=False)
+
+
+def _numpy_sum(values: list[float]) -> float:
+    """``float(np.array(values).sum())`` on a list: numpy's pairwise summation, same order.
+
+    numpy sums a float64 vector in blocks of eight partial sums (halving above 128
+    entries); repeating that order gives the same float without building the array. A
+    test compares the two on many random vectors.
+    """
+    n = len(values)
+    if n > 128:
+        half = n // 2
+        half -= half % 8
+        return _numpy_sum(values[:half]) + _numpy_sum(values[half:])
+    if n < 8:
+        res = -0.0
+        for x in values:
+            res += x
+        return 0.0 + res
+    r0, r1, r2, r3, r4, r5, r6, r7 = values[:8]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        r0 += values[i]
+        r1 += values[i + 1]
+        r2 += values[i + 2]
+        r3 += values[i + 3]
+        r4 += values[i + 4]
+        r5 += values[i + 5]
+        r6 += values[i + 6]
+        r7 += values[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += values[i]
+        i += 1
+    return 0.0 + res
 
 
 def _station_model(station: str | DecisionModel, regret_preset: str | None) -> DecisionModel:
@@ -637,4 +1098,4 @@ def _check_world(world: World, cfg: ScenarioConfig) -> None:
         )
 
 
-__all__ = ["OBSERVATION_FIELDS", "RegretSearchEnv", "RobotStatus", "StepEvents"]
+__all__ = ["OBSERVATION_FIELDS", "EventLog", "RegretSearchEnv", "RobotStatus", "StepEvents"]

@@ -1,0 +1,206 @@
+"""``regret-search perf scaling``: how the step time grows with robots and region size.
+
+Steps the environment (regret team, ``high_accuracy_low_cost`` mechanics, DP planner with
+h = 10) for
+
+* 10, 100 and 1,000 robots on 10 x 10 regions (``K`` = 10 objects per robot), and
+* 10 x 10, 20 x 20 and 30 x 30 regions with 10 robots (``K`` = 10% of the cells),
+
+each in a fresh process, so that its peak resident memory (``resource.getrusage``) is its
+own. It reports the step time (after the first step, which builds every robot's DP
+tables and is reported apart) and robot-steps per second, where the time goes (planner,
+station, the rest of the step; and, beside the step, the robots' own decisions), the
+planner's work, the memory of the planner's per-robot tables, the peak RSS, and the fitted
+growth exponent (least squares on log step time against log robots, log cells).
+
+``--json`` prints one machine-readable object instead of the tables.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import resource
+import time
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+ROBOTS = (10, 100, 1000)
+REGIONS = ((10, 10), (20, 20), (30, 30))
+
+
+def _rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
+
+
+def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0) -> dict[str, Any]:
+    """Step one configuration (in the calling process) and measure it."""
+    from regret_search_env.agents import make_team
+
+    rss_before = _rss_mib()
+    cells = region[0] * region[1]
+    env, agent = make_team(
+        "regret",
+        "high_accuracy_low_cost",
+        n_robots=n_robots,
+        region_shape=region,
+        n_objects=max(1, n_robots * cells // 10),
+    )
+    # Warm-up: load (or compile) the kernels; then a fresh episode is measured.
+    obs, _ = env.reset(seed=seed + 1)
+    for _ in range(3):
+        if env.agents:
+            obs, *_ = env.step(agent.act(obs))
+    start = time.perf_counter()
+    obs, _ = env.reset(seed=seed)
+    reset_seconds = time.perf_counter() - start
+    agent.reset(seed)
+    if env._memo is not None:
+        env._memo.counters[:] = 0
+    # The first step builds every robot's DP tables (later steps update them): timed apart.
+    t0 = time.perf_counter()
+    obs, *_ = env.step(agent.act(obs))
+    first_step = time.perf_counter() - t0
+    base = dict(env.timings)
+    stepping = acting = 0.0
+    done = 0
+    while env.agents and done < steps:
+        t0 = time.perf_counter()
+        actions = agent.act(obs)
+        t1 = time.perf_counter()
+        obs, *_ = env.step(actions)
+        stepping += time.perf_counter() - t1
+        acting += t1 - t0
+        done += 1
+    tm = {k: v - base[k] for k, v in env.timings.items()}
+    work = env._memo.work() if env._memo is not None else {}
+    memo_bytes = (
+        sum(a.nbytes for a in (env._memo.values, env._memo.links, env._memo.bound))
+        if env._memo is not None
+        else 0
+    )
+    tables = sum(a.nbytes for a in env.planner._scan_tables()[:2])
+    step_s = stepping / done
+    return {
+        "n_robots": n_robots,
+        "region": list(region),
+        "cells_per_region": cells,
+        "steps": done,
+        "step_seconds": step_s,
+        "robot_steps_per_s": n_robots / step_s,
+        "reset_seconds": reset_seconds,
+        "first_step_seconds": first_step,
+        "agent_seconds_per_step": acting / done,
+        "split": {
+            "planner": tm["planner"] / tm["total"],
+            "station": tm["station"] / tm["total"],
+            "bookkeeping": 1.0 - (tm["planner"] + tm["station"]) / tm["total"],
+        },
+        "planner_calls_per_step": work.get("calls", 0) / done,
+        "maxplus_ops_per_step_dense": work.get("dense_ops", 0) / done,
+        "maxplus_ops_per_step_evaluated": work.get("ops", 0) / done,
+        "planner_tables_mib": memo_bytes / 2**20,
+        "scan_tables_mib": tables / 2**20,
+        "rss_before_mib": rss_before,
+        "peak_rss_mib": _rss_mib(),
+    }
+
+
+def _isolated(args: tuple[int, tuple[int, int], int]) -> dict[str, Any]:
+    return run_config(*args)
+
+
+def fit_exponent(x: list[float], y: list[float]) -> float:
+    """Slope of ``log y`` against ``log x`` (least squares)."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def measure(quick: bool = False, isolate: bool = True) -> dict[str, Any]:
+    """Run every configuration (each in a fresh process unless ``isolate`` is False)."""
+    steps = 20 if quick else 150
+    configs = [(r, (10, 10), steps) for r in ROBOTS] + [(10, g, steps) for g in REGIONS[1:]]
+    if quick:
+        configs = [(r, g, s) for r, g, s in configs if r <= 100 and g[0] <= 20]
+    results = []
+    for cfg in configs:
+        if isolate:
+            ctx = multiprocessing.get_context("spawn")
+            with ctx.Pool(1) as pool:
+                results.append(pool.apply(_isolated, (cfg,)))
+        else:
+            results.append(run_config(*cfg))
+    by_robots = [r for r in results if r["region"] == [10, 10]]
+    by_region = [r for r in results if r["n_robots"] == 10]
+    return {
+        "configs": results,
+        "exponent_robots": fit_exponent(
+            [r["n_robots"] for r in by_robots], [r["step_seconds"] for r in by_robots]
+        ),
+        "exponent_cells": fit_exponent(
+            [r["cells_per_region"] for r in by_region], [r["step_seconds"] for r in by_region]
+        ),
+        "exponent_robots_per_robot_step": fit_exponent(
+            [r["n_robots"] for r in by_robots],
+            [r["step_seconds"] / r["n_robots"] for r in by_robots],
+        ),
+    }
+
+
+def report(results: dict[str, Any], console: Console | None = None) -> None:
+    """Print the results as a table."""
+    console = console or Console(width=160)
+    t = Table(title="Step time against robots and region size (regret team, DP h = 10)")
+    for col in (
+        "robots",
+        "region",
+        "µs/step",
+        "robot-steps/s",
+        "planner",
+        "station",
+        "rest",
+        "agent µs/step",
+        "1st step ms",
+        "plans/step",
+        "dense ops/step",
+        "ops done/step",
+        "DP tables MiB",
+        "peak RSS MiB",
+    ):
+        t.add_column(col, justify="right")
+    for r in results["configs"]:
+        s = r["split"]
+        t.add_row(
+            str(r["n_robots"]),
+            "x".join(map(str, r["region"])),
+            f"{r['step_seconds'] * 1e6:,.0f}",
+            f"{r['robot_steps_per_s']:,.0f}",
+            f"{s['planner']:.0%}",
+            f"{s['station']:.0%}",
+            f"{s['bookkeeping']:.0%}",
+            f"{r['agent_seconds_per_step'] * 1e6:,.0f}",
+            f"{r['first_step_seconds'] * 1e3:,.1f}",
+            f"{r['planner_calls_per_step']:,.1f}",
+            f"{r['maxplus_ops_per_step_dense']:,.0f}",
+            f"{r['maxplus_ops_per_step_evaluated']:,.0f}",
+            f"{r['planner_tables_mib'] + r['scan_tables_mib']:,.1f}",
+            f"{r['peak_rss_mib']:,.0f}",
+        )
+    console.print(t)
+    console.print(
+        f"fitted exponents: step time ~ robots^{results['exponent_robots']:.2f} "
+        f"(per robot-step: robots^{results['exponent_robots_per_robot_step']:.2f}), "
+        f"~ cells^{results['exponent_cells']:.2f}"
+    )
+
+
+def main(as_json: bool = False, quick: bool = False) -> dict[str, Any]:
+    """Entry point of ``regret-search perf scaling``."""
+    results = measure(quick=quick)
+    if as_json:
+        print(json.dumps(results, indent=2))
+    else:
+        report(results)
+    return results

@@ -1,0 +1,351 @@
+"""The fast paths against their references: same decisions, bit for bit.
+
+* the compiled DP kernel (:meth:`DPPlanner.next_cell`, :meth:`DPPlanner.next_cells` with
+  and without reused tables) against the plain numpy DP (:meth:`DPPlanner.values`,
+  :meth:`DPPlanner.reference_next_cell`) on many random regions, ties included;
+* the compiled ``paper``/``fifo`` ordering of the environment against
+  :func:`~regret_search_env.station.order_from_matrix`;
+* the whole fast environment step against the reference step (``reference=True``):
+  observations, rewards, flags, masks, event histories and metrics, on many seeds of every
+  scenario, team and ordering.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from regret_search_env.agents import make_team
+from regret_search_env.decision import ExpectedValueModel, RegretModel
+from regret_search_env.decision.presets import PRESETS
+from regret_search_env.env.config import SCENARIOS
+from regret_search_env.env.regret_search import RegretSearchEnv, _numpy_sum
+from regret_search_env.planners import (
+    HAVE_KERNEL,
+    TIE_RTOL,
+    DPPlanner,
+    GreedyPlanner,
+)
+from regret_search_env.station import _line_kernel, order_from_matrix
+
+pytestmark = pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
+
+
+# -- the DP kernel ---------------------------------------------------------------------------
+def values_choice(planner: DPPlanner, current: int, unvisited, cost) -> int | None:
+    """The move of the full-matrix numpy DP: tolerant arg-max of c_ij + l_j + V_(h-1)(j)."""
+    values = planner.values(unvisited, cost)
+    row = planner.transition_cost[current] + cost + values[planner.horizon - 1]
+    admissible = np.asarray(unvisited, dtype=bool).copy()
+    admissible[current] = False
+    row = np.where(admissible, row, -np.inf)
+    best = row.max()
+    if best == -np.inf:
+        return None
+    return int(np.flatnonzero(row >= best - TIE_RTOL * max(1.0, abs(best)))[0])
+
+
+def random_region(rng: np.random.Generator):
+    """A random region, planner and state; a third of the costs are tie-prone."""
+    shape = (int(rng.integers(1, 9)), int(rng.integers(1, 9)))
+    n = shape[0] * shape[1]
+    planner = DPPlanner(shape, int(rng.integers(1, 9)), float(rng.choice([0.0, -0.5, -2.0, -7.0])))
+    current = int(rng.integers(n))
+    unvisited = rng.random(n) < rng.uniform(0.05, 1.0)
+    kind = rng.integers(3)
+    if kind == 0:  # integer costs: exact ties everywhere
+        cost = -rng.integers(0, 3, n).astype(float)
+    elif kind == 1:  # the paper scenarios: nearly constant costs
+        q = rng.uniform(0.0, 0.2, n)
+        cost = (1.0 - (0.7 * (1.0 - q) + 0.7 * q)) * -30.0
+    else:
+        cost = -30.0 * rng.random(n)
+    return planner, current, unvisited, cost
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kernel_makes_the_moves_of_the_numpy_dp(seed):
+    """next_cell (compiled) = the full-matrix values() DP = the restricted numpy DP."""
+    rng = np.random.default_rng(seed)
+    for _ in range(400):
+        planner, current, unvisited, cost = random_region(rng)
+        want = values_choice(planner, current, unvisited, cost)
+        assert planner.reference_next_cell(current, unvisited, cost) == want
+        assert planner.next_cell(current, unvisited, cost) == want
+
+
+def test_kernel_on_the_path_planning_region():
+    """20 x 20 cells, h = 50: the kernel's pruning on the largest shipped problem."""
+    rng = np.random.default_rng(7)
+    planner = DPPlanner((20, 20), 50, -2.0)
+    for _ in range(6):
+        unvisited = rng.random(400) < rng.uniform(0.1, 1.0)
+        cost = (1.0 - (0.7 * (1.0 - (q := rng.uniform(0, 0.2, 400))) + 0.9 * q)) * -30.0
+        current = int(rng.integers(400))
+        want = planner.reference_next_cell(current, unvisited, cost)
+        assert planner.next_cell(current, unvisited, cost) == want
+
+
+def test_kernel_ties_go_to_the_lowest_index():
+    """Exact and rounding-level ties: the kernel follows TIE_RTOL and the lowest index."""
+    planner = DPPlanner((1, 3), 1, -2.0)
+    assert planner.next_cell(1, np.array([True, False, True]), np.array([-5.0, 0.0, -5.0])) == 0
+    unvisited = np.zeros(9, bool)
+    unvisited[[5, 7]] = True
+    cost = np.zeros(9)
+    cost[5], cost[7] = -6.73, -3.43
+    assert DPPlanner((3, 3), 4, -2.0).next_cell(4, unvisited, cost) == 5
+    assert DPPlanner((3, 3), 3, -2.0).next_cell(4, unvisited, cost) == 7
+    flat = np.full(16, -9.0)
+    assert DPPlanner((4, 4), 6, 0.0).next_cell(0, np.ones(16, bool), flat) == 1
+    greedy = GreedyPlanner((4, 4), -1.0)
+    assert greedy.next_cell(5, np.ones(16, bool), flat) == 1  # 1, 4, 6, 9 tie: lowest
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_reused_tables_make_the_moves_of_the_numpy_dp(seed):
+    """next_cells with a memo along random walks (several robots, extra removals)."""
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(40):
+        planner, _, _, _ = random_region(rng)
+        n = planner.n_cells
+        robots = int(rng.integers(1, 5))
+        visited = rng.random((robots, n)) < 0.2
+        cells = rng.integers(0, n, robots)
+        visited[np.arange(robots), cells] = True
+        cost = np.full((robots, n), -9.0)  # ties everywhere
+        if rng.random() < 0.7:
+            cost = -30.0 * rng.random((robots, n))
+        memo = planner.memo(robots)
+        active = list(range(robots))
+        while active:
+            chosen = [r for r in active if rng.random() < 0.7]
+            fresh = planner.next_cells(cells.copy(), visited, cost, chosen)  # no memo
+            out = planner.next_cells(cells, visited, cost, chosen, memo)
+            assert np.array_equal(out, fresh)
+            for q, r in enumerate(chosen):
+                want = planner.reference_next_cell(int(cells[r]), ~visited[r], cost[r])
+                assert (None if out[q] < 0 else int(out[q])) == want
+                if out[q] < 0:
+                    active.remove(r)
+                    continue
+                cells[r] = out[q]
+                visited[r, out[q]] = True
+                if rng.random() < 0.1:  # some other cell leaves A too
+                    visited[r, rng.integers(n)] = True
+        assert memo.work()["calls"] > 0
+
+
+def test_next_cells_moves_and_counts():
+    """move=True updates cells and visited; the counters count the dense and done work."""
+    planner = DPPlanner((5, 5), 4, -2.0)
+    visited = np.zeros((2, 25), bool)
+    visited[:, 0] = True
+    cells = np.zeros(2, dtype=np.int64)
+    cost = np.full((2, 25), -9.0)
+    memo = planner.memo(2)
+    out = planner.next_cells(cells, visited, cost, [0, 1], memo, move=True)
+    assert out.tolist() == [1, 1] and cells.tolist() == [1, 1] and visited[:, 1].all()
+    work = memo.work()
+    assert work["calls"] == 2 and work["dense_ops"] == 2 * 3 * 24 * 24
+    assert 0 < work["ops"] < work["dense_ops"]
+    memo.clear()
+    assert not memo.valid.any() and memo.safe is None
+
+
+def test_kernel_is_not_used_near_overflow():
+    """Costs near the float64 range go to the numpy reference (same answer)."""
+    planner = DPPlanner((3, 3), 3, -2.0)
+    cost = np.full(9, -1e300)
+    cost[4] = -1e299
+    unvisited = np.ones(9, bool)
+    assert not planner._kernel_applies(cost)
+    assert planner.next_cell(0, unvisited, cost) == planner.reference_next_cell(0, unvisited, cost)
+
+
+# -- the station -----------------------------------------------------------------------------
+def line_matrix(kind, w_or_p, qx, qy, c_w):
+    if kind == 0:
+        w = w_or_p[:, None]
+        return w * qx[None, :] + (1.0 - w) * qy[None, :]
+    return qx[None, :] - (1.0 - w_or_p[:, None]) * c_w
+
+
+@pytest.mark.parametrize("method", ["paper", "fifo"])
+def test_line_kernel_orders_as_order_from_matrix(method):
+    """The compiled ordering equals the numpy one, on full and on cut-off matrices."""
+    rng = np.random.default_rng(3)
+    models = [RegretModel.preset(name) for name in PRESETS]
+    for trial in range(1500):
+        m = int(rng.integers(1, 14))
+        slope = float(rng.choice([-1.5, -10.0, -0.5, -3.0]))
+        c_w = -30.0
+        costs = slope * np.arange(1, m + 1)
+        p = rng.choice([rng.random(), 0.5, 0.9], m) if trial % 3 == 0 else rng.random(m)
+        p = np.where(rng.random(m) < 0.1, rng.choice([0.0, 1.0], m), p)
+        if trial % 2:
+            model = models[trial % len(models)]
+            kind, weights = 0, model._weight(p)
+            qx, qy = model._regrets(costs, np.float64(c_w), np.float64(30.0))
+        else:
+            kind, weights, qx, qy = 1, p, costs, costs
+        e = line_matrix(kind, weights, qx, qy, c_w)
+        if kind == 1:
+            e_ref = ExpectedValueModel()._net_advantage(
+                p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
+            )
+        else:
+            e_ref = model._net_advantage(
+                p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
+            )
+        assert np.array_equal(e, e_ref)
+        want = order_from_matrix(e_ref, p, method)
+        cand = np.arange(m, dtype=np.int64)
+        out = np.zeros(m, dtype=np.int64)
+        for monotone in (False, True):
+            size = _line_kernel(
+                kind, 0 if method == "paper" else 1, cand, np.zeros(m, dtype=np.int64),
+                weights[:, None], p[:, None], qx, qy, c_w, monotone, out,
+            )  # fmt: skip
+            assert out[:size].tolist() == want.line.tolist()
+            assert out[size:m].tolist() == want.rejected.tolist()
+        # The environment may hand order_from_matrix only the columns anyone is willing at.
+        width = max(int((e_ref > 0).sum(axis=1).max()), 1)
+        cut = order_from_matrix(e_ref[:, :width], p, method)
+        assert cut.line.tolist() == want.line.tolist()
+
+
+def test_numpy_sum_order():
+    """The team cost adds rewards in numpy's pairwise order."""
+    rng = np.random.default_rng(5)
+    for n in [*range(1, 40), 127, 128, 129, 300, 1000]:
+        for _ in range(20):
+            x = rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, size=n)
+            assert _numpy_sum(x.tolist()) == float(x.sum())
+    assert _numpy_sum([]) == 0.0
+
+
+# -- the whole environment -------------------------------------------------------------------
+def run_pair(scenario, team, seed, ordering="paper", max_steps=None, **overrides):
+    """Step the fast and the reference env side by side; assert everything is identical."""
+    if max_steps is not None:
+        overrides["max_steps"] = max_steps
+    fast, agent = make_team(team, scenario, ordering=ordering, seed=seed, **overrides)
+    ref = RegretSearchEnv(
+        fast.config, station=fast.station_model, ordering=ordering, reference=True
+    )
+    _, twin = make_team(team, scenario, ordering=ordering, seed=seed, **overrides)
+    assert not fast.reference and ref.reference
+    obs_f, info_f = fast.reset(seed=seed)
+    obs_r, info_r = ref.reset(seed=seed)
+    agent.reset(seed)
+    twin.reset(seed)
+    steps = 0
+    while True:
+        for a in fast.possible_agents:
+            assert obs_f[a].dtype == obs_r[a].dtype == np.float32
+            assert obs_f[a].tobytes() == obs_r[a].tobytes()
+            assert info_f[a]["action_mask"].tolist() == info_r[a]["action_mask"].tolist()
+        if not fast.agents:
+            break
+        actions = agent.act(obs_f)
+        assert actions == twin.act(obs_r)
+        obs_f, rew_f, term_f, trunc_f, info_f = fast.step(actions)
+        obs_r, rew_r, term_r, trunc_r, info_r = ref.step(actions)
+        assert rew_f == rew_r and all(type(v) is float for v in rew_f.values())
+        assert term_f == term_r and trunc_f == trunc_r
+        assert fast.history[-1] == ref.history[-1]
+        assert fast.line == ref.line
+        steps += 1
+    assert not ref.agents
+    assert fast.metrics() == ref.metrics()
+    assert np.array_equal(fast._returns, ref._returns)
+    for name in ("_cell", "_status", "_visited", "_final", "_declared", "_belief"):
+        assert np.array_equal(getattr(fast, name), getattr(ref, name)), name
+    assert fast._paths == ref._paths
+    return steps
+
+
+@pytest.mark.parametrize("scenario", ["high_accuracy_low_cost", "low_accuracy_high_cost"])
+@pytest.mark.parametrize("team", ["regret", "ev", "always", "random"])
+def test_fast_env_equals_reference(scenario, team):
+    """Whole episodes, several seeds: the fast step changes no decision."""
+    for seed in range(3):
+        assert run_pair(scenario, team, seed) > 0
+
+
+@pytest.mark.parametrize("team", ["regret", "ev"])
+def test_fast_env_equals_reference_path_planning(team):
+    """One robot, 20 x 20 cells, h = 50 (two truncated episodes, one whole)."""
+    run_pair("path_planning", team, 0)
+    run_pair("path_planning", team, 1, max_steps=120)
+
+
+@pytest.mark.parametrize("ordering", ["fifo", "optimal", "sorted"])
+def test_fast_env_equals_reference_other_orderings(ordering):
+    """The orderings the compiled kernel does not cover go through order_from_matrix."""
+    for team in ("regret", "ev"):
+        run_pair("high_accuracy_low_cost", team, 4, ordering=ordering)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"planner": "greedy"},
+        {"planner": "lawnmower"},
+        {"n_robots": 3, "region_shape": (4, 6), "n_objects": 6, "sensor": (0.6, 0.9)},
+        {"n_robots": 40, "region_shape": (5, 5), "n_objects": 120, "human_cost": -0.2},
+        {"service_rate": 1, "human_cost": -0.5, "prior_range": (0.1, 0.1)},
+        {"kappa": 0.0, "horizon": 3},
+    ],
+)
+def test_fast_env_equals_reference_configurations(overrides):
+    """Other planners, sizes (long lines: the numpy ordering), service rates, ties."""
+    for team in ("regret", "ev"):
+        run_pair("high_accuracy_low_cost", team, 2, max_steps=150, **overrides)
+
+
+class ShiftedEV(ExpectedValueModel):
+    """A model the fast path does not know: evaluated by its own _net_advantage."""
+
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        return super()._net_advantage(p, c_h, c_w, c_range) + 0.25
+
+
+def test_fast_env_equals_reference_custom_model():
+    """A custom station model goes through the generic path, with the same result."""
+    cfg = SCENARIOS["high_accuracy_low_cost"]
+    fast = RegretSearchEnv(cfg, station=ShiftedEV())
+    ref = RegretSearchEnv(cfg, station=ShiftedEV(), reference=True)
+    assert fast._station_kind is None
+    for env in (fast, ref):
+        env.reset(seed=3)
+    actions = {a: 1 for a in fast.possible_agents}
+    while fast.agents:
+        out_f, out_r = fast.step(actions), ref.step(actions)
+        assert out_f[1] == out_r[1] and fast.history[-1] == ref.history[-1]
+    assert fast.metrics() == ref.metrics()
+
+
+def test_fast_action_masks_are_shared_read_only():
+    """The fast path hands out two constant, read-only masks."""
+    env, agent = make_team("regret")
+    obs, _ = env.reset(seed=0)
+    _, _, _, _, infos = env.step(agent.act(obs))
+    mask = infos["robot_0"]["action_mask"]
+    assert mask.dtype == np.int8 and not mask.flags.writeable
+
+
+def test_compiled_tie_check_equals_numpy():
+    """The station's swap test (used by "optimal" and "sorted"), compiled and in numpy."""
+    from regret_search_env.station import _has_ties, _has_ties_numpy
+
+    rng = np.random.default_rng(11)
+    for _ in range(600):
+        n = int(rng.integers(1, 30))
+        e = np.round(rng.normal(size=(n, n)), int(rng.integers(0, 3)))
+        m = int(rng.integers(1, n + 1))
+        perm = rng.permutation(n)
+        line, rejected = perm[:m], np.sort(perm[m:])
+        tol = float(rng.choice([0.0, 1e-12, 0.05, 0.5]))
+        assert _has_ties(e, line, rejected, tol) == _has_ties_numpy(e, line, rejected, tol)
