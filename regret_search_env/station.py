@@ -491,9 +491,9 @@ def _rank_tolerant(
 def _order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     """Exact maximiser of ``G`` as a rectangular linear assignment (SPEC section 5).
 
-    Columns ``0..N-1`` are positions ``1..N`` (value ``e``), columns ``N..2N-1`` reject slots
-    (value 0). By Theorem 1 the optimum fills positions ``1..M`` without gaps; we compact the
-    positions anyway, which can only help, and then canonicalise ties (module docstring).
+    See :func:`assign_optimal`. By Theorem 1 the optimum fills positions ``1..M`` without
+    gaps; we compact the positions anyway, which can only help, and then canonicalise ties
+    (module docstring).
     """
     n = p.size
     assigned = assign_optimal(e)
@@ -507,11 +507,14 @@ def _order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
 def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
     """Raw optimal assignment: each robot's 0-based position, or ``N`` if rejected.
 
-    Solves ``max sum e[r, slot(r)]`` over robots x (positions + one zero-valued reject slot
-    per robot) with :func:`scipy.optimize.linear_sum_assignment`. Only robots willing at
-    position 1 can gain anywhere (rows decrease, Theorem 1), and no position beyond the last
-    one at which some robot is still willing can be used, so the problem is first cut down
-    to those rows and columns; the answer is the same.
+    Maximises ``sum e[r, pos(r)]`` over partial matchings of robots to positions (a rejected
+    robot adds 0) with :func:`scipy.optimize.linear_sum_assignment`. A partial matching is a
+    full assignment of the positions on ``max(e, 0)``: a robot matched where ``e <= 0`` is
+    rejected, which changes no value. This is the same optimum as robots x (positions + one
+    zero-valued reject slot per robot), on a matrix half as wide, which the solver handles
+    several times faster. Only robots willing at position 1 can gain anywhere (rows
+    decrease, Theorem 1), and no position beyond the last one at which some robot is still
+    willing can be used, so the problem is first cut down to those rows and columns.
     """
     n = e.shape[0]
     assigned = np.full(n, n, dtype=np.int64)
@@ -519,6 +522,13 @@ def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
     k = cand.size
     if k == 0:
         return assigned
+    sub = e[cand]
+    cols = min(int((sub > 0.0).any(axis=0).sum()), k)  # rows decrease: willing columns lead
+    value = np.maximum(sub[:, :cols], 0.0)
+    rows, slots = linear_sum_assignment(value, maximize=True)
+    served = value[rows, slots] > 0.0
+    assigned[cand[rows[served]]] = slots[served]
+    return assigned
     sub = e[cand]
     cols = min(int((sub > 0.0).any(axis=0).sum()), k)  # rows decrease: willing columns lead
     value = np.zeros((k, cols + k))
