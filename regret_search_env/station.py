@@ -12,9 +12,9 @@ maximise the team's total net advantage
 ``"paper"``
     Algorithm 1 of the paper with its length rule repaired (see :func:`_order_paper`).
 ``"optimal"``
-    The exact maximiser of ``G``, as a rectangular linear assignment (robots x positions,
-    plus one zero-valued reject slot per robot) solved by
-    :func:`scipy.optimize.linear_sum_assignment`. Polynomial, not ``N!``.
+    The exact maximiser of ``G``, as a rectangular linear assignment of robots to positions
+    on ``max(e, 0)`` (equivalent to robots x positions plus one zero-valued reject slot per
+    robot) solved by :func:`scipy.optimize.linear_sum_assignment`. Polynomial, not ``N!``.
 ``"brute_force"``
     Enumeration of every admissible line; a test oracle, refused above 8 robots.
 ``"fifo"``
