@@ -199,3 +199,13 @@ def test_cli_run_and_bench(tmp_path, capsys):
     )
     out = capsys.readouterr().out
     assert "low_accuracy_high_cost" in out and (tmp_path / "summary.json").exists()
+
+
+@pytest.mark.slow
+def test_ray_backend_runs_the_same_work(tmp_path):
+    """--backend ray: the same runs as Ray tasks on a local Ray, identical results."""
+    spec = tiny_spec(n_seeds=1, scenarios=("low_accuracy_high_cost",))
+    local = run_bench(spec, tmp_path / "local", jobs=1, progress=False)
+    distributed = run_bench(spec, tmp_path / "ray", backend="ray", progress=False)
+    assert distributed["rows"] == local["rows"]
+    assert len(load_runs(tmp_path / "ray" / "runs.jsonl")) == 2
