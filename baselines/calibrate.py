@@ -179,9 +179,7 @@ def calibrate(
             "margins": verified,
         },
         "bounds": {k: list(v) for k, v in BOUNDS.items()},
-        "runners_up": [
-            {"min_margin": score, "params": params} for score, params, _ in scored[1:6]
-        ],
+        "runners_up": [{"min_margin": score, "params": params} for score, params, _ in scored[1:6]],
         "command": (
             f"regret-search calibrate --candidates {candidates} --refine {refine} "
             f"--search-seeds {search_seeds} --verify-seeds {verify_seeds} --seed {seed}"
