@@ -233,6 +233,22 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
+def train_command_line(args: argparse.Namespace, always: tuple[str, ...]) -> str:
+    """The ``regret-search train`` command of ``args``: the ``always`` options, non-defaults.
+
+    Recorded in a trained policy's metadata so that it can be reproduced.
+    """
+    import shlex
+
+    defaults = vars(build_parser().parse_args(["train", "--out", str(args.out)]))
+    parts = ["regret-search", "train"]
+    for key, value in vars(args).items():
+        if key in always or (key != "out" and value != defaults.get(key)):
+            flag = "--" + key.replace("_", "-")
+            parts += [flag] if value is True else [flag, str(value)]
+    return shlex.join([*parts, "--out", str(args.out)])
+
+
 def _profile_model(args: argparse.Namespace) -> Any:
     """The regret model of ``--regret-profile``, if given (refused with ``--regret-preset``)."""
     if getattr(args, "regret_profile", None) is None:

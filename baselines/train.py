@@ -28,7 +28,6 @@ from the seeds ``0, 1, ...`` that ``bench`` evaluates on.
 from __future__ import annotations
 
 import json
-import shlex
 import time
 import warnings
 from pathlib import Path
@@ -42,6 +41,7 @@ from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 
+from baselines.cli import train_command_line
 from regret_search_env.agents.learned import policy_metadata
 from regret_search_env.regret_search_v0 import parallel_env
 
@@ -258,13 +258,5 @@ COMMAND_OPTIONS = ("algo", "scenario", "station", "timesteps", "seed")
 
 
 def command_line(args: Any) -> str:
-    """The ``regret-search train`` command of ``args``: the main options and other non-defaults."""
-    from baselines.cli import build_parser
-
-    defaults = vars(build_parser().parse_args(["train", "--out", str(args.out)]))
-    parts = ["regret-search", "train"]
-    for key, value in vars(args).items():
-        if key in COMMAND_OPTIONS or (key != "out" and value != defaults.get(key)):
-            flag = "--" + key.replace("_", "-")
-            parts += [flag] if value is True else [flag, str(value)]
-    return shlex.join([*parts, "--out", str(args.out)])
+    """The ``regret-search train`` command of ``args`` (recorded in the metadata)."""
+    return train_command_line(args, always=COMMAND_OPTIONS)

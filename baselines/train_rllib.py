@@ -20,7 +20,6 @@ Read it top to bottom; :func:`train_rllib` is the whole recipe:
 from __future__ import annotations
 
 import json
-import shlex
 import time
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 from ray.tune.registry import register_env
 
+from baselines.cli import train_command_line
 from regret_search_env.agents.learned import (
     RLLIB_CHECKPOINT_DIR,
     RLLIB_POLICY_ID,
@@ -254,13 +254,5 @@ COMMAND_OPTIONS = ("backend", "scenario", "station", "timesteps", "seed")
 
 
 def command_line(args: Any) -> str:
-    """The ``regret-search train`` command of ``args``: the main options and other non-defaults."""
-    from baselines.cli import build_parser
-
-    defaults = vars(build_parser().parse_args(["train", "--out", str(args.out)]))
-    parts = ["regret-search", "train"]
-    for key, value in vars(args).items():
-        if key in COMMAND_OPTIONS or (key != "out" and value != defaults.get(key)):
-            flag = "--" + key.replace("_", "-")
-            parts += [flag] if value is True else [flag, str(value)]
-    return shlex.join([*parts, "--out", str(args.out)])
+    """The ``regret-search train --backend rllib`` command of ``args``."""
+    return train_command_line(args, always=COMMAND_OPTIONS)

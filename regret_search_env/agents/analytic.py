@@ -12,6 +12,7 @@ with ``p_r`` read from the observation, the line length ``L`` recovered exactly 
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from typing import Any
 
 import numpy as np
@@ -51,9 +52,9 @@ class _ObservationAgent(Agent):
         decide = self.decide(obs) & (obs[:, _PENDING] > 0.5)
         return {a: int(d) for a, d in zip(names, decide, strict=True)}
 
+    @abstractmethod
     def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:
         """Whether each robot (one row of ``obs``) asks for the human, if it is pending."""
-        raise NotImplementedError  # pragma: no cover - every concrete agent overrides it
 
 
 class DecisionModelAgent(_ObservationAgent):
