@@ -171,22 +171,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         from baselines import elicit
 
         return elicit.main(args)
-    if args.target == "station":
-        from baselines import perf_station
+    # perf targets: each module measures (``measure(quick=)``) and prints (``report``).
+    import importlib
+    import json
 
-        perf_station.main(as_json=args.json, quick=args.quick)
-    elif args.target == "planner":
-        from baselines import perf_planner
-
-        perf_planner.main(as_json=args.json, quick=args.quick)
-    elif args.target == "scaling":
-        from baselines import perf_scaling
-
-        perf_scaling.main(as_json=args.json, quick=args.quick)
+    perf = importlib.import_module(f"baselines.perf_{args.target}")
+    results = perf.measure(quick=args.quick)
+    if args.json:
+        print(json.dumps(results, indent=2))
     else:
-        from baselines import perf_env
-
-        perf_env.main(as_json=args.json, quick=args.quick)
+        perf.report(results)
     return 0
 
 

@@ -12,7 +12,6 @@ planner, the station and the rest (bookkeeping: actions, rewards, observations, 
 
 from __future__ import annotations
 
-import json
 import time
 from typing import Any, ClassVar
 
@@ -95,8 +94,11 @@ def measure(
     teams: tuple[str, ...] = ("regret", "ev"),
     episodes: int = 3,
     max_steps: int = 400,
+    quick: bool = False,
 ) -> dict[str, Any]:
     """Measure every scenario and team; return a JSON-serialisable dict keyed by scenario."""
+    if quick:  # one short episode per team (for tests)
+        episodes, max_steps = 1, 30
     results: dict[str, Any] = {}
     for scenario in scenarios or list(SCENARIOS):
         per_team: dict[str, Any] = {}
@@ -173,13 +175,3 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
                 f"{r['split']['bookkeeping']:.0%}",
             )
     console.print(t)
-
-
-def main(as_json: bool = False, quick: bool = False) -> dict[str, Any]:
-    """Entry point of ``regret-search perf env``."""
-    results = measure(episodes=1 if quick else 3, max_steps=30 if quick else 400)
-    if as_json:
-        print(json.dumps(results, indent=2))
-    else:
-        report(results)
-    return results

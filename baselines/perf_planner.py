@@ -26,7 +26,6 @@ the rate of vectorised additions alone is printed too, as the SIMD ceiling).
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from typing import Any
@@ -343,13 +342,3 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         f"step, reference on A: {hi['seconds_per_env_step']['reference'] * 1e6:,.0f} µs, "
         f"kernel: {hi['seconds_per_env_step']['kernel_env'] * 1e6:,.1f} µs"
     )
-
-
-def main(as_json: bool = False, quick: bool = False) -> dict[str, Any]:
-    """Entry point of ``regret-search perf planner``."""
-    results = measure(quick=quick)
-    if as_json:
-        print(json.dumps(results, indent=2))
-    else:
-        report(results)
-    return results

@@ -18,7 +18,6 @@ growth exponent (least squares on log step time against log robots, log cells).
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import resource
 import time
@@ -194,13 +193,3 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         f"(per robot-step: robots^{results['exponent_robots_per_robot_step']:.2f}), "
         f"~ cells^{results['exponent_cells']:.2f}"
     )
-
-
-def main(as_json: bool = False, quick: bool = False) -> dict[str, Any]:
-    """Entry point of ``regret-search perf scaling``."""
-    results = measure(quick=quick)
-    if as_json:
-        print(json.dumps(results, indent=2))
-    else:
-        report(results)
-    return results

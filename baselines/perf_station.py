@@ -16,7 +16,6 @@ whose sensors read the priors ``U[0, 0.2]``):
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from typing import Any
@@ -173,13 +172,3 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
             str(g["instances"]),
         )
     console.print(t)
-
-
-def main(as_json: bool = False, quick: bool = False) -> dict[str, Any]:
-    """Entry point of ``regret-search perf station``."""
-    results = measure(quick=quick)
-    if as_json:
-        print(json.dumps(results, indent=2))
-    else:
-        report(results)
-    return results

@@ -10,6 +10,7 @@ can tell at a glance what to change. The helpers here build those messages in on
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -81,6 +82,19 @@ def check_choice(name: str, value: Any, choices: tuple[str, ...] | list[str]) ->
     if not isinstance(value, str) or value not in choices:
         raise fail(name, value, "one of " + ", ".join(repr(c) for c in choices))
     return value
+
+
+def check_region_shape(region_shape: Any) -> tuple[int, int]:
+    """Validate ``(H, W)``: a pair of integers >= 1."""
+    allowed = "a pair (H, W) of integers >= 1"
+    if isinstance(region_shape, (str, bytes)) or not isinstance(
+        region_shape, (Sequence, np.ndarray)
+    ):
+        raise fail("region_shape", region_shape, allowed)
+    if len(region_shape) != 2:
+        raise fail("region_shape", region_shape, allowed)
+    h, w = region_shape
+    return check_int("region_shape[0]", h, low=1), check_int("region_shape[1]", w, low=1)
 
 
 def _fmt(x: float) -> str:

@@ -53,7 +53,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env._validation import (
+    check_choice,
+    check_int,
+    check_real,
+    check_region_shape,
+    fail,
+)
 
 try:  # the compiled kernel; without numba every planner falls back to the numpy reference
     import numba as _numba
@@ -94,7 +100,7 @@ def region_distances(region_shape: Sequence[int]) -> NDArray[np.float64]:
     Raises:
         ValueError: If ``region_shape`` is not a pair of integers >= 1.
     """
-    height, width = _check_region_shape(region_shape)
+    height, width = check_region_shape(region_shape)
     rows, cols = np.divmod(np.arange(height * width), width)
     drow = rows[:, None] - rows[None, :]
     dcol = cols[:, None] - cols[None, :]
@@ -120,7 +126,7 @@ class Planner(ABC):
 
     def __init__(self, region_shape: Sequence[int]) -> None:
         """Store and validate the region shape ``(H, W)``."""
-        self.region_shape: tuple[int, int] = _check_region_shape(region_shape)
+        self.region_shape: tuple[int, int] = check_region_shape(region_shape)
         self.n_cells: int = self.region_shape[0] * self.region_shape[1]
 
     @abstractmethod
@@ -806,7 +812,7 @@ def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: fl
         ValueError: If an argument is invalid (the message names it and its range).
     """
     check_choice("name", name, PLANNER_NAMES)
-    shape = _check_region_shape(region_shape)
+    shape = check_region_shape(region_shape)
     h = check_int("horizon", horizon, low=1)
     k = check_real("kappa", kappa, high=0.0)
     if name == "dp":
@@ -826,16 +832,3 @@ def _argmax_or_none(row: NDArray[np.float64]) -> int | None:
         return None
     tolerance = TIE_RTOL * max(1.0, abs(best))
     return int(np.flatnonzero(row >= best - tolerance)[0])
-
-
-def _check_region_shape(region_shape: Any) -> tuple[int, int]:
-    """Validate ``(H, W)``: a pair of integers >= 1."""
-    allowed = "a pair (H, W) of integers >= 1"
-    if isinstance(region_shape, (str, bytes)) or not isinstance(
-        region_shape, (Sequence, np.ndarray)
-    ):
-        raise fail("region_shape", region_shape, allowed)
-    if len(region_shape) != 2:
-        raise fail("region_shape", region_shape, allowed)
-    h, w = region_shape
-    return check_int("region_shape[0]", h, low=1), check_int("region_shape[1]", w, low=1)

@@ -19,7 +19,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from regret_search_env._validation import check_int, check_probabilities, check_real, fail
+from regret_search_env._validation import (
+    check_int,
+    check_probabilities,
+    check_real,
+    check_region_shape,
+    fail,
+)
 
 __all__ = ["World"]
 
@@ -185,7 +191,7 @@ class World:
         if not isinstance(rng, np.random.Generator):
             raise fail("rng", rng, "a numpy.random.Generator (np.random.default_rng(seed))")
         n_r = check_int("n_robots", n_robots, low=1)
-        height, width = _check_region_shape(region_shape)
+        height, width = check_region_shape(region_shape)
         shape = (n_r, height, width)
         n_cells = n_r * height * width
         k = check_int("n_objects", n_objects, low=0, high=n_cells)
@@ -241,19 +247,6 @@ def _draw_objects(
     objects = np.zeros(q.size, dtype=np.bool_)
     objects[chosen] = True
     return objects.reshape(priors.shape)
-
-
-def _check_region_shape(region_shape: Any) -> tuple[int, int]:
-    """Validate ``(H, W)``: a pair of integers >= 1."""
-    allowed = "a pair (H, W) of integers >= 1"
-    if isinstance(region_shape, (str, bytes)) or not isinstance(
-        region_shape, (Sequence, np.ndarray)
-    ):
-        raise fail("region_shape", region_shape, allowed)
-    if len(region_shape) != 2:
-        raise fail("region_shape", region_shape, allowed)
-    h, w = region_shape
-    return check_int("region_shape[0]", h, low=1), check_int("region_shape[1]", w, low=1)
 
 
 def _check_prior_range(prior_range: Any) -> tuple[float, float]:
