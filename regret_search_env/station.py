@@ -197,10 +197,13 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
     if n == 0:
         empty = np.zeros(0, dtype=np.int64)
         return LineOrder(empty, empty, 0.0, method)
-    if method == "paper":
-        line = _order_paper(e, p)
-    elif method == "optimal":
+    if method == "optimal":
+        compiled = _order_optimal_compiled(e, p)
+        if compiled is not None:
+            return LineOrder(compiled[0], compiled[1], compiled[2], method)
         line = _order_optimal(e, p)
+    elif method == "paper":
+        line = _order_paper(e, p)
     elif method == "brute_force":
         line = _order_brute_force(e, p)
     elif method == "fifo":
@@ -209,11 +212,20 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
         line = _order_sorted(e, p)
     else:  # pragma: no cover - guarded by check_choice in order_line
         raise fail("method", method, "one of " + ", ".join(METHODS))
-    line = np.asarray(line, dtype=np.int64)
+    return _line_order(e, n, line, method)
+
+
+def _line_order(e: NDArray[np.float64], n: int, line: list[int], method: str) -> LineOrder:
+    """The :class:`LineOrder` of ``line``: the others rejected, ``G`` summed by numpy.
+
+    The compiled ``"optimal"`` path (:func:`_order_optimal_compiled`) builds the same three
+    values itself; this is the reference it is tested against.
+    """
+    line_arr = np.asarray(line, dtype=np.int64)
     out = np.ones(n, dtype=bool)
-    out[line] = False
-    value = float(e[line, np.arange(line.size)].sum()) if line.size else 0.0
-    return LineOrder(line, np.flatnonzero(out).astype(np.int64), value, method)
+    out[line_arr] = False
+    value = float(e[line_arr, np.arange(line_arr.size)].sum()) if line_arr.size else 0.0
+    return LineOrder(line_arr, np.flatnonzero(out).astype(np.int64), value, method)
 
 
 # -- tie handling ---------------------------------------------------------------------------
@@ -493,11 +505,15 @@ def _order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
 
     See :func:`assign_optimal`. By Theorem 1 the optimum fills positions ``1..M`` without
     gaps; we compact the positions anyway, which can only help, and then canonicalise ties
-    (module docstring).
+    (module docstring). Short lines take the compiled twin of this path instead
+    (:func:`_order_optimal_compiled`); this one is its reference and serves long lines.
     """
     n = p.size
     assigned = assign_optimal(e)
-    keep = (assigned < n) & (e[np.arange(n), np.minimum(assigned, n - 1)] > 0.0)
+    # e may hold fewer columns than robots (see _order_paper): clip the rejected robots'
+    # slot N to a column that exists; their entry is masked by assigned < n anyway.
+    last = e.shape[1] - 1
+    keep = (assigned < n) & (e[np.arange(n), np.minimum(assigned, last)] > 0.0)
     kept = np.flatnonzero(keep)
     line = kept[np.argsort(assigned[kept], kind="stable")]
     line = _canonical_ties(e, p, line)
@@ -528,13 +544,6 @@ def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
     rows, slots = linear_sum_assignment(value, maximize=True)
     served = value[rows, slots] > 0.0
     assigned[cand[rows[served]]] = slots[served]
-    return assigned
-    sub = e[cand]
-    cols = min(int((sub > 0.0).any(axis=0).sum()), k)  # rows decrease: willing columns lead
-    value = np.zeros((k, cols + k))
-    value[:, :cols] = sub[:, :cols]
-    rows, slots = linear_sum_assignment(value, maximize=True)
-    assigned[cand[rows]] = np.where(slots < cols, slots, n)
     return assigned
 
 
@@ -669,6 +678,219 @@ def _has_ties_numpy(
     if np.count_nonzero(np.abs(swap) <= tol) > m:
         return True
     return bool(rejected.size) and bool((np.abs(e[rejected, :m] - diag) <= tol).any())
+
+
+# -- "optimal" on short lines, compiled ------------------------------------------------------
+#: Lines of at most this many robots take the compiled ``"optimal"`` path
+#: (:func:`_order_optimal_compiled`); longer ones, and 0 here, the numpy one. At most 128:
+#: :func:`_line_sum_kernel` reproduces numpy's sum of up to 128 terms only.
+_COMPILED_LINE = 64
+
+
+def _order_optimal_compiled(
+    e: NDArray[np.float64], p: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], float] | None:
+    """``"optimal"``'s line, rejected robots and ``G`` for a short line, or ``None``.
+
+    The same computation as :func:`_order_optimal` and :func:`_line_order`, bit for bit (a
+    test compares them), with everything but the assignment compiled: on the station's
+    lines of a few robots numpy's per-call overhead (some fifty calls) costs tens of times
+    more than :func:`scipy.optimize.linear_sum_assignment` itself. ``None`` (use the numpy path)
+    when numba is missing, the line is long, the arrays are not the float64 matrix and
+    vector the kernels expect, or ``e`` or ``p`` hold a NaN or an infinity (whose
+    propagation through numpy's reductions the kernels do not mimic).
+    """
+    n = p.shape[0]
+    if (
+        _optimal_prepare_kernel is None
+        or n > _COMPILED_LINE
+        or e.dtype != np.float64
+        or p.dtype != np.float64
+        or e.ndim != 2
+        or p.ndim != 1
+        or e.shape[0] != n
+        or e.shape[1] == 0
+    ):
+        return None
+    ok, cand, value, tol = _optimal_prepare_kernel(e, p, TIE_RTOL)
+    if not ok:
+        return None
+    if cand.shape[0]:
+        rows, slots = linear_sum_assignment(value, maximize=True)
+    else:  # nobody is willing at position 1: nobody is served
+        rows = slots = cand
+    return _optimal_finish_kernel(e, p, cand, value, rows, slots, tol)
+
+
+def _optimal_prepare_kernel(e, p, rtol):
+    """Compiled first half of :func:`_order_optimal_compiled`: the solver's input.
+
+    Returns whether every entry of ``e`` and ``p`` is finite, the candidates (robots willing
+    at position 1, ascending), the cut-down matrix ``max(e, 0)`` of :func:`assign_optimal`
+    (candidates x usable positions) and the tolerance of :func:`_usable_tol` (over all
+    robots, not only the candidates). Maxima and minima are exact in any order, so the
+    values equal numpy's.
+    """
+    n, width = e.shape
+    finite = True
+    col_max = np.empty(width)
+    col_min = np.empty(width)
+    for c in range(width):
+        col_max[c] = e[0, c]
+        col_min[c] = e[0, c]
+    n_cand = 0
+    for r in range(n):
+        if not abs(p[r]) < np.inf:
+            finite = False
+        if e[r, 0] > 0.0:
+            n_cand += 1
+        for c in range(width):
+            x = e[r, c]
+            if not abs(x) < np.inf:
+                finite = False
+            if x > col_max[c]:
+                col_max[c] = x
+            if x < col_min[c]:
+                col_min[c] = x
+    # _usable_tol: positions where somebody is willing (at least one), then _tol over them
+    usable = 0
+    for c in range(width):
+        if col_max[c] > 0.0:
+            usable += 1
+    usable = max(usable, 1)
+    top = col_max[0]
+    bottom = col_min[0]
+    for c in range(1, usable):
+        top = max(top, col_max[c])
+        bottom = min(bottom, col_min[c])
+    scale = -bottom if -bottom > top else top
+    tol = rtol * (scale if scale >= 1e-300 else 1e-300)
+    # assign_optimal: candidate rows, columns where some candidate is willing (at most k)
+    cand = np.empty(n_cand, dtype=np.int64)
+    q = 0
+    for r in range(n):
+        if e[r, 0] > 0.0:
+            cand[q] = r
+            q += 1
+    cols = 0
+    for c in range(width):
+        for q in range(n_cand):
+            if e[cand[q], c] > 0.0:
+                cols += 1
+                break
+    cols = min(cols, n_cand)
+    value = np.empty((n_cand, cols))
+    for q in range(n_cand):
+        for c in range(cols):
+            x = e[cand[q], c]
+            value[q, c] = x if x > 0.0 else 0.0
+    return finite, cand, value, tol
+
+
+def _line_sum_kernel(e, line, m):
+    """``G = sum e[line[i], i]`` over ``i < m``, rounded exactly as numpy's ``sum`` rounds it.
+
+    numpy adds a float64 vector pairwise: below 8 terms in turn; up to 128 terms in eight
+    running sums (term ``i`` into sum ``i % 8``) over the whole blocks of eight, combined
+    ``((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))``, then the remaining terms in turn;
+    the result is added to the reduction's initial 0. Longer lines are not summed here
+    (:data:`_COMPILED_LINE`); a test compares this with numpy on adversarial terms.
+    """
+    total = 0.0
+    if m < 8:
+        for i in range(m):
+            total += e[line[i], i]
+        return total
+    s0 = e[line[0], 0]
+    s1 = e[line[1], 1]
+    s2 = e[line[2], 2]
+    s3 = e[line[3], 3]
+    s4 = e[line[4], 4]
+    s5 = e[line[5], 5]
+    s6 = e[line[6], 6]
+    s7 = e[line[7], 7]
+    i = 8
+    while i < m - m % 8:
+        s0 += e[line[i], i]
+        s1 += e[line[i + 1], i + 1]
+        s2 += e[line[i + 2], i + 2]
+        s3 += e[line[i + 3], i + 3]
+        s4 += e[line[i + 4], i + 4]
+        s5 += e[line[i + 5], i + 5]
+        s6 += e[line[i + 6], i + 6]
+        s7 += e[line[i + 7], i + 7]
+        i += 8
+    block = ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))
+    while i < m:
+        block += e[line[i], i]
+        i += 1
+    return total + block
+
+
+def _optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
+    """Compiled second half of :func:`_order_optimal_compiled`: from the assignment on.
+
+    In the order of :func:`_order_optimal`: the served robots ordered by position, the tie
+    pass of :func:`_canonical_ties_small` (the same float expressions, evaluated in the same
+    order; the smallest key ``(p, index)`` wins), the trailing trim of
+    :func:`_canonical_ties`; then, as :func:`_line_order`, the rejected robots (ascending)
+    and ``G`` (:func:`_line_sum_kernel`).
+    """
+    n = e.shape[0]
+    at = np.full(value.shape[1], -1, dtype=np.int64)  # robot served at each position
+    for q in range(rows.shape[0]):
+        if value[rows[q], slots[q]] > 0.0:
+            at[slots[q]] = cand[rows[q]]
+    line = np.empty(n, dtype=np.int64)
+    where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
+    m = 0
+    for c in range(at.shape[0]):
+        if at[c] >= 0:
+            line[m] = at[c]
+            where[at[c]] = m
+            m += 1
+    for i in range(m):
+        a = line[i]
+        own = e[a, i]
+        best = a
+        for j in range(i + 1, m):
+            b = line[j]
+            if abs(e[b, i] + e[a, j] - own - e[b, j]) <= tol:
+                if p[b] < p[best] or (p[b] == p[best] and b < best):
+                    best = b
+        for c in range(n):
+            if where[c] < 0 and abs(e[c, i] - own) <= tol:
+                if p[c] < p[best] or (p[c] == p[best] and c < best):
+                    best = c
+        if best == a:
+            continue
+        k = where[best]
+        if k >= 0:
+            line[i] = best
+            line[k] = a
+            where[a] = k
+        else:
+            line[i] = best
+            where[a] = -1
+        where[best] = i
+    while m > 0 and e[line[m - 1], m - 1] <= tol:
+        where[line[m - 1]] = -1
+        m -= 1
+    rejected = np.empty(n - m, dtype=np.int64)
+    q = 0
+    for r in range(n):
+        if where[r] < 0:
+            rejected[q] = r
+            q += 1
+    return line[:m].copy(), rejected, _line_sum_kernel(e, line, m)
+
+
+if _numba is not None:
+    _line_sum_kernel = _numba.njit(cache=True, nogil=True)(_line_sum_kernel)
+    _optimal_prepare_kernel = _numba.njit(cache=True, nogil=True)(_optimal_prepare_kernel)
+    _optimal_finish_kernel = _numba.njit(cache=True, nogil=True)(_optimal_finish_kernel)
+else:  # pragma: no cover - numba is a core dependency
+    _line_sum_kernel = _optimal_prepare_kernel = _optimal_finish_kernel = None
 
 
 def _order_brute_force(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
+import regret_search_env.station as station
 from regret_search_env.decision import (
+    DEFAULT_PRESET,
     ExpectedValueModel,
     LinearHumanCost,
     RegretModel,
@@ -13,6 +15,7 @@ from regret_search_env.station import (
     METHODS,
     assign_optimal,
     net_advantage_matrix,
+    order_from_matrix,
     order_line,
 )
 
@@ -192,8 +195,7 @@ def test_invalid_arguments_are_named(kwargs, pattern):
 
 def test_small_and_large_tie_passes_agree(monkeypatch):
     """The pure-Python tie pass for short lines equals the vectorised one, line for line."""
-    import regret_search_env.station as station
-
+    monkeypatch.setattr(station, "_COMPILED_LINE", 0)  # both on the numpy "optimal" path
     rng = np.random.default_rng(99)
     cases = []
     for _ in range(400):
@@ -204,3 +206,122 @@ def test_small_and_large_tie_passes_agree(monkeypatch):
     monkeypatch.setattr(station, "_SMALL_LINE", -1)
     large = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
     assert small == large
+
+
+needs_numba = pytest.mark.skipif(
+    station._optimal_prepare_kernel is None, reason="numba is not installed"
+)
+
+
+def compiled_and_reference(e, p):
+    """``"optimal"`` from ``e`` on the compiled path and on the numpy reference path."""
+    assert station._order_optimal_compiled(e, p) is not None  # the compiled path applies
+    compiled = order_from_matrix(e, p, "optimal")
+    reference = station._line_order(e, p.size, station._order_optimal(e, p), "optimal")
+    return compiled, reference
+
+
+def assert_bit_identical(compiled, reference):
+    """Same line, same rejected robots, the same float ``G`` (not merely close)."""
+    assert compiled.line.dtype == reference.line.dtype == np.int64
+    assert compiled.rejected.dtype == reference.rejected.dtype == np.int64
+    assert compiled.line.tolist() == reference.line.tolist()
+    assert compiled.rejected.tolist() == reference.rejected.tolist()
+    assert compiled.value == reference.value  # bit for bit (both are sums of the same terms)
+    assert type(compiled.value) is type(reference.value) is float
+
+
+@needs_numba
+def test_compiled_optimal_equals_reference_bit_for_bit():
+    """The compiled short-line "optimal" path returns exactly what the numpy path returns.
+
+    Random lines of 1..12 robots (and some up to the compiled path's bound), with exact
+    ties (duplicated p, the EV model, the yg preset's saturated weight, c_H = -10 n with
+    c_w = -30), lines where nobody is willing, and matrices narrower or wider than N.
+    """
+    rng = np.random.default_rng(2024)
+    models = [*MODELS, RegretModel.preset(DEFAULT_PRESET)]
+    checked = ties = empty = long_lines = 0
+    for trial in range(3000):
+        n = int(rng.integers(1, 13)) if trial % 10 else int(rng.integers(13, 65))
+        p = rng.uniform(0.0, 1.0, n)
+        kind = rng.random()
+        if kind < 0.3:  # duplicated probabilities: exact ties
+            p = rng.choice(np.round(rng.uniform(0.2, 1.0, 3), 2), n)
+        elif kind < 0.4:  # yg saturates w below p ~ 0.3: equal rows
+            p = rng.uniform(0.0, 0.3, n)
+        model = models[trial % len(models)]
+        if trial % 7 == 0:  # mirrored cost differences: e(1) - e(2) independent of w
+            sched, c_w = LinearHumanCost(-10.0), -30.0
+        elif trial % 7 == 1:  # nobody (or almost nobody) willing
+            sched, c_w = LinearHumanCost(-float(rng.choice([40.0, 200.0]))), -30.0
+        elif trial % 7 == 2:
+            sched = TabularHumanCost(-np.cumsum(rng.uniform(0.2, 8.0, n + 3)))
+            c_w = -float(rng.choice([5.0, 30.0, 60.0]))
+        else:
+            slope = float(rng.choice([0.05, 0.5, 1.5, 3.0, 10.0]))
+            sched, c_w = LinearHumanCost(-slope), -float(rng.choice([5.0, 30.0, 60.0]))
+        width = n
+        if trial % 5 == 0:  # fewer (or more) positions than robots
+            width = int(rng.integers(1, n + 3))
+        e = net_advantage_matrix(p, model, sched, c_w, n_positions=width)
+        compiled, reference = compiled_and_reference(e, p)
+        assert_bit_identical(compiled, reference)
+        checked += 1
+        empty += compiled.length == 0
+        long_lines += compiled.length >= 8
+        tol = station._usable_tol(e)
+        line = compiled.line
+        ties += compiled.length > 0 and station._has_ties(e, line, compiled.rejected, tol)
+    assert checked == 3000
+    # The draws exercise what they claim to: empty lines, long sums, real ties.
+    assert empty > 100 and long_lines > 100 and ties > 300
+
+
+@needs_numba
+def test_compiled_optimal_on_handmade_ties():
+    """Equal rows, a robot tied with a rejected one, ties within rounding, one robot."""
+    cases = [
+        (np.array([[5.0, 3.0, 1.0]] * 3), np.array([0.5, 0.5, 0.5])),
+        (np.array([[5.0, 3.0, 1.0]] * 3), np.array([0.7, 0.2, 0.5])),
+        (np.array([[4.0, 1.0], [4.0, -1.0], [2.0, 0.5]]), np.array([0.3, 0.1, 0.2])),
+        (np.array([[1.0, -1.0], [1.0 + 1e-14, -1.0]]), np.array([0.4, 0.2])),
+        (np.array([[0.0, -1.0], [-2.0, -3.0]]), np.array([0.4, 0.2])),
+        (np.array([[2.0]]), np.array([0.9])),
+        (np.array([[-2.0]]), np.array([0.9])),
+    ]
+    for e, p in cases:
+        assert_bit_identical(*compiled_and_reference(e, p))
+
+
+@needs_numba
+def test_compiled_line_sum_rounds_as_numpy():
+    """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms."""
+    rng = np.random.default_rng(5)
+    for _ in range(3000):
+        m = int(rng.integers(0, station._COMPILED_LINE + 1))
+        terms = rng.standard_normal(m) * 10.0 ** rng.integers(-8, 14, m)  # cancellations
+        e = np.zeros((m, m))
+        line = rng.permutation(m).astype(np.int64)
+        e[line, np.arange(m)] = terms
+        expected = float(e[line, np.arange(m)].sum()) if m else 0.0
+        assert station._line_sum_kernel(e, line, m) == expected
+    assert station._COMPILED_LINE <= 128
+
+
+@needs_numba
+def test_compiled_optimal_steps_aside():
+    """Long lines, non-float64 input and non-finite entries take the numpy path."""
+    rng = np.random.default_rng(8)
+    n = station._COMPILED_LINE + 1
+    p = rng.uniform(0.0, 1.0, n)
+    e = net_advantage_matrix(p, YG, -0.2, -30.0)
+    assert station._order_optimal_compiled(e, p) is None
+    p = rng.uniform(0.0, 1.0, 4)
+    e = net_advantage_matrix(p, YG, -1.5, -30.0)
+    assert station._order_optimal_compiled(e.astype(np.float32), p) is None
+    bad = e.copy()
+    bad[2, 3] = np.inf
+    assert station._order_optimal_compiled(bad, p) is None
+    assert station._order_optimal_compiled(e, np.array([0.1, np.nan, 0.3, 0.4])) is None
+    assert station._order_optimal_compiled(e, p) is not None
