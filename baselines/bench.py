@@ -13,7 +13,10 @@ go to ``DIR``:
     bench resumes where it stopped (finished runs are never recomputed).
 ``summary.json``
     ``{"rows": [{"scenario", "team", "n_seeds", "metrics": {NAME: {"mean", "ci95"}}}],
-    "claims": [{"scenario", "claim", "holds", "detail"}]}``.
+    "claims": [{"scenario", "claim", "holds", "detail"}]}``, and for scenarios with a tiring
+    human (runs.jsonl then also keeps each run's per-step ``series``) ``"fatigue"``: the
+    time-resolved request share, line length and risk attitude of
+    :func:`baselines.fatigue.summarise_fatigue`.
 ``table.md``
     One table per scenario in the paper's layout, each entry a mean with its 95% interval.
 
@@ -44,6 +47,7 @@ from rich.progress import (
 )
 
 import regret_search_env
+from baselines import fatigue
 from baselines.claims import check_claims, summarise
 from regret_search_env._validation import check_choice, check_int, fail
 from regret_search_env.agents import make_team, run_episode, team_names
@@ -137,9 +141,17 @@ def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
         seed=task["seed"],
         **spec.overrides,
     )
-    metrics = run_episode(env, agent, seed=task["seed"])
+    series = None
+    if env.config.fatigue is None:
+        metrics = run_episode(env, agent, seed=task["seed"])
+    else:  # a tiring human: keep the per-step series of baselines.fatigue as well
+        regret = spec.regret_model() or RegretModel.preset(spec.regret_preset or DEFAULT_PRESET)
+        metrics, series = fatigue.play_recording(env, agent, task["seed"], regret)
     metrics.update(episode_extras(env))
-    return {**task, "metrics": metrics, "seconds": time.perf_counter() - start}
+    record = {**task, "metrics": metrics, "seconds": time.perf_counter() - start}
+    if series is not None:
+        record["series"] = series
+    return record
 
 
 def episode_extras(env: Any) -> dict[str, float]:
@@ -214,6 +226,9 @@ def run_bench(
         done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in range(spec.n_seeds)
     ]
     summary = {"rows": summarise(runs), "claims": check_claims(runs)}
+    trends = fatigue.summarise_fatigue(runs)
+    if trends:  # scenarios with a tiring human (see baselines.fatigue)
+        summary["fatigue"] = trends
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "table.md").write_text(markdown_tables(summary["rows"]))
     draw_figures(spec, out, summary)
@@ -221,8 +236,10 @@ def run_bench(
 
 
 def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Path]:
-    """``pareto.png``, ``queue_timeline.png`` and (with ``path_planning``) ``path.png``.
+    """Draw ``pareto.png``, ``queue_timeline.png`` and the figures of special scenarios.
 
+    With ``path_planning``: ``path.png``; for every scenario with a tiring human:
+    ``fatigue_trend.png`` (``fatigue_trend_<scenario>.png`` unless it is ``fatigue``).
     The queue timeline replays seed 0 of the first multi-robot scenario for the ``regret``
     and ``ev`` teams (or the first two teams benchmarked); the path figure replays seed 0
     of ``path_planning`` for the first team, a third of the way into the episode.
@@ -244,6 +261,9 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     if "path_planning" in spec.scenarios:
         snapshot = plots.record_path("path_planning", spec.teams[0], 0, **kw)
         written.append(plots.plot_path(snapshot, out / "path.png"))
+    for scenario, trend in summary.get("fatigue", {}).items():
+        name = "fatigue_trend.png" if scenario == "fatigue" else f"fatigue_trend_{scenario}.png"
+        written.append(plots.plot_fatigue_trend(trend, out / name, scenario=scenario))
     return written
 
 

@@ -356,7 +356,44 @@ def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
         for c in summary["claims"]:
             table.add_row(c["scenario"], c["claim"], "yes" if c["holds"] else "NO", c["detail"])
         console.print(table)
+    for scenario, trend in summary.get("fatigue", {}).items():
+        console.print(fatigue_table(scenario, trend))
     console.print(f"results in {out}/ (runs.jsonl, summary.json, table.md, *.png)")
+
+
+def fatigue_table(scenario: str, trend: dict[str, Any]) -> Table:
+    """Early against late quarter of the episodes with a tiring human (baselines.fatigue)."""
+    table = Table(
+        title=f"{scenario}: a tiring human, first vs last quarter of each episode "
+        "(mean [95% CI] over seeds)"
+    )
+    table.add_column("measure")
+    columns = []
+    for team, t in trend["teams"].items():
+        for when in ("early", "late"):
+            columns.append((f"{team} {when}", t[when]))
+    for when in ("early", "late"):
+        columns.append((f"regret - ev {when}", trend["regret_minus_ev"][when]))
+    for heading, _ in columns:
+        table.add_column(heading, justify="right")
+    labels = {
+        "fatigue": "fatigue f",
+        "request_share": "share asking the human",
+        "line": "line length",
+        "averse_share": "regret model asks, EV not",
+        "seeking_share": "EV asks, regret model not",
+    }
+    for measure, label in labels.items():
+        cells = []
+        for _, values in columns:
+            stat = values.get(measure) if values else None
+            cells.append(
+                "-"
+                if stat is None
+                else f"{stat['mean']:.3f} [{stat['ci95'][0]:.3f}, {stat['ci95'][1]:.3f}]"
+            )
+        table.add_row(label, *cells)
+    return table
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,8 +10,10 @@ redrawn (or restyled) from saved results:
 * **Figures** take such dicts (or the benchmark's summary rows) and write a PNG:
   :func:`plot_pareto` (objects found against human services, SPEC section 9),
   :func:`plot_queue_timeline` (the line's evolution, like the waiting-line figure of the
-  paper) and :func:`plot_path` (expected local cost, visited cells, the path so far and
-  the plan to the horizon's end, like the paper's path-planning figure).
+  paper), :func:`plot_path` (expected local cost, visited cells, the path so far and
+  the plan to the horizon's end, like the paper's path-planning figure) and
+  :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
+  episode with a tiring human, from :func:`baselines.fatigue.summarise_fatigue`).
 
 :func:`record_gif` renders a whole episode (``render_mode="rgb_array"``) to an animated
 GIF. Everything draws on matplotlib's Agg canvas through :class:`~matplotlib.figure.Figure`
@@ -564,6 +566,106 @@ def plot_queue_timeline(
     return _save(fig, path)
 
 
+def plot_fatigue_trend(
+    trend: Mapping[str, Any], path: PathLike, scenario: str = "fatigue", min_share: float = 0.5
+) -> Path:
+    """A tiring human within one episode: fatigue, requests, line and risk attitude over time.
+
+    Five panels over the step (bins of ``trend["bin_steps"]`` steps), each team's mean over
+    the seeds still running in a bin with its 95% interval shaded: (1) the fatigue that
+    prices the step; (2) the share of deciding robots that ask the human (the request
+    rate); (3) the line's length after ordering; (4) the paired difference regret minus
+    expected value of (2) and (3), seed by seed, over the seeds where both still run; (5) for
+    the ``regret`` team, the share of its decisions that depart from expected value at the
+    same ``p`` and ``c_H``: asking where expected value would not (risk-averse) and not
+    asking where it would (risk-seeking). A regret team turning risk-seeking shows as a
+    difference in (4) crossing from above zero to below it, or as (5)'s curves crossing.
+
+    Args:
+        trend: One scenario of :func:`baselines.fatigue.summarise_fatigue`.
+        path: Where to write the PNG.
+        scenario: Shown in the title.
+        min_share: Bins where fewer than this share of a team's seeds still run are not
+            drawn (the few long episodes would make the tail noise).
+
+    Returns:
+        ``path`` as a :class:`~pathlib.Path`.
+    """
+    teams = trend["teams"]
+    if not teams:
+        raise ValueError("plot_fatigue_trend needs at least one team")
+    order = list(teams)
+    width = int(trend["bin_steps"])
+    fig = Figure(figsize=(10.0, 12.5), layout="constrained")
+    axes = fig.subplots(5, 1, sharex=True)
+    panels = (
+        ("fatigue", "fatigue f"),
+        ("request_share", "share of decisions\nasking the human"),
+        ("line", "line length\nafter ordering"),
+    )
+
+    def series(
+        team: str, measure: str, bins: Sequence[Mapping[str, Any]] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        bins = teams[team]["bins"] if bins is None else bins
+        most = max(b["seeds"] for b in bins)
+        keep = [b for b in bins if b["seeds"] >= min_share * most and b[measure] is not None]
+        x = np.array([b["start"] + (width - 1) / 2 for b in keep])
+        mean = np.array([b[measure]["mean"] for b in keep])
+        lo = np.array([b[measure]["ci95"][0] for b in keep])
+        hi = np.array([b[measure]["ci95"][1] for b in keep])
+        return x, mean, lo, hi
+
+    for ax, (measure, label) in zip(axes[:3], panels, strict=True):
+        for team in order:
+            x, mean, lo, hi = series(team, measure)
+            colour = _team_colour(team, order)
+            ax.plot(x, mean, color=colour, lw=2, label=f"{team} team")
+            ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="lower right", fontsize=9)
+    axes[1].set_ylim(0.0, 1.02)
+    ax = axes[3]
+    paired = trend.get("regret_minus_ev_bins") or []
+    if paired:
+        for measure, colour, label in (
+            ("request_share", "#8c564b", "share asking the human"),
+            ("line", "#17becf", "line length"),
+        ):
+            x, mean, lo, hi = series("regret", measure, paired)
+            ax.plot(x, mean, color=colour, lw=2, label=label)
+            ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
+        ax.axhline(0.0, color="black", lw=0.8)
+        ax.legend(loc="upper right", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "needs a regret and an ev team", ha="center", transform=ax.transAxes)
+    ax.set_ylabel("regret minus ev\n(paired by seed)")
+    ax.grid(True, alpha=0.3)
+    ax = axes[4]
+    if "regret" in teams:
+        for measure, colour, label in (
+            ("averse_share", "#9467bd", "asks where EV would not (risk-averse)"),
+            ("seeking_share", "#ff7f0e", "does not ask where EV would (risk-seeking)"),
+        ):
+            x, mean, lo, hi = series("regret", measure)
+            ax.plot(x, mean, color=colour, lw=2, label=label)
+            ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
+        ax.legend(loc="upper right", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "no regret team benchmarked", ha="center", transform=ax.transAxes)
+    ax.set_ylabel("regret team's decisions\nthat differ from EV")
+    ax.set_xlabel(f"step (bins of {width})")
+    ax.grid(True, alpha=0.3)
+    seeds = max(b["seeds"] for t in teams.values() for b in t["bins"])
+    fig.suptitle(
+        f"{scenario}: a human who tires during the episode ({seeds} seeds, mean and 95% CI "
+        "over the seeds still running)",
+        fontsize=11,
+    )
+    return _save(fig, path)
+
+
 def plot_path(snapshot: dict[str, Any], path: PathLike) -> Path:
     """One robot's planning problem: cost shading, visited area, the path and the plan.
 
@@ -805,6 +907,7 @@ def record_gif(
 __all__ = [
     "SCENARIO_MARKERS",
     "TEAM_COLOURS",
+    "plot_fatigue_trend",
     "plot_pareto",
     "plot_path",
     "plot_queue_timeline",

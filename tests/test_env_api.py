@@ -28,10 +28,10 @@ with warnings.catch_warnings():
     )
 
 from regret_search_env import regret_search_v0
-from regret_search_env.env.observation import OBSERVATION_FIELDS
+from regret_search_env.env.observation import FATIGUE_FIELD, OBSERVATION_FIELDS
 from regret_search_env.env.regret_search import RegretSearchEnv
 
-SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost", "path_planning")
+SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost", "path_planning", "fatigue")
 
 # path_planning's DP with h = 50 over 400 cells is the slow part of its steps; h = 10 keeps
 # the API checks fast and leaves the scenario otherwise the same (the API does not depend
@@ -40,6 +40,7 @@ FAST = {
     "high_accuracy_low_cost": {},
     "low_accuracy_high_cost": {},
     "path_planning": {"horizon": 10},
+    "fatigue": {},
 }
 # The API checks step through at most this many cycles (episodes end sooner anyway with
 # the random actions PettingZoo samples); the full 1000 default only repeats the same checks.
@@ -183,15 +184,16 @@ def test_unseeded_reset_continues_the_seeded_generator():
 def test_observations_stay_inside_the_box(scenario):
     env = regret_search_v0.parallel_env(scenario, **FAST[scenario])
     rng = np.random.default_rng(5)
-    low = np.array([f[1] for f in OBSERVATION_FIELDS], dtype=np.float32)
-    high = np.array([f[2] for f in OBSERVATION_FIELDS], dtype=np.float32)
+    fields = OBSERVATION_FIELDS + ((FATIGUE_FIELD,) if scenario == "fatigue" else ())
+    low = np.array([f[1] for f in fields], dtype=np.float32)
+    high = np.array([f[2] for f in fields], dtype=np.float32)
     steps = 0
     for seed in range(2):
         obs, infos = env.reset(seed=seed)
         while True:
             for agent, o in obs.items():
                 space = env.observation_space(agent)
-                assert o.dtype == np.float32 and o.shape == (len(OBSERVATION_FIELDS),)
+                assert o.dtype == np.float32 and o.shape == (len(fields),)
                 assert space.contains(o), (agent, o)
                 assert np.all(o >= low) and np.all(o <= high)
                 mask = infos[agent]["action_mask"]
@@ -207,13 +209,17 @@ def test_observations_stay_inside_the_box(scenario):
 def test_docstring_table_lists_the_observation_fields_in_order():
     doc = inspect.cleandoc(RegretSearchEnv.__doc__)  # Python 3.13 dedents docstrings itself
     rows = re.findall(r"^(\d+)\s+(\w+)\s+(\S+, \S+)\s", doc, flags=re.MULTILINE)
-    assert [int(r[0]) for r in rows] == list(range(len(OBSERVATION_FIELDS)))
-    assert [r[1] for r in rows] == [f[0] for f in OBSERVATION_FIELDS]
-    for (_, name, rng), (_, low, high, _) in zip(rows, OBSERVATION_FIELDS, strict=True):
+    fields = (*OBSERVATION_FIELDS, FATIGUE_FIELD)  # the last only with a fatigue model
+    assert [int(r[0]) for r in rows] == list(range(len(fields)))
+    assert [r[1] for r in rows] == [f[0] for f in fields]
+    for (_, name, rng), (_, low, high, _) in zip(rows, fields, strict=True):
         lo, hi = (float(x.strip("[](){}")) for x in rng.split(", "))
         assert (lo, hi) == (low, high), name
     env = regret_search_v0.parallel_env()
     assert env.observation_space("robot_0").shape == (len(OBSERVATION_FIELDS),)
+    tired = regret_search_v0.parallel_env("fatigue")
+    assert tired.observation_space("robot_0").shape == (len(fields),)
+    assert tired.unwrapped.layout.fields == fields
 
 
 # -- rendering -------------------------------------------------------------------------------

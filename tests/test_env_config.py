@@ -46,7 +46,8 @@ def test_scenarios_match_the_spec_table(name):
     assert cfg.human_accuracy == 1.0
     assert cfg.max_steps == 20 * region[0] * region[1]
     assert cfg.layout == ((2, 5) if r == 10 else (1, 1))
-    assert set(SCENARIOS) == set(SPEC_TABLE)
+    # The SPEC's three, and the library's own human-in-the-model scenario (tests/test_fatigue.py).
+    assert set(SCENARIOS) == set(SPEC_TABLE) | {"fatigue"}
 
 
 def test_overrides_replace_only_the_named_field():

@@ -263,6 +263,7 @@ def run_pair(scenario, team, seed, ordering="paper", max_steps=None, **overrides
     for name in ("_cell", "_status", "_visited", "_final", "_declared", "_belief"):
         assert np.array_equal(getattr(fast, name), getattr(ref, name)), name
     assert fast._paths == ref._paths
+    assert fast.fatigue == ref.fatigue
     return steps
 
 
@@ -272,6 +273,15 @@ def test_fast_env_equals_reference(scenario, team):
     """Whole episodes, several seeds: the fast step changes no decision."""
     for seed in range(3):
         assert run_pair(scenario, team, seed) > 0
+
+
+@pytest.mark.parametrize("team", ["regret", "ev", "always"])
+def test_fast_env_equals_reference_with_fatigue(team):
+    """A tiring human: costs move every step; both paths order, charge and observe alike."""
+    for seed in range(2):
+        assert run_pair("fatigue", team, seed) > 0
+    for ordering in ("fifo", "optimal"):
+        run_pair("fatigue", team, 5, ordering=ordering, max_steps=120)
 
 
 @pytest.mark.parametrize("team", ["regret", "ev"])

@@ -7,7 +7,9 @@ iff the model's net advantage at the next free line position is positive:
     ``e(p_r, c_H(L + 1), c_w, c_range) > 0``
 
 with ``p_r`` read from the observation, the line length ``L`` recovered exactly from it, and
-``c_H``, ``c_w``, ``c_range`` from the environment's public configuration.
+``c_H``, ``c_w``, ``c_range`` from the environment's public configuration. With a fatigue
+model ``c_H(L + 1)`` also depends on the human's fatigue, which the observation holds
+exactly (:meth:`~regret_search_env.env.observation.ObservationLayout.human_cost_at`).
 """
 
 from __future__ import annotations
@@ -69,8 +71,7 @@ class DecisionModelAgent(_ObservationAgent):
 
     def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
         p = np.clip(obs[:, _P].astype(np.float64), 0.0, 1.0)
-        lengths = self.layout.line_length(obs)
-        costs = self.layout.human_costs[np.minimum(lengths, self.layout.n_robots - 1)]
+        costs = self.layout.human_cost_at(obs)  # c_H(L + 1), at the observed fatigue
         e = self.model.net_advantage(p, costs, self.c_wrong, self.c_range)
         return np.asarray(e > 0.0)
 

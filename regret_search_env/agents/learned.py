@@ -63,10 +63,12 @@ def policy_signature(env: Any) -> dict[str, Any]:
     agent = base.possible_agents[0]
     obs_space = base.observation_space(agent)
     act_space = base.action_space(agent)
+    layout = getattr(base, "layout", None)  # with a fatigue model it has one more field
+    fields = OBSERVATION_FIELDS if layout is None else layout.fields
     return {
         "observation": {
             "version": OBSERVATION_VERSION,
-            "fields": [f[0] for f in OBSERVATION_FIELDS],
+            "fields": [f[0] for f in fields],
             "shape": list(obs_space.shape),
             "dtype": str(obs_space.dtype),
             "low": [float(x) for x in obs_space.low],
@@ -190,7 +192,9 @@ def _fields_diff(have: Any, want: list[str]) -> str:
     for i, (a, b) in enumerate(zip(have, want, strict=False)):
         if a != b:
             return f"entry {i} is {a!r} vs {b!r}"
-    return f"{len(have)} vs {len(want)} entries"
+    n = min(len(have), len(want))
+    extra = f"the policy's only: {have[n:]}" if len(have) > n else f"this env's only: {want[n:]}"
+    return f"{len(have)} vs {len(want)} entries ({extra})"
 
 
 class LearnedAgent(Agent):

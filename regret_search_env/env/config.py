@@ -18,7 +18,12 @@ from typing import Any
 import numpy as np
 
 from regret_search_env._validation import check_choice, check_int, check_real, fail
-from regret_search_env.decision.schedules import HumanCostSchedule, as_human_cost
+from regret_search_env.decision.schedules import (
+    HumanCostSchedule,
+    LinearHumanCost,
+    as_human_cost,
+)
+from regret_search_env.human import FatigueModel
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 
 
@@ -37,7 +42,9 @@ class ScenarioConfig:
         sensor: ``(a, d)`` for every robot, or one ``(a, d)`` per robot; each in ``[0, 1]``.
         c_wrong: Cost ``c_w`` of a wrong detection, ``< 0``.
         human_cost: ``c_H(n)``: a negative slope or a strictly decreasing schedule with at
-            least ``n_robots`` entries.
+            least ``n_robots`` entries. With a ``fatigue`` model it is the schedule at the
+            start of an episode, ``c_H(n) = fatigue.slope(fatigue.initial) n``: ``None``
+            derives it, anything else must be that linear schedule.
         c_range: Normaliser of the regret model, ``> 0``; ``None`` means ``|c_wrong|``.
         service_rate: Robots ``k`` the human serves per step, ``>= 1``.
         human_accuracy: Probability that the human's check is correct, in ``[0, 1]``.
@@ -46,6 +53,10 @@ class ScenarioConfig:
         kappa: Transition cost per unit distance, ``<= 0``.
         start_cell: ``(row, col)`` of every robot's start cell inside its region.
         max_steps: Truncation, ``>= 1``; ``None`` means 20 x the cells of one region.
+        fatigue: ``None`` (a human whose costs never change, the paper's model) or a
+            :class:`~regret_search_env.human.FatigueModel`: the slope of ``c_H(n)`` then
+            follows the human's recent workload from ``fresh_slope`` toward
+            ``tired_slope``, and the observations gain a ``fatigue`` entry.
     """
 
     n_robots: int = 10
@@ -64,6 +75,7 @@ class ScenarioConfig:
     kappa: float = -2.0
     start_cell: tuple[int, int] = (0, 0)
     max_steps: int | None = None
+    fatigue: FatigueModel | None = None
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 
@@ -77,7 +89,7 @@ class ScenarioConfig:
         set_(
             self,
             "_derived",
-            frozenset(f for f in ("layout", "max_steps") if getattr(self, f) is None),
+            frozenset(f for f in ("layout", "max_steps", "human_cost") if getattr(self, f) is None),
         )
         r = check_int("n_robots", self.n_robots, low=1)
         set_(self, "n_robots", r)
@@ -105,7 +117,7 @@ class ScenarioConfig:
         set_(self, "prior_range", (lo, hi))
         set_(self, "sensor", _check_sensor(self.sensor, r))
         set_(self, "c_wrong", check_real("c_wrong", self.c_wrong, high=0.0, high_open=True))
-        schedule = as_human_cost(self.human_cost)
+        schedule = _human_cost_schedule(self.human_cost, self.fatigue)
         if schedule.max_position is not None and schedule.max_position < r:
             # Name the field (the schedule's own message only speaks of "line positions").
             raise fail(
@@ -188,6 +200,8 @@ class ScenarioConfig:
             value = getattr(self, f.name)
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)
+            elif isinstance(value, FatigueModel):
+                value = dataclasses.asdict(value)
             out[f.name] = value
         return out
 
@@ -204,6 +218,36 @@ def describe_schedule(schedule: HumanCostSchedule) -> Any:
 
 
 FIELDS = ", ".join(f.name for f in dataclasses.fields(ScenarioConfig) if f.name != "name")
+
+
+def _human_cost_schedule(value: Any, fatigue: Any) -> HumanCostSchedule:
+    """``human_cost`` as a schedule, consistent with the fatigue model if there is one.
+
+    With fatigue, ``c_H`` is the fatigue model's linear schedule at the initial fatigue;
+    ``None`` derives it. Another value is refused rather than silently ignored (which of
+    the two would the user have meant?).
+    """
+    if fatigue is not None and not isinstance(fatigue, FatigueModel):
+        raise fail("fatigue", fatigue, "None or a regret_search_env.human.FatigueModel")
+    if fatigue is None:
+        if value is None:
+            raise fail(
+                "human_cost", value, "a negative slope or a strictly decreasing schedule "
+                "(None only with a fatigue model, which derives it)",
+            )  # fmt: skip
+        return as_human_cost(value)
+    start = LinearHumanCost(fatigue.slope(fatigue.start()))
+    if value is None:
+        return start
+    schedule = as_human_cost(value)
+    if not (isinstance(schedule, LinearHumanCost) and schedule.slope == start.slope):
+        raise fail(
+            "human_cost",
+            value,
+            f"None or the fatigue model's starting slope {start.slope:g} "
+            "(with a fatigue model c_H(n) = fatigue.slope(fatigue.initial) n)",
+        )
+    return schedule
 
 
 def _pair_of_ints(name: str, value: Any, low: int) -> tuple[int, int]:
@@ -256,5 +300,16 @@ SCENARIOS: dict[str, ScenarioConfig] = {
         human_cost=-1.5,
         horizon=50,
         name="path_planning",
+    ),
+    # A human who tires (issue: the paper's two scenarios stand for a fresh and a tired
+    # operator): the robots and the world of high_accuracy_low_cost, and a human whose cost
+    # slope starts at that scenario's -1.5 and moves toward low_accuracy_high_cost's -10
+    # as their busy fraction accumulates (rate 0.02: a time constant of 50 steps, a fraction
+    # of an episode's few hundred steps, so one episode spans fresh to tired).
+    "fatigue": ScenarioConfig(
+        sensor=(0.7, 0.7),
+        human_cost=None,
+        fatigue=FatigueModel(fresh_slope=-1.5, tired_slope=-10.0, rate=0.02),
+        name="fatigue",
     ),
 }

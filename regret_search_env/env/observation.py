@@ -5,6 +5,12 @@ alone. :data:`OBSERVATION_FIELDS` is the single source of truth for the layout; 
 in :class:`~regret_search_env.env.regret_search.RegretSearchEnv`'s docstring documents it
 and a test keeps the two in step. Bump :data:`OBSERVATION_VERSION` whenever the layout
 changes: saved policies record it and refuse to load against another layout.
+
+A configuration with a fatigue model (:class:`~regret_search_env.human.FatigueModel`)
+appends one entry, :data:`FATIGUE_FIELD`, after the sixteen: the human's fatigue, which
+sets the costs of the next step. It is appended only there, so the layout of every other
+configuration (and the policies trained on it) is unchanged; saved policies record the
+field names, so a policy trained with fatigue refuses a layout without it and vice versa.
 """
 
 from __future__ import annotations
@@ -14,6 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from regret_search_env.human import FatigueModel
 
 if TYPE_CHECKING:  # pragma: no cover
     from regret_search_env.env.config import ScenarioConfig
@@ -40,8 +48,16 @@ OBSERVATION_FIELDS: tuple[tuple[str, float, float, str], ...] = (
     ("sensor_a", 0.0, 1.0, "the robot's true-negative rate a_r"),
     ("sensor_d", 0.0, 1.0, "the robot's true-positive rate d_r"),
 )
-#: Index of every entry by name.
-INDEX: dict[str, int] = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
+#: The entry appended after :data:`OBSERVATION_FIELDS` when the configuration has a fatigue
+#: model (float32-exact: the environment stores fatigue rounded to float32).
+FATIGUE_FIELD: tuple[str, float, float, str] = (
+    "fatigue",
+    0.0,
+    1.0,
+    "the human's fatigue f, which sets c_H of the next step (only with a fatigue model)",
+)
+#: Index of every entry by name (``fatigue`` exists only in layouts with a fatigue model).
+INDEX: dict[str, int] = {f[0]: i for i, f in enumerate((*OBSERVATION_FIELDS, FATIGUE_FIELD))}
 #: Entries 3..6 (pending, waiting, exchange, finished) for each robot status 0..3.
 _ONE_HOT = np.eye(4)
 
@@ -52,9 +68,14 @@ class ObservationLayout:
 
     Attributes:
         n_robots: ``R``, the scale of line positions and lengths.
-        c_scale: ``max(|c_w|, |c_H(R)|)``, the scale of the two costs.
-        human_costs: ``c_H(1..R)``.
+        c_scale: ``max(|c_w|, |c_H(R)|)``, the scale of the two costs; with a fatigue model
+            ``c_H(R)`` of the exhausted human (the costliest schedule it can reach), so that
+            ``next_human_cost`` stays in ``[-1, 0]`` at every fatigue.
+        human_costs: ``c_H(1..R)`` (with a fatigue model: at the initial fatigue).
         n_objects: ``K``, the scale of declared objects.
+        cells: ``H W``, the scale of the region progress.
+        max_steps: The scale of the elapsed time.
+        fatigue: The configuration's fatigue model (adds the ``fatigue`` entry), or ``None``.
     """
 
     n_robots: int
@@ -64,32 +85,79 @@ class ObservationLayout:
     cells: int
     max_steps: int
     version: int = OBSERVATION_VERSION
+    fatigue: FatigueModel | None = None
 
     @classmethod
     def for_config(cls, cfg: ScenarioConfig) -> ObservationLayout:
         """The layout of a configuration."""
-        costs = cfg.schedule.values(cfg.n_robots)
-        scale = max(abs(cfg.c_wrong), abs(float(costs[-1])))
-        return cls(cfg.n_robots, scale, costs, cfg.n_objects, cfg.cells_per_region, cfg.max_steps)
+        fatigue = cfg.fatigue
+        if fatigue is None:
+            costs = cfg.schedule.values(cfg.n_robots)
+            worst = abs(float(costs[-1]))
+        else:
+            costs = fatigue.costs(fatigue.start(), cfg.n_robots)
+            worst = abs(float(fatigue.costs(1.0, cfg.n_robots)[-1]))
+        scale = max(abs(cfg.c_wrong), worst)
+        return cls(
+            cfg.n_robots,
+            scale,
+            costs,
+            cfg.n_objects,
+            cfg.cells_per_region,
+            cfg.max_steps,
+            fatigue=fatigue,
+        )
+
+    @property
+    def fields(self) -> tuple[tuple[str, float, float, str], ...]:
+        """``(name, low, high, meaning)`` of every entry of this layout, in order."""
+        if self.fatigue is None:
+            return OBSERVATION_FIELDS
+        return (*OBSERVATION_FIELDS, FATIGUE_FIELD)
 
     @property
     def size(self) -> int:
         """Length of the vector."""
-        return len(OBSERVATION_FIELDS)
+        return len(self.fields)
 
     @property
     def low(self) -> NDArray[np.float32]:
         """Lower bounds of the ``Box``."""
-        return np.array([f[1] for f in OBSERVATION_FIELDS], dtype=np.float32)
+        return np.array([f[1] for f in self.fields], dtype=np.float32)
 
     @property
     def high(self) -> NDArray[np.float32]:
         """Upper bounds of the ``Box``."""
-        return np.array([f[2] for f in OBSERVATION_FIELDS], dtype=np.float32)
+        return np.array([f[2] for f in self.fields], dtype=np.float32)
 
     def next_human_cost(self, line_length: int) -> float:
-        """``c_H(L + 1)``: the cost of the next free position for a line of ``L`` robots."""
+        """``c_H(L + 1)`` at the initial fatigue, for a line of ``L`` robots.
+
+        With a fatigue model the cost moves during an episode: use :meth:`human_cost_at`.
+        """
         return float(self.human_costs[min(line_length, self.n_robots - 1)])
+
+    def human_cost_at(
+        self, obs: NDArray[np.floating], position: NDArray[np.integer] | None = None
+    ) -> NDArray[np.float64]:
+        """``c_H`` of ``position`` (default: the next free one, ``L + 1``) for each row of ``obs``.
+
+        Exact: ``L`` is recovered from the line length, and with a fatigue model the
+        fatigue entry holds the environment's fatigue without rounding (it is stored as a
+        float32), so this is the very cost the environment charges at that position now.
+        Positions beyond ``R`` are read as ``R`` (a line never holds more robots).
+        """
+        obs = np.asarray(obs)
+        if position is None:
+            position = self.line_length(obs) + 1
+        pos = np.minimum(np.asarray(position, dtype=np.int64), self.n_robots)
+        if self.fatigue is None:
+            return self.human_costs[pos - 1]
+        f = obs[..., INDEX["fatigue"]].astype(np.float64)
+        fatigue = self.fatigue
+        # The float64 expressions of FatigueModel.slope and FatigueModel.costs, vectorised.
+        slope = fatigue.fresh_slope + f * (fatigue.tired_slope - fatigue.fresh_slope)
+        return slope * pos.astype(np.float64)
 
     def line_length(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
         """Recover the exact line length ``L`` from observations (any leading shape)."""
@@ -112,9 +180,10 @@ class ObservationLayout:
             out, env._obs_table, env._obs_template, env._cell, env._status, buffer, len(line),
             env._line_pos, env._final_frac,
             len(line) / self.n_robots,
-            env._next_cost_obs[len(line)],  # next_human_cost(len(line)) / c_scale
+            env._next_cost_obs[len(line)],  # c_H(len(line) + 1) / c_scale at this fatigue
             min(1.0, env._n_declared / k) if k else 0.0,
             min(1.0, env._t / self.max_steps),
+            -1.0 if env._fatigue is None else env._fatigue,
         )  # fmt: skip
         return out
 
@@ -156,19 +225,24 @@ class ObservationLayout:
         if line:
             out[np.asarray(line), 7] = np.arange(1, len(line) + 1) / n
         out[:, 8] = len(line) / n
-        out[:, 9] = self.next_human_cost(len(line)) / self.c_scale
+        out[:, 9] = float(env._human_costs[min(len(line), n - 1)]) / self.c_scale
         out[:, 10] = env.config.c_wrong / self.c_scale
         k = env._k_target
         out[:, 11] = min(1.0, np.count_nonzero(env._declared) / k) if k else 0.0
         out[:, 12] = env._final.sum(axis=1) / self.cells
         out[:, 13] = min(1.0, env._t / self.max_steps)
         out[:, 14:16] = env._sensors
+        if self.fatigue is not None:
+            out[:, INDEX["fatigue"]] = env._fatigue
         return out.astype(np.float32)
 
 
 def _fill(out, table, template, cells, status, line, length, line_pos, final_frac, length_obs,
-          next_cost, declared, elapsed):  # fmt: skip
-    """The observations of :meth:`ObservationLayout.build_fast` (compiled with numba)."""
+          next_cost, declared, elapsed, fatigue):  # fmt: skip
+    """The observations of :meth:`ObservationLayout.build_fast` (compiled with numba).
+
+    ``fatigue`` is written to entry 16 when the layout has it (``out`` is 17 wide).
+    """
     for r in range(out.shape[0]):
         for c in range(out.shape[1]):
             out[r, c] = template[r, c]
@@ -180,6 +254,8 @@ def _fill(out, table, template, cells, status, line, length, line_pos, final_fra
         out[r, 11] = declared
         out[r, 12] = final_frac[r]
         out[r, 13] = elapsed
+        if out.shape[1] > 16:
+            out[r, 16] = fatigue
     for pos in range(length):
         out[line[pos], 7] = line_pos[pos]
 

@@ -90,6 +90,9 @@ class StepEvents:
     #: ``(robot, from_cell, to_cell, cost)`` of every move.
     moves: list[tuple[int, int, int, float]] = field(default_factory=list)
     finalised: list[Finalisation] = field(default_factory=list)
+    #: The human's fatigue after this step (it prices the next one); ``None`` without a
+    #: fatigue model.
+    fatigue: float | None = None
 
 
 class EventLog(Sequence[StepEvents]):
@@ -123,10 +126,10 @@ class EventLog(Sequence[StepEvents]):
             raise IndexError("history index out of range")
         ev = self._built.get(i)
         if ev is None:
-            t, req, acc, line, line_p, rej, adm, srv, ovt, mov, fin = self._records[i]
+            t, req, acc, line, line_p, rej, adm, srv, ovt, mov, fin, fat = self._records[i]
             ev = StepEvents(
                 t, list(req), list(acc), list(line), list(line_p), list(rej), list(adm),
-                list(srv), list(ovt), list(mov), [Finalisation(*f) for f in fin],
+                list(srv), list(ovt), list(mov), [Finalisation(*f) for f in fin], fat,
             )  # fmt: skip
             self._built[i] = ev
         return ev
@@ -195,11 +198,15 @@ class RegretSearchEnv(ParallelEnv):
     13    elapsed             [0, 1]     steps so far / max_steps
     14    sensor_a            [0, 1]     the robot's true-negative rate ``a_r``
     15    sensor_d            [0, 1]     the robot's true-positive rate ``d_r``
+    16    fatigue             [0, 1]     only with a fatigue model: the human's fatigue ``f``,
+                                         which sets ``c_H`` in the next step
     ====  ==================  =========  =====================================================
 
-    ``c_scale = max(|c_w|, |c_H(R)|)``. An agent that knows the configuration recovers the
-    exact costs: ``c_H(L + 1)`` from the line length, ``c_w`` and ``c_range`` from the
-    configuration (see :mod:`regret_search_env.agents`).
+    ``c_scale = max(|c_w|, |c_H(R)|)`` (with fatigue: ``c_H(R)`` of the exhausted human). An
+    agent that knows the configuration recovers the exact costs: ``c_H(L + 1)`` from the line
+    length (and the fatigue), ``c_w`` and ``c_range`` from the configuration (see
+    :meth:`ObservationLayout.human_cost_at
+    <regret_search_env.env.observation.ObservationLayout.human_cost_at>`).
 
     ## Rewards
 
@@ -208,6 +215,14 @@ class RegretSearchEnv(ParallelEnv):
     rejection, or by a mistaken human check), ``c_H(n)`` when it is admitted to the line at
     position ``n``, and ``kappa * dist`` for its move. The rewards of an episode sum to its
     team cost (``metrics()["team_cost"]``).
+
+    ## Fatigue
+
+    With ``config.fatigue`` (a :class:`~regret_search_env.human.FatigueModel`) the human
+    tires: after the service of each step the fatigue becomes
+    ``f <- (1 - rate) f + rate * services / k`` and ``c_H(n) = (fresh + f (tired - fresh)) n``
+    prices the next step (the station's ordering, the admissions' costs, the observations).
+    ``fatigue`` (property), ``StepEvents.fatigue`` and ``metrics()["fatigue_mean"]`` report it.
 
     ## Starting State
 
@@ -236,8 +251,9 @@ class RegretSearchEnv(ParallelEnv):
     ## Scenarios
 
     ``high_accuracy_low_cost`` (a = d = 0.7, ``c_H(n) = -1.5 n``), ``low_accuracy_high_cost``
-    (a = d = 0.5, ``c_H(n) = -10 n``) and ``path_planning`` (one robot, 20 x 20 cells, h = 50);
-    see :data:`regret_search_env.env.config.SCENARIOS`.
+    (a = d = 0.5, ``c_H(n) = -10 n``), ``path_planning`` (one robot, 20 x 20 cells, h = 50) and
+    ``fatigue`` (``high_accuracy_low_cost`` with a human whose slope tires from -1.5 toward
+    -10); see :data:`regret_search_env.env.config.SCENARIOS`.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -307,7 +323,9 @@ class RegretSearchEnv(ParallelEnv):
         )
         self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
         self._dist = region_distances(cfg.region_shape)
-        self._human_costs = cfg.schedule.values(n)  # c_H(1..R)
+        self._human_costs = cfg.schedule.values(n)  # c_H(1..R), now (fatigue moves it)
+        #: The human's fatigue (``None`` without a fatigue model), float32-exact.
+        self._fatigue: float | None = None if cfg.fatigue is None else cfg.fatigue.start()
         self._sensors = cfg.sensors
         self.world: World | None = None
         self._renderer: Any = None
@@ -378,6 +396,10 @@ class RegretSearchEnv(ParallelEnv):
         self._requests = 0
         self._rejections = 0
         self._queue_sum = 0
+        if cfg.fatigue is not None:  # a fresh human (the last episode tired them)
+            self._fatigue = cfg.fatigue.start()
+            self._set_human_costs(cfg.fatigue.costs(self._fatigue, n))
+        self._fatigue_sum = 0.0
         self._team_cost = 0.0
         self._cost_parts = {"wrong": 0.0, "human": 0.0, "travel": 0.0}
         self._returns = np.zeros(n)
@@ -478,6 +500,10 @@ class RegretSearchEnv(ParallelEnv):
             rewards[r] += self._finalise(r, "human", ev)
             self._status[r] = RobotStatus.EXCHANGE
         self._services += len(served)
+        self._tire(len(served))
+        ev.fatigue = self._fatigue
+        if self._fatigue is not None:
+            self._fatigue_sum += self._fatigue
 
         # 5. Movement: robots that chose R now, and robots that left the line last step.
         t0 = time.perf_counter()
@@ -543,6 +569,16 @@ class RegretSearchEnv(ParallelEnv):
         return list(self._line)
 
     @property
+    def fatigue(self) -> float | None:
+        """The human's fatigue ``f`` in ``[0, 1]`` now (``None`` without a fatigue model)."""
+        return self._fatigue
+
+    @property
+    def human_costs(self) -> NDArray[np.float64]:
+        """``c_H(1..R)`` now: the costs of the line's positions in the next step."""
+        return self._human_costs.copy()
+
+    @property
     def step_count(self) -> int:
         """Steps taken in this episode."""
         return self._t
@@ -596,14 +632,15 @@ class RegretSearchEnv(ParallelEnv):
         the line length after ordering), ``duration_steps``, ``human_utilization``
         (services / (k x steps)), ``team_cost`` (sum of all rewards), plus ``requests``,
         ``rejections``, ``declared``, ``cells_finalised_pct``, ``cost_wrong``,
-        ``cost_human``, ``cost_travel``.
+        ``cost_human``, ``cost_travel``; with a fatigue model also ``fatigue_final`` (the
+        human's fatigue now) and ``fatigue_mean`` (its mean over the steps so far).
         """
         if self.world is None:
             raise RuntimeError("metrics() called before reset()")
         k = max(int(np.count_nonzero(self._objects)), 1)
         found = int(np.count_nonzero(self._declared & self._objects))
         steps = max(self._t, 1)
-        return {
+        out = {
             "objects_found_pct": 100.0 * found / k,
             "false_alarms": float(np.count_nonzero(self._declared & ~self._objects)),
             "misses": float(np.count_nonzero(self._final & ~self._declared & self._objects)),
@@ -620,6 +657,10 @@ class RegretSearchEnv(ParallelEnv):
             "cost_human": self._cost_parts["human"],
             "cost_travel": self._cost_parts["travel"],
         }
+        if self._fatigue is not None:
+            out["fatigue_final"] = float(self._fatigue)
+            out["fatigue_mean"] = self._fatigue_sum / steps if self._t else float(self._fatigue)
+        return out
 
     # -- mechanics --------------------------------------------------------------------------
     def _order(self, candidates: list[int]) -> LineOrder:
@@ -709,42 +750,64 @@ class RegretSearchEnv(ParallelEnv):
         self._n = cfg.n_robots
         self._c_wrong = float(cfg.c_wrong)
         self._kappa = float(cfg.kappa)
-        self._human_cost_list = [float(c) for c in self._human_costs]
         self._dist_list = self._dist.tolist()
         self._use_kernel = HAVE_KERNEL and isinstance(self.planner, DPPlanner)
         self._memo = self.planner.memo(cfg.n_robots) if self._use_kernel else None
         model = self.station_model
-        cw, cr = np.float64(cfg.c_wrong), np.float64(cfg.cost_range)
         # Only the two models whose _net_advantage the fast path mirrors exactly; a subclass
         # (or any other model) is evaluated by its own _net_advantage at every step.
         self._station_kind: str | None = None
         if type(model) is RegretModel:
             self._station_kind = "regret"
-            q_right, q_wrong = model._regrets(self._human_costs, cw, cr)
+        elif type(model) is ExpectedValueModel:
+            self._station_kind = "ev"
+        self._cw64 = np.float64(cfg.c_wrong)
+        # The compiled paper/fifo ordering (station._line_kernel); other orderings go through
+        # order_from_matrix on the same matrix as the reference.
+        self._line_method = {"paper": 0, "fifo": 1}.get(self.ordering, -1)
+        if self._station_kind is None or not HAVE_LINE_KERNEL:
+            self._line_method = -1
+        self._line_kind = 0 if self._station_kind == "regret" else 1
+        self._line_out = np.zeros(cfg.n_robots, dtype=np.int64)
+        self._set_human_costs(self._human_costs)
+
+    def _set_human_costs(self, costs: NDArray[np.float64]) -> None:
+        """Make ``costs`` the schedule ``c_H(1..R)``, with every table derived from it.
+
+        Called once without fatigue; with a fatigue model at every reset and whenever the
+        fatigue changes, so both paths always order, charge and observe the same costs.
+        """
+        cfg = self.config
+        self._human_costs = costs
+        self._human_cost_list = [float(c) for c in costs]
+        cw, cr = self._cw64, np.float64(cfg.cost_range)
+        if self._station_kind == "regret":
+            q_right, q_wrong = self.station_model._regrets(costs, cw, cr)
             self._q_right, self._q_wrong = q_right, q_wrong
             # e = w q_right + (1 - w) q_wrong with w >= 0 and 1 - w >= 0 is non-increasing
             # along the line, in floating point too, whenever both regrets are.
             self._monotone = bool(
                 (np.diff(q_right) <= 0.0).all() and (np.diff(q_wrong) <= 0.0).all()
             )
-        elif type(model) is ExpectedValueModel:
-            self._station_kind = "ev"
-            self._monotone = bool((np.diff(self._human_costs) <= 0.0).all())
-        self._cw64 = cw
-        # The compiled paper/fifo ordering (station._line_kernel); other orderings go through
-        # order_from_matrix on the same matrix as the reference.
-        self._line_method = {"paper": 0, "fifo": 1}.get(self.ordering, -1)
-        if self._station_kind is None or not HAVE_LINE_KERNEL:
-            self._line_method = -1
+        elif self._station_kind == "ev":
+            self._monotone = bool((np.diff(costs) <= 0.0).all())
         regret = self._station_kind == "regret"
-        self._line_kind = 0 if regret else 1
-        self._line_x = self._q_right if regret else self._human_costs
-        self._line_y = self._q_wrong if regret else self._human_costs
-        self._line_out = np.zeros(cfg.n_robots, dtype=np.int64)
-        layout = self.layout
-        self._next_cost_obs = [
-            layout.next_human_cost(m) / layout.c_scale for m in range(cfg.n_robots + 1)
-        ]
+        self._line_x = self._q_right if regret else costs
+        self._line_y = self._q_wrong if regret else costs
+        scale = self.layout.c_scale
+        n = cfg.n_robots
+        # c_H(L + 1) / c_scale for every line length L (the observation's next_human_cost).
+        self._next_cost_obs = [float(costs[min(m, n - 1)]) / scale for m in range(n + 1)]
+
+    def _tire(self, served: int) -> None:
+        """Update the human's fatigue after a step with ``served`` services (both paths)."""
+        fatigue = self.config.fatigue
+        if fatigue is None:
+            return
+        f = fatigue.update(self._fatigue, served / self.config.service_rate)
+        if f != self._fatigue:
+            self._fatigue = f
+            self._set_human_costs(fatigue.costs(f, self.config.n_robots))
 
     def _reset_fast_path(self) -> None:
         """Per-episode tables of the fast path (the world is fixed for the episode)."""
@@ -861,6 +924,9 @@ class RegretSearchEnv(ParallelEnv):
             rewards[r] += finalise(r, cells[r], "human", finalised)
             status[r] = _EXCHANGE
         self._services += len(served)
+        self._tire(len(served))
+        if self._fatigue is not None:
+            self._fatigue_sum += self._fatigue
 
         # 5. Movement: robots that chose R now, and robots that left the line last step.
         t0 = time.perf_counter()
@@ -900,7 +966,7 @@ class RegretSearchEnv(ParallelEnv):
         self._team_cost += _numpy_sum(rewards)
         record = (self._t, tuple(new_requests), tuple(accepted), tuple(line), tuple(line_p))
         record += (tuple(rejections), tuple(admissions), tuple(served), tuple(overtaken))
-        self.history._append_record((*record, tuple(moves), tuple(finalised)))
+        self.history._append_record((*record, tuple(moves), tuple(finalised), self._fatigue))
 
         agents = self.possible_agents
         obs = dict(zip(agents, self.layout.build_fast(self), strict=True))
