@@ -25,6 +25,8 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -396,5 +398,22 @@ def fatigue_table(scenario: str, trend: dict[str, Any]) -> Table:
     return table
 
 
+def cli_entry(argv: Sequence[str] | None = None) -> int:
+    """The ``regret-search`` console script: :func:`main`, with bad input reported plainly.
+
+    A ``ValueError`` (every invalid argument raises one naming the field, the value and the
+    allowed range) is printed as ``regret-search: error: ...`` with exit status 2, like
+    argparse's own usage errors, instead of a traceback. ``REGRET_SEARCH_TRACEBACK=1``
+    shows the traceback. :func:`main` itself lets the exception through, for callers.
+    """
+    try:
+        return main(argv)
+    except ValueError as err:
+        if os.environ.get("REGRET_SEARCH_TRACEBACK"):
+            raise
+        print(f"regret-search: error: {err}", file=sys.stderr)
+        return 2
+
+
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    raise SystemExit(cli_entry())

@@ -209,3 +209,14 @@ def test_ray_backend_runs_the_same_work(tmp_path):
     distributed = run_bench(spec, tmp_path / "ray", backend="ray", progress=False)
     assert distributed["rows"] == local["rows"]
     assert len(load_runs(tmp_path / "ray" / "runs.jsonl")) == 2
+
+
+def test_console_script_reports_bad_input_without_a_traceback():
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "baselines.cli", "run", "--scenario", "fatigued"]
+    proc = subprocess.run(args, capture_output=True, text=True, check=False)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("regret-search: error: scenario = 'fatigued'")
+    assert "'fatigue'" in proc.stderr and "Traceback" not in proc.stderr
