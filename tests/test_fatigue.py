@@ -159,3 +159,17 @@ def test_policies_of_the_paper_layout_are_refused_with_fatigue():
         check_compatible(meta, regret_search_v0.parallel_env("fatigue"))
     message = str(err.value)
     assert "observation shape: [16] vs [17]" in message and "fatigue" in message
+
+
+def test_renderings_show_the_fatigue():
+    env = regret_search_v0.parallel_env("fatigue", render_mode="ansi")
+    _, infos = env.reset(seed=0)
+    for _ in range(20):
+        _, _, _, _, infos = env.step({a: int(infos[a]["action_mask"][1]) for a in env.agents})
+    base = env.unwrapped
+    text = env.render()
+    assert f"human fatigue {base.fatigue:.2f}  c_H(n) = {base.human_costs[0]:.2f} n" in text
+    assert base.fatigue > 0.1
+    plain = regret_search_v0.parallel_env("high_accuracy_low_cost", render_mode="ansi")
+    plain.reset(seed=0)
+    assert "fatigue" not in plain.render()

@@ -22,6 +22,11 @@ if TYPE_CHECKING:  # pragma: no cover
 _STATUS_CHAR = {0: "?", 1: "W", 2: "X", 3: "."}
 
 
+def _fatigue_line(env: RegretSearchEnv) -> str:
+    """The human's fatigue and the slope of ``c_H`` it sets (with a fatigue model)."""
+    return f"human fatigue {env.fatigue:.2f}  c_H(n) = {env.human_costs[0]:.2f} n"
+
+
 def render_ansi(env: RegretSearchEnv) -> str:
     """Text view: per robot its cell, status and progress; the line; the metrics."""
     m = env.metrics()
@@ -36,6 +41,8 @@ def render_ansi(env: RegretSearchEnv) -> str:
             or "(empty)"
         ),
     ]
+    if env.fatigue is not None:
+        lines.insert(1, _fatigue_line(env))
     for r in range(cfg.n_robots):
         row, col = env.robot_cell(r)
         status = _STATUS_CHAR[int(env.robot_status(r))]
@@ -135,6 +142,8 @@ def render_rgb(env: RegretSearchEnv, dpi: int = 90) -> NDArray[np.uint8]:
         f"avg line      {m['avg_queue_length']:5.2f}",
         f"team cost   {m['team_cost']:8.1f}",
     ]
+    if env.fatigue is not None:
+        text += ["", _fatigue_line(env)]
     panel.text(0.0, 1.0, "\n".join(text), va="top", ha="left", family="monospace", fontsize=8)
     handles = [
         Line2D([], [], marker="*", ls="", c="#d62728", ms=10, label="robot (id)"),
