@@ -173,3 +173,9 @@ def test_renderings_show_the_fatigue():
     plain = regret_search_v0.parallel_env("high_accuracy_low_cost", render_mode="ansi")
     plain.reset(seed=0)
     assert "fatigue" not in plain.render()
+
+
+def test_configurations_without_fatigue_describe_themselves_as_before():
+    """No ``fatigue`` key without a model: result directories of earlier runs still resume."""
+    assert "fatigue" not in SCENARIOS["high_accuracy_low_cost"].to_dict()
+    assert SCENARIOS["fatigue"].to_dict()["fatigue"]["rate"] == 0.02

@@ -198,6 +198,10 @@ class ScenarioConfig:
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
+            if f.name == "fatigue" and value is None:
+                # Left out without a fatigue model: the configurations (and the bench
+                # fingerprints, so resumable result directories) of before it stay the same.
+                continue
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)
             elif isinstance(value, FatigueModel):
