@@ -22,7 +22,12 @@ from numpy.typing import NDArray
 
 from regret_search_env._validation import check_real
 from regret_search_env.agents.base import Agent
-from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.models import (
+    DecisionModel,
+    ExpectedValueModel,
+    RegretModel,
+    _check_costs,
+)
 from regret_search_env.decision.presets import DEFAULT_PRESET
 from regret_search_env.env.observation import INDEX, ObservationLayout
 
@@ -68,11 +73,15 @@ class DecisionModelAgent(_ObservationAgent):
         """Act with ``model``; costs and layout come from the environment's configuration."""
         super().__init__(layout, c_wrong, c_range)
         self.model = model
+        # Validated once here (as net_advantage would at every call): p is clipped to [0, 1]
+        # and the costs come from the layout, so decide() can call the model's unchecked
+        # _net_advantage on the very arrays net_advantage would pass it (same results).
+        _, _, self._cw, self._cr = _check_costs(0.5, -1.0, self.c_wrong, self.c_range)
 
     def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
         p = np.clip(obs[:, _P].astype(np.float64), 0.0, 1.0)
         costs = self.layout.human_cost_at(obs)  # c_H(L + 1), at the observed fatigue
-        e = self.model.net_advantage(p, costs, self.c_wrong, self.c_range)
+        e = self.model._net_advantage(p, costs, self._cw, self._cr)
         return np.asarray(e > 0.0)
 
 
