@@ -111,10 +111,15 @@ class BenchSpec:
         ]
 
     def fingerprint(self) -> dict[str, Any]:
-        """Everything that defines the result of a run (the seed count excluded)."""
+        """Everything that defines the result of a run (the seed count excluded).
+
+        With learned teams also ``policies``: the digest of each policy's files
+        (:func:`~regret_search_env.agents.learned.policy_digest`), so a policy retrained in
+        place is a new configuration.
+        """
         preset = self.regret_preset or DEFAULT_PRESET
         params = self.regret_params or RegretModel.preset(preset).params()
-        return {
+        out = {
             "library_version": regret_search_env.__version__,
             "observation_version": OBSERVATION_VERSION,
             "scenarios": {
@@ -127,6 +132,26 @@ class BenchSpec:
             "regret_params": params,
             "overrides": {k: _jsonable(v) for k, v in sorted(self.overrides.items())},
         }
+        policies = self.policy_digests()
+        if policies:  # only then: fingerprints of benches without learned teams are unchanged
+            out["policies"] = policies
+        return out
+
+    def policy_digests(self) -> dict[str, str]:
+        """``{team (or ppo/scenario): digest}`` of the saved policies the teams play."""
+        from regret_search_env.agents.learned import policy_digest, shipped_policy
+
+        out: dict[str, str] = {}
+        for team in self.teams:
+            if team.startswith("learned:"):
+                out[team] = policy_digest(team.removeprefix("learned:"))
+            elif team == "ppo":
+                for scenario in self.scenarios:
+                    try:
+                        out[f"ppo/{scenario}"] = policy_digest(shipped_policy(scenario))
+                    except ValueError:  # none shipped: the run itself will say so
+                        continue
+        return out
 
 
 def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:

@@ -19,6 +19,7 @@ from regret_search_env.agents.learned import (
     POLICIES_DIR,
     LearnedAgent,
     check_compatible,
+    policy_digest,
     read_metadata,
     shipped_policy,
 )
@@ -274,6 +275,31 @@ def test_bench_accepts_learned_teams(tmp_path):
     summary = run_bench(spec, tmp_path, jobs=1, progress=False)
     teams = {r["team"] for r in summary["rows"]}
     assert teams == {"ppo", "never"}
+    config = json.loads((tmp_path / "config.json").read_text())
+    shipped = policy_digest(shipped_policy("low_accuracy_high_cost"))
+    assert config["policies"] == {"ppo/low_accuracy_high_cost": shipped}
+
+
+def test_bench_refuses_to_mix_runs_of_a_policy_retrained_in_place(ppo_run, tmp_path):
+    from baselines.bench import BenchSpec, run_bench
+
+    out, _ = ppo_run
+    policy = tmp_path / "policy"
+    shutil.copytree(out, policy)
+    spec = BenchSpec(
+        scenarios=("high_accuracy_low_cost",),
+        teams=(f"learned:{policy}",),
+        n_seeds=1,
+        overrides={"max_steps": 10},
+    )
+    results = tmp_path / "results"
+    run_bench(spec, results, jobs=1, progress=False)
+    before = policy_digest(policy)
+    run_bench(spec, results, jobs=1, progress=False)  # unchanged: resumes
+    (policy / "model.zip").write_bytes((policy / "model.zip").read_bytes() + b"retrained")
+    assert policy_digest(policy) != before
+    with pytest.raises(ValueError, match=r"out = .*differs in policies"):
+        run_bench(spec, results, jobs=1, progress=False)
 
 
 def test_policies_readme_gives_the_train_command_of_each_shipped_policy():

@@ -29,6 +29,7 @@ trained with).
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import platform
 from collections.abc import Callable
@@ -322,6 +323,22 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise fail("metadata.json", type(data).__name__, "a JSON object")
     return data
+
+
+def policy_digest(path: str | Path) -> str:
+    """SHA-256 of every file of the saved policy at ``path`` (names and contents).
+
+    Benchmarks record it, so that results of a policy retrained into the same directory
+    are never mixed with the old one's.
+    """
+    root = _policy_dir(path)
+    digest = hashlib.sha256()
+    for file in sorted(f for f in root.rglob("*") if f.is_file()):
+        if "__pycache__" in file.parts:
+            continue
+        digest.update(file.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(file.read_bytes()).digest())
+    return digest.hexdigest()
 
 
 def shipped_policy(scenario: str, algo: str = "ppo") -> Path:
