@@ -502,8 +502,6 @@ class RegretSearchEnv(ParallelEnv):
         self._services += len(served)
         self._tire(len(served))
         ev.fatigue = self._fatigue
-        if self._fatigue is not None:
-            self._fatigue_sum += self._fatigue
 
         # 5. Movement: robots that chose R now, and robots that left the line last step.
         t0 = time.perf_counter()
@@ -808,6 +806,7 @@ class RegretSearchEnv(ParallelEnv):
         if f != self._fatigue:
             self._fatigue = f
             self._set_human_costs(fatigue.costs(f, self.config.n_robots))
+        self._fatigue_sum += f  # for metrics()["fatigue_mean"]
 
     def _reset_fast_path(self) -> None:
         """Per-episode tables of the fast path (the world is fixed for the episode)."""
@@ -925,8 +924,6 @@ class RegretSearchEnv(ParallelEnv):
             status[r] = _EXCHANGE
         self._services += len(served)
         self._tire(len(served))
-        if self._fatigue is not None:
-            self._fatigue_sum += self._fatigue
 
         # 5. Movement: robots that chose R now, and robots that left the line last step.
         t0 = time.perf_counter()
