@@ -64,6 +64,14 @@ class NullParallelEnv(ParallelEnv):
 def _episode_time(env: Any, agent: Any, seed: int, max_steps: int) -> tuple[float, int, float]:
     """(seconds stepping, steps, seconds acting) of one episode, at most ``max_steps``."""
     obs, _ = env.reset(seed=seed)
+    return timed_steps(env, agent, obs, max_steps)
+
+
+def timed_steps(env: Any, agent: Any, obs: Any, max_steps: int) -> tuple[float, int, float]:
+    """Step ``env`` from ``obs`` with ``agent`` until the episode ends or ``max_steps``.
+
+    Returns (seconds in ``env.step``, steps, seconds in ``agent.act``), timed apart.
+    """
     steps, stepping, acting = 0, 0.0, 0.0
     while env.agents and steps < max_steps:
         t0 = time.perf_counter()

@@ -27,6 +27,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from baselines.perf_env import timed_steps
+
 ROBOTS = (10, 100, 1000)
 REGIONS = ((10, 10), (20, 20), (30, 30))
 
@@ -64,16 +66,7 @@ def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0
     obs, *_ = env.step(agent.act(obs))
     first_step = time.perf_counter() - t0
     base = dict(env.timings)
-    stepping = acting = 0.0
-    done = 0
-    while env.agents and done < steps:
-        t0 = time.perf_counter()
-        actions = agent.act(obs)
-        t1 = time.perf_counter()
-        obs, *_ = env.step(actions)
-        stepping += time.perf_counter() - t1
-        acting += t1 - t0
-        done += 1
+    stepping, done, acting = timed_steps(env, agent, obs, steps)
     tm = {k: v - base[k] for k, v in env.timings.items()}
     work = env._memo.work() if env._memo is not None else {}
     memo_bytes = (

@@ -587,14 +587,7 @@ def _dp_batch(
                 for k in range(1, horizon):
                     a = links[r, _ARG, k, i]
                     if a >= 0:
-                        before = links[r, _PREV, k, i]
-                        after = links[r, _NEXT, k, i]
-                        if before >= 0:
-                            links[r, _NEXT, k, before] = after
-                        else:
-                            links[r, _HEAD, k, a] = after
-                        if after >= 0:
-                            links[r, _PREV, k, after] = before
+                        _unlink(links, r, k, i, a)
                         links[r, _ARG, k, i] = -1
         n_dirty = n_removed  # dirty[:n_dirty]: removed cells, then cells whose V changed
         for k in range(1, horizon if m >= 2 else 1):
@@ -646,14 +639,7 @@ def _dp_batch(
                 a = links[r, _ARG, k, i]
                 if arg != a:  # move row i to the list of its new maximiser
                     if a >= 0:
-                        before = links[r, _PREV, k, i]
-                        after = links[r, _NEXT, k, i]
-                        if before >= 0:
-                            links[r, _NEXT, k, before] = after
-                        else:
-                            links[r, _HEAD, k, a] = after
-                        if after >= 0:
-                            links[r, _PREV, k, after] = before
+                        _unlink(links, r, k, i, a)
                     links[r, _ARG, k, i] = arg
                     head = links[r, _HEAD, k, arg]
                     links[r, _NEXT, k, i] = head
@@ -714,6 +700,18 @@ def _dp_batch(
             visited[r, choice] = True
 
 
+def _unlink(links, r, k, i, a):
+    """Take row ``i`` off the doubly linked list of its maximiser ``a`` (level ``k``)."""
+    before = links[r, _PREV, k, i]
+    after = links[r, _NEXT, k, i]
+    if before >= 0:
+        links[r, _NEXT, k, before] = after
+    else:
+        links[r, _HEAD, k, a] = after
+    if after >= 0:
+        links[r, _PREV, k, after] = before
+
+
 def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
     """Keep ``bound[r, k]`` exact after an update of level ``k``.
 
@@ -734,6 +732,7 @@ def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
 
 
 if _numba is not None:
+    _unlink = _numba.njit(cache=True, nogil=True, inline="always")(_unlink)
     _refresh_bound = _numba.njit(cache=True, nogil=True, inline="always")(_refresh_bound)
     _dp_batch = _numba.njit(cache=True, nogil=True)(_dp_batch)
 
