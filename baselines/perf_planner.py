@@ -34,7 +34,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from regret_search_env.agents import make_team
+from regret_search_env.agents import make_team, run_episode
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.planners import DPPlanner
 
@@ -61,12 +61,7 @@ def record_calls(scenario: str, seeds: list[int], max_steps: int | None) -> dict
 
         env._move = tracked_move  # type: ignore[method-assign]
         planner.reference_next_cell = recorder  # type: ignore[method-assign]
-        obs, _ = env.reset(seed=seed)
-        agent.reset(seed)
-        steps = 0
-        while env.agents and (max_steps is None or steps < max_steps):
-            obs, *_ = env.step(agent.act(obs))
-            steps += 1
+        run_episode(env, agent, seed=seed, max_steps=max_steps)
         del planner.reference_next_cell
     assert planner is not None
     return {"planner": planner, "calls": calls}
