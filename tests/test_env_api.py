@@ -45,6 +45,8 @@ FAST = {
 # The API checks step through at most this many cycles (episodes end sooner anyway with
 # the random actions PettingZoo samples); the full 1000 default only repeats the same checks.
 NUM_CYCLES = 60
+#: Why a test that needs pygame is skipped without it.
+RENDER_EXTRA = "needs the 'render' extra: pip install 'regret-search-env[render]'"
 
 
 def _masked_random_actions(env, infos, rng):
@@ -75,6 +77,8 @@ def test_aec_seed(scenario):
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_render(scenario, monkeypatch):
+    # render_test also opens the "human" window, which needs pygame (an optional extra).
+    pytest.importorskip("pygame", reason=RENDER_EXTRA)
     # "human" mode caps the frame rate at render_fps (4: a quarter second asleep per frame);
     # lift the cap so the check does not wait. Nothing render_test checks depends on it.
     monkeypatch.setitem(RegretSearchEnv.metadata, "render_fps", 1000)
