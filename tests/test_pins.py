@@ -25,7 +25,9 @@ from baselines.claims import Interval, paired_difference
 from regret_search_env import regret_search_v0
 from regret_search_env.agents.analytic import ExpectedValueAgent, RegretAgent
 from regret_search_env.decision import ExpectedValueModel, RegretModel
+from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.observation import INDEX
+from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.station import (
     HAVE_LINE_KERNEL,
     METHODS,
@@ -34,6 +36,7 @@ from regret_search_env.station import (
     order_from_matrix,
     order_line,
 )
+from regret_search_env.world import World
 
 EV = ExpectedValueModel()
 C_W = -30.0
@@ -205,6 +208,26 @@ def test_kernel_paper_tie_rule_through_the_environment_cells():
     # Robot ids as in the five-distinct case; the tie rule's "lower index" is the
     # candidate's index, which only matters for equal p (none here).
     assert robots == [3, 0, 4, 1, 2]
+
+
+@pytest.mark.parametrize("reference", [True, False], ids=["reference-step", "fast-step"])
+def test_paper_tie_rule_in_the_environment(reference):
+    """Five robots ask at once (EV station): the first line is the hand-derived one."""
+    # Every start cell reads "present" with a different prior, so p_r = d q / (d q + (1 - a)
+    # (1 - q)) differs per robot; no cell holds an object (K = 0).
+    priors = np.array([0.12, 0.05, 0.2, 0.15, 0.08]).reshape(5, 1, 1) * np.ones((5, 1, 2))
+    world = World.from_arrays(priors, np.zeros((5, 1, 2), bool), np.ones((5, 1, 2), bool))
+    cfg = ScenarioConfig.from_scenario(
+        "high_accuracy_low_cost", n_robots=5, region_shape=(1, 2), n_objects=0, human_cost=-0.5
+    )
+    env = RegretSearchEnv(cfg, station="ev", world=world, reference=reference)
+    env.reset(seed=0)
+    p = [env.pending_p(r) for r in range(5)]
+    assert len(set(p)) == 5 and (net_advantage_matrix(p, EV, -0.5, C_W) > 0.0).all()
+    env.step({a: 1 for a in env.agents})
+    assert env.history[0].requests == [0, 1, 2, 3, 4] and env.history[0].rejections == []
+    # Highest p (the highest prior, robot 2) last; the others from the back by ascending p.
+    assert env.history[0].line == paper_ev_answer(p) == [3, 0, 4, 1, 2]
 
 
 def test_paper_keeps_then_orders_by_the_tie_rule():
