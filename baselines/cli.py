@@ -297,10 +297,15 @@ def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
     )
     summary = run_bench(spec, args.out, jobs=args.jobs, console=console)
     print_summary(summary, args.out, console)
-    held = sum(c["holds"] for c in summary["claims"])
+    claims = summary["claims"]
+    held = sum(c["holds"] for c in claims)
+    reversed_ = sum(c.get("outcome") == "reversed" for c in claims)
+    unshown = len(claims) - held - reversed_
     console.print(
-        f"{held} of {len(summary['claims'])} claims hold; "
-        f"finished in {time.perf_counter() - start:.1f} s"
+        f"{held} of {len(claims)} claims hold"
+        + (f", {reversed_} reversed" if reversed_ else "")
+        + (f", {unshown} not significant" if unshown else "")
+        + f"; finished in {time.perf_counter() - start:.1f} s"
     )
     return 0
 
@@ -335,12 +340,20 @@ def cmd_calibrate(args: argparse.Namespace, console: Console) -> int:
 
 
 def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
-    """Print the tables of ``table.md`` and the claims."""
-    from baselines.bench import TABLE_COLUMNS
+    """Print the tables of ``table.md``, the claims with their outcome, and the warnings.
+
+    A claim's outcome is ``holds``, ``reversed`` or ``not significant at n = N``
+    (:func:`baselines.claims.outcome`); tables and claims over fewer than
+    :data:`baselines.claims.MIN_CLAIM_SEEDS` seeds are flagged.
+    """
+    from baselines.bench import TABLE_COLUMNS, small_seeds_note
+    from baselines.claims import MIN_CLAIM_SEEDS
 
     for scenario in dict.fromkeys(r["scenario"] for r in summary["rows"]):
         rows = [r for r in summary["rows"] if r["scenario"] == scenario]
-        table = Table(title=f"{scenario} ({rows[0]['n_seeds']} paired seeds, mean [95% CI])")
+        n = rows[0]["n_seeds"]
+        caption = small_seeds_note(n) if n < MIN_CLAIM_SEEDS else None
+        table = Table(title=f"{scenario} ({n} paired seeds, mean [95% CI])", caption=caption)
         table.add_column("team")
         for _, heading in TABLE_COLUMNS:
             table.add_column(heading, justify="right")
@@ -353,11 +366,16 @@ def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
         console.print(table)
     if summary["claims"]:
         table = Table(title="Claims of the paper (SPEC section 9): regret team vs ev team")
-        for col in ("scenario", "claim", "holds", "paired difference [95% CI]"):
+        for col in ("scenario", "claim", "outcome", "paired difference [95% CI]"):
             table.add_column(col)
         for c in summary["claims"]:
-            table.add_row(c["scenario"], c["claim"], "yes" if c["holds"] else "NO", c["detail"])
+            result = c.get("outcome", "holds" if c["holds"] else "not shown")
+            table.add_row(
+                c["scenario"], c["claim"], result + ("*" if c.get("warning") else ""), c["detail"]
+            )
         console.print(table)
+        for warning in summary.get("warnings", []):
+            console.print(f"* warning: {warning}")
     for scenario, trend in summary.get("fatigue", {}).items():
         console.print(fatigue_table(scenario, trend))
     console.print(f"results in {out}/ (runs.jsonl, summary.json, table.md, *.png)")

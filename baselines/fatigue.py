@@ -18,6 +18,11 @@ records, at every step of a bench episode,
 and summarises them over seeds: per time bin (mean and 95% interval over the seeds still
 running) and per episode quarter (the first against the last, paired by seed), which is
 what :func:`baselines.plots.plot_fatigue_trend` draws.
+
+Intervals are those of :class:`baselines.claims.Interval` clipped to the range of each
+measure (:data:`MEASURE_RANGES`: shares and the fatigue in ``[0, 1]``, line lengths and
+requests per step ``>= 0``; a difference to the difference of the ranges), so no band shows
+a negative line or a share above one. Each ``(scenario, team, seed)`` counts once.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.claims import Interval
+from baselines.claims import Interval, difference_range, unique_runs
 from regret_search_env.agents.base import Agent
 from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.env.observation import INDEX
@@ -111,10 +116,27 @@ MEASURES = (
     "seeking_share",
 )
 
+#: The range of each measure of :func:`window_measures`; intervals are clipped to it.
+MEASURE_RANGES: dict[str, tuple[float, float]] = {
+    "request_share": (0.0, 1.0),
+    "requests_per_step": (0.0, float("inf")),
+    "line": (0.0, float("inf")),
+    "fatigue": (0.0, 1.0),
+    "averse_share": (0.0, 1.0),
+    "seeking_share": (0.0, 1.0),
+}
 
-def _interval(values: Sequence[float | None]) -> dict[str, Any] | None:
+
+def _interval(
+    values: Sequence[float | None], measure: str, difference: bool = False
+) -> dict[str, Any] | None:
     kept = [v for v in values if v is not None]
-    return Interval.of(kept).to_dict() | {"n": len(kept)} if kept else None
+    if not kept:
+        return None
+    bounds = MEASURE_RANGES[measure]
+    if difference:
+        bounds = difference_range(bounds)
+    return Interval.of(kept, bounds).to_dict() | {"n": len(kept)}
 
 
 def summarise_fatigue(runs: Sequence[dict[str, Any]], bin_steps: int = BIN_STEPS) -> dict[str, Any]:
@@ -128,6 +150,7 @@ def summarise_fatigue(runs: Sequence[dict[str, Any]], bin_steps: int = BIN_STEPS
     measures are over the seeds still running in it (for ``regret_minus_ev_bins``: where
     both teams still run).
     """
+    runs = unique_runs(runs)
     out: dict[str, Any] = {}
     scenarios = dict.fromkeys(r["scenario"] for r in runs if r.get("series"))
     for scenario in scenarios:
@@ -143,7 +166,7 @@ def summarise_fatigue(runs: Sequence[dict[str, Any]], bin_steps: int = BIN_STEPS
                 per_seed = [window_measures(r["series"], start, start + bin_steps) for r in alive]
                 bins.append(
                     {"start": start + 1, "seeds": len(alive)}
-                    | {m: _interval([x[m] for x in per_seed]) for m in MEASURES}
+                    | {m: _interval([x[m] for x in per_seed], m) for m in MEASURES}
                 )
             for r in mine:
                 steps = len(r["series"]["line"])
@@ -156,10 +179,12 @@ def summarise_fatigue(runs: Sequence[dict[str, Any]], bin_steps: int = BIN_STEPS
             late = [quarters[(team, r["seed"])][1] for r in mine]
             teams[team] = {
                 "bins": bins,
-                "early": {m: _interval([x[m] for x in early]) for m in MEASURES},
-                "late": {m: _interval([x[m] for x in late]) for m in MEASURES},
+                "early": {m: _interval([x[m] for x in early], m) for m in MEASURES},
+                "late": {m: _interval([x[m] for x in late], m) for m in MEASURES},
                 "late_minus_early": {
-                    m: _interval([_minus(b[m], a[m]) for a, b in zip(early, late, strict=True)])
+                    m: _interval(
+                        [_minus(b[m], a[m]) for a, b in zip(early, late, strict=True)], m, True
+                    )
                     for m in MEASURES
                 },
             }
@@ -169,7 +194,9 @@ def summarise_fatigue(runs: Sequence[dict[str, Any]], bin_steps: int = BIN_STEPS
         versus = {}
         for i, when in enumerate(("early", "late")):
             pairs = [(quarters[("regret", s)][i], quarters[("ev", s)][i]) for s in paired]
-            versus[when] = {m: _interval([_minus(a[m], b[m]) for a, b in pairs]) for m in MEASURES}
+            versus[when] = {
+                m: _interval([_minus(a[m], b[m]) for a, b in pairs], m, True) for m in MEASURES
+            }
         out[scenario] = {
             "bin_steps": bin_steps,
             "teams": teams,
@@ -202,7 +229,7 @@ def _paired_bins(runs: Sequence[dict[str, Any]], bin_steps: int) -> list[dict[st
         ]
         bins.append(
             {"start": start + 1, "seeds": len(both)}
-            | {m: _interval([_minus(a[m], b[m]) for a, b in pairs]) for m in MEASURES}
+            | {m: _interval([_minus(a[m], b[m]) for a, b in pairs], m, True) for m in MEASURES}
         )
     return bins
 

@@ -52,7 +52,10 @@ def test_bench_writes_every_output(tmp_path):
                 set(stat) == {"mean", "ci95"} and stat["ci95"][0] <= stat["mean"] <= stat["ci95"][1]
             )
     for claim in on_disk["claims"]:
-        assert set(claim) == {"scenario", "claim", "holds", "detail"}
+        assert set(claim) == {"scenario", "claim", "holds", "outcome", "n", "warning", "detail"}
+        assert claim["holds"] == (claim["outcome"] == "holds")
+        assert claim["warning"] is None or "n = 2" in claim["warning"]
+    assert on_disk["warnings"]  # two seeds: too few for a claim, and said so
     table = (tmp_path / "table.md").read_text()
     assert "### high_accuracy_low_cost" in table and "average queue length" in table
     for png in ("pareto.png", "queue_timeline.png"):
