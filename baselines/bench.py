@@ -334,7 +334,7 @@ def _run_locked(
     digest = config_digest(fingerprint)
     runs_path = out / RUNS_FILE
     if runs_path.exists() and not runs_path.is_file():
-        raise fail("runs.jsonl", str(runs_path), "a file of run records (it is a directory)")
+        raise fail("runs.jsonl", str(runs_path), f"a file of run records ({_kind(runs_path)})")
     with _io_errors(out):
         aside = repair_tail(runs_path)
     if aside is not None:
@@ -471,7 +471,8 @@ def _worker_init(bench_pid: int) -> None:
     (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread also checks every
     :data:`PARENT_POLL_SECONDS` whether the worker's parent changed (it is re-parented when
     the parent dies) and ends the worker then. A worker whose bench ``bench_pid`` is already
-    gone when it starts ends at once.
+    gone when it starts ends at once (a bench that is itself process 1, as in a container,
+    is fine).
     """
     if sys.platform.startswith("linux"):
         try:
@@ -480,7 +481,7 @@ def _worker_init(bench_pid: int) -> None:
         except (OSError, AttributeError):  # pragma: no cover - no prctl: the thread remains
             pass
     parent = os.getppid()
-    if parent == 1 or (parent != bench_pid and not _alive(bench_pid)):
+    if parent != bench_pid and not _alive(bench_pid):
         os._exit(1)  # the bench died before this worker was set up
 
     def watch() -> None:
@@ -543,7 +544,7 @@ def _read_records(path: Path) -> list[tuple[int, dict[str, Any]]]:
     if not path.exists():
         return []
     if not path.is_file():
-        raise fail("runs.jsonl", str(path), "a file of run records (it is a directory)")
+        raise fail("runs.jsonl", str(path), f"a file of run records ({_kind(path)})")
     lines = path.read_bytes().split(b"\n")[:-1]  # the part after the last newline: cut off
     records: list[tuple[int, dict[str, Any]]] = []
     errors: list[tuple[int, str]] = []
@@ -694,7 +695,7 @@ def _read_config(out: Path) -> dict[str, Any] | None:
         return None
     hint = "restore it, delete it (the runs' own fingerprints then decide), or give a new --out"
     if not path.is_file():
-        raise fail("config.json", str(path), f"a file (it is a directory); {hint}")
+        raise fail("config.json", str(path), f"a file ({_kind(path)}); {hint}")
     with _io_errors(out):
         raw = path.read_bytes()
     try:
@@ -937,6 +938,11 @@ else:
 
     def _unlock(fd: int) -> None:
         fcntl.flock(fd, fcntl.LOCK_UN)
+
+
+def _kind(path: Path) -> str:
+    """What ``path`` is, when it is not the regular file it should be."""
+    return "it is a directory" if path.is_dir() else "it is not a regular file"
 
 
 def _read_pid(path: Path) -> int | None:

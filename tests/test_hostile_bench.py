@@ -287,22 +287,29 @@ def test_lock_is_released_when_a_bench_ends(tmp_path):
     assert (tmp_path / LOCK_FILE).read_text().strip() == str(os.getpid())
 
 
-def test_two_benches_started_together_never_mix(tmp_path):
+@pytest.mark.parametrize("orderings", [("paper", "fifo"), ("paper", "paper")])
+def test_two_benches_started_together_never_mix_or_run_twice(tmp_path, orderings):
     out = tmp_path / "bench"
     procs = []
-    for ordering in ("paper", "fifo"):
+    for ordering in orderings:
         argv = [sys.executable, "-m", "baselines.cli", *CLI_BENCH, "--seeds", "3", "--jobs", "1"]
         argv += ["--ordering", ordering, "--out", str(out)]
         procs.append(subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE))
     errors = [p.communicate()[1].decode() for p in procs]
     codes = [p.returncode for p in procs]
-    assert sorted(codes) == [0, 2], errors
-    loser = errors[codes.index(2)]
-    assert "another bench" in loser or "another configuration" in loser
+    assert 0 in codes and set(codes) <= {0, 2}, errors
+    if orderings[0] != orderings[1]:
+        assert sorted(codes) == [0, 2], errors  # one of them is refused, whichever came last
+    for code, err in zip(codes, errors, strict=True):
+        if code == 2:
+            assert "another bench" in err or "another configuration" in err
+            assert err.count("\n") == 1
     config = json.loads((out / "config.json").read_text())
-    assert config["ordering"] == ("paper", "fifo")[codes.index(0)]
-    digests = {r["config"] for r in load_runs(out / "runs.jsonl")}
-    assert digests == {config_digest(config)} and len(load_runs(out / "runs.jsonl")) == 6
+    assert config["ordering"] == orderings[codes.index(0)]
+    records = load_runs(out / "runs.jsonl")
+    assert {r["config"] for r in records} == {config_digest(config)}
+    keys = [(r["team"], r["seed"]) for r in records]
+    assert len(keys) == len(set(keys)) == 6  # every run computed and written once
 
 
 # -- pool workers -------------------------------------------------------------------------------
