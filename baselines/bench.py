@@ -750,25 +750,33 @@ def _check_config(
 
 
 def _describe_change(out: Path, stored: dict[str, Any], given: dict[str, Any]) -> str:
-    """The refusal of a changed configuration: what differs, and how to continue that bench."""
+    """The refusal of a changed configuration: what differs, and how to continue that bench.
+
+    ``stored`` is the directory's ``config.json``, ``given`` this bench's fingerprint. Where
+    command-line flags can give the stored configuration back (ordering, teams, scenarios,
+    regret preset or profile) the message names them; otherwise (another library version,
+    other overrides, a retrained policy) only a new ``--out`` helps.
+    """
     changed = sorted(k for k in set(stored) | set(given) if stored.get(k) != given.get(k))
-    details: list[str] = []
+    items: list[str] = []
     flags: list[str] = []
     by_flags = True  # whether command-line flags alone can give the stored configuration
     for key in changed:
         old, new = stored.get(key), given.get(key)
+        detail = ""
         if key in ("ordering", "teams", "regret_preset", "library_version"):
-            details.append(f"{key}: {_brief(old)} there, {_brief(new)} here")
+            detail = f"{_brief(old)} there, {_brief(new)} here"
         if key == "ordering" and isinstance(old, str):
             flags.append(f"--ordering {old}")
         elif key == "teams" and isinstance(old, list):
             flags.append("--teams " + ",".join(map(str, old)))
         elif key == "scenarios" and isinstance(old, dict) and isinstance(new, dict):
-            details.append(f"scenarios: {','.join(old)} there, {','.join(new)} here")
             if set(old) != set(new):
+                detail = f"{','.join(old)} there, {','.join(new)} here"
                 flags.append("--scenario " + ",".join(old))
             if any(old[s] != new[s] for s in set(old) & set(new)):
                 by_flags = False  # their settings differ: overrides or another library
+                detail = (detail + "; " if detail else "") + "their settings"
         elif key == "regret_preset" and old is not None:
             flags.append(f"--regret-preset {old}")
         elif key in ("regret_preset", "regret_params") and stored.get("regret_preset") is None:
@@ -780,10 +788,13 @@ def _describe_change(out: Path, stored: dict[str, Any], given: dict[str, Any]) -
         elif key == "regret_params":
             if "regret_preset" not in changed:  # the same preset with other values
                 by_flags = False
-        elif key != "ordering" and key != "teams":
-            by_flags = False  # versions, overrides, policies: no flag gives them back
-    head = f"out = {str(out)!r} holds a bench of another configuration (it differs in "
-    head += ", ".join(changed) + (f": {'; '.join(details)}" if details else "") + ")"
+        else:
+            by_flags = False  # versions, overrides, policies, garbage: no flag gives them back
+        items.append(f"{key} ({detail})" if detail else key)
+    head = (
+        f"out = {str(out)!r} holds a bench of another configuration "
+        f"(it differs in {', '.join(items)})"
+    )
     if by_flags and flags:
         return f"{head}; to continue that bench, run it with {' '.join(flags)}; or give a new --out"
     return (
