@@ -79,6 +79,9 @@ class BenchSpec:
     overrides: dict[str, Any] = field(default_factory=dict)
     #: Parameters of a regret model used instead of the preset (a measured person's).
     regret_params: dict[str, float] | None = None
+    #: Let learned teams load raw SB3/RLlib files, which executes code from them (not part
+    #: of the fingerprint: it changes what may load, not the results).
+    trust_policy_files: bool = False
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -164,6 +167,7 @@ def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
         regret_preset=spec.regret_preset,
         regret_model=spec.regret_model(),
         seed=task["seed"],
+        trusted=spec.trust_policy_files,
         **spec.overrides,
     )
     series = None

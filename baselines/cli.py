@@ -14,6 +14,8 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 ``train``
     Train one policy shared by all robots: PPO or DQN with Stable-Baselines3 and SuperSuit,
     or PPO with RLlib (``--backend rllib``, locally or on a Ray cluster).
+``convert-policy``
+    Convert a raw SB3 model / RLlib checkpoint you trust into the safe policy format.
 ``elicit``
     Measure a person: a resumable questionnaire of sure-versus-risky choices, fitted into a
     regret profile (``--out PROFILE.json``).
@@ -67,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--render", choices=["ansi"], default=None, help="print the text view")
     run.add_argument("--record", type=Path, default=None, metavar="FILE.gif")
+    run.add_argument(
+        "--trust-policy-file",
+        action="store_true",
+        help="load a raw SB3 model.zip / RLlib checkpoint: EXECUTES CODE FROM THE FILE",
+    )
 
     bench = sub.add_parser("bench", help="compare teams over paired worlds (resumable)")
     bench.add_argument(
@@ -87,6 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="a measured person's regret model (regret-search elicit)",
     )
     bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument(
+        "--trust-policy-file",
+        action="store_true",
+        help="load a raw SB3 model.zip / RLlib checkpoint: EXECUTES CODE FROM THE FILE",
+    )
 
     rep = sub.add_parser("reproduce", help="the paper's comparison, tables, claims and plots")
     rep.add_argument("--seeds", type=int, default=30)
@@ -110,7 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--station", choices=["regret", "ev"], default="regret")
     tr.add_argument("--timesteps", type=int, default=500_000, help="robot-steps")
     tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--out", type=Path, required=True, help="directory for the model")
+    tr.add_argument("--out", type=Path, required=True, help="directory for the policy")
+    tr.add_argument("--overwrite", action="store_true", help="replace a policy already in --out")
     tr.add_argument("--reward", choices=["team", "own"], default="team")
     tr.add_argument("--ordering", default="paper")
     tr.add_argument("--regret-preset", default=None)
@@ -122,6 +135,16 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--ray-address", default=None, help="rllib: an existing Ray cluster")
     tr.add_argument("--num-env-runners", type=int, default=0, help="rllib: sampling workers")
     tr.add_argument("--checkpoint-every", type=int, default=10, help="rllib: iterations")
+
+    conv = sub.add_parser("convert-policy", help="a raw SB3/RLlib policy into the safe format")
+    conv.add_argument("src", type=Path, metavar="SRC", help="the raw policy's directory")
+    conv.add_argument("--out", type=Path, required=True, metavar="DST")
+    conv.add_argument(
+        "--trust-policy-file",
+        action="store_true",
+        help="load a raw SB3 model.zip / RLlib checkpoint: EXECUTES CODE FROM THE FILE",
+    )
+    conv.add_argument("--overwrite", action="store_true", help="replace a policy in DST")
 
     eli = sub.add_parser("elicit", help="measure a person's regret model (a questionnaire)")
     eli.add_argument("--out", type=Path, required=True, metavar="PROFILE.json")
@@ -169,6 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             from baselines.train import cli_main
         return cli_main(args, console)
+    if args.command == "convert-policy":
+        return cmd_convert_policy(args, console)
     if args.command == "elicit":
         from baselines import elicit
 
@@ -199,6 +224,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         regret_model=regret_model,
         seed=args.seed,
         render_mode=args.render,
+        trusted=args.trust_policy_file,
     )
     observations, _ = env.reset(seed=args.seed)
     agent.reset(args.seed)
@@ -226,6 +252,22 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
             regret_model=regret_model,
         )
         console.print(f"animation written to {path}")
+    return 0
+
+
+def cmd_convert_policy(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search convert-policy``: a raw SB3 model / RLlib checkpoint to the safe format."""
+    from regret_search_env._validation import fail
+    from regret_search_env.agents.learned import export_policy
+
+    if not args.trust_policy_file:
+        raise fail(
+            "--trust-policy-file",
+            False,
+            "given: converting reads SRC with its library, which executes code from the file",
+        )
+    out = export_policy(args.src, args.out, trusted=True, overwrite=args.overwrite)
+    console.print(f"converted: {out} (use --team learned:{out})", markup=False, highlight=False)
     return 0
 
 
@@ -271,6 +313,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         ordering=args.ordering,
         regret_preset=args.regret_preset,
         regret_params=None if model is None else model.params(),
+        trust_policy_files=args.trust_policy_file,
     )
     summary = run_bench(
         spec,

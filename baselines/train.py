@@ -17,9 +17,18 @@ Read it top to bottom like a CleanRL script; :func:`train` is the whole recipe:
    the environment itself is untouched;
 3. the model (``PPO`` or ``DQN``, an ``MlpPolicy``) and ``learn`` with a progress bar,
    periodic checkpoints and, if asked, TensorBoard logs;
-4. ``model.zip`` and ``metadata.json`` (scenario, station, observation layout, action
-   space, library versions, training time, the command) in ``out``, which
-   :meth:`regret_search_env.agents.learned.LearnedAgent.load` reads back.
+4. the policy in the project's safe format in ``out``: ``policy.npz`` (the policy
+   network's weights) and ``metadata.json`` (scenario, station, observation layout, action
+   space, the network's layers, library versions, training time, the command), which
+   :meth:`regret_search_env.agents.learned.LearnedAgent.load` reads back without torch;
+   beside them SB3's own ``model.zip`` (and ``checkpoints/``), to resume training from,
+   which the loader ignores.
+
+Every option is checked before any work (:func:`check_options`); an ``out`` that already
+holds a policy is refused unless ``overwrite``. PPO collects whole rollouts of
+``n_steps`` steps of every robot slot, so ``timesteps`` is rounded up to a whole number
+of them (:func:`planned_timesteps`; the CLI says so when it rounds) and the progress bar
+counts to that number.
 
 Training worlds come from seeds ``TRAIN_SEED_OFFSET + seed + i`` (one per env copy), far
 from the seeds ``0, 1, ...`` that ``bench`` evaluates on.
@@ -27,26 +36,46 @@ from the seeds ``0, 1, ...`` that ``bench`` evaluates on.
 
 from __future__ import annotations
 
+import inspect
 import json
+import math
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import stable_baselines3 as sb3
-import supersuit as ss
-import torch
-from stable_baselines3.common.callbacks import CheckpointCallback
-from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
+from baselines.train_common import (
+    MAX_N_ENVS,
+    TRAIN_SEED_OFFSET,
+    check_common,
+    check_out,
+    check_progress_bar,
+    clear_out,
+    cpu_count,
+    opt,
+    require,
+)
 
-from baselines.cli import train_command_line
-from regret_search_env.agents.learned import policy_metadata
-from regret_search_env.regret_search_v0 import parallel_env
+require(("stable_baselines3", "supersuit", "torch"), "regret-search train (Stable-Baselines3)")
 
-#: Training worlds start at this seed, so that no bench seed is a training world.
-TRAIN_SEED_OFFSET = 1_000_000
+import numpy as np  # noqa: E402
+import stable_baselines3 as sb3  # noqa: E402
+import supersuit as ss  # noqa: E402
+import torch  # noqa: E402
+from stable_baselines3.common.callbacks import CheckpointCallback  # noqa: E402
+from stable_baselines3.common.utils import set_random_seed  # noqa: E402
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor  # noqa: E402
+
+from baselines.cli import train_command_line  # noqa: E402
+from regret_search_env._validation import check_choice, check_int, fail  # noqa: E402
+from regret_search_env.agents.learned import (  # noqa: E402
+    SB3_MODEL_FILE,
+    policy_metadata,
+    sb3_layers,
+    write_policy,
+)
+from regret_search_env.regret_search_v0 import parallel_env  # noqa: E402
 
 #: Hyper-parameters used unless overridden (``hyper`` of :func:`train`).
 #: The team's saving from a declaration arrives when the episode ends, tens of steps later:
@@ -97,6 +126,68 @@ class TeamReward(VecEnvWrapper):
         return obs, (rewards * self.scale).astype(np.float32), dones, infos
 
 
+def planned_timesteps(algo: str, timesteps: int, slots: int, params: dict[str, Any]) -> int:
+    """The robot-steps SB3 will train for ``timesteps``: whole rollouts (PPO) or env steps.
+
+    PPO collects ``n_steps`` steps of all ``slots`` robot slots before each update and
+    stops after the first update that reaches ``timesteps``; DQN steps all slots at once.
+    """
+    chunk = int(params["n_steps"]) * slots if algo == "ppo" else slots
+    return math.ceil(timesteps / chunk) * chunk
+
+
+def check_options(
+    algo: Any,
+    scenario: Any,
+    station: Any,
+    timesteps: Any,
+    seed: Any,
+    out: Any,
+    *,
+    n_envs: Any,
+    num_cpus: Any,
+    reward: Any,
+    ordering: Any,
+    regret_preset: Any,
+    checkpoint_freq: Any,
+    progress_bar: Any,
+    torch_threads: Any,
+    hyper: Any,
+    overwrite: Any,
+) -> dict[str, Any]:
+    """Check every option of :func:`train`; return the hyper-parameters it will use."""
+    check_choice(opt("algo"), algo, ("ppo", "dqn"))
+    check_common(
+        scenario=scenario,
+        station=station,
+        timesteps=timesteps,
+        seed=seed,
+        reward=reward,
+        ordering=ordering,
+        regret_preset=regret_preset,
+        out=out,
+        overwrite=overwrite,
+        torch_threads=torch_threads,
+    )
+    check_int(opt("n_envs"), n_envs, low=1, high=MAX_N_ENVS)
+    check_int(opt("num_cpus"), num_cpus, low=0, high=min(cpu_count(), n_envs))
+    check_int(opt("checkpoint_freq"), checkpoint_freq, low=0)
+    check_progress_bar(progress_bar)
+    model_cls = sb3.PPO if algo == "ppo" else sb3.DQN
+    accepted = set(inspect.signature(model_cls.__init__).parameters) - {
+        "self", "policy", "env", "tensorboard_log", "device", "verbose", "_init_setup_model",
+    }  # fmt: skip
+    if hyper is not None and not isinstance(hyper, dict):
+        raise fail("hyper", hyper, "a dict of hyper-parameters")
+    unknown = sorted(set(hyper or {}) - accepted)
+    if unknown:
+        raise fail("hyper", unknown, f"keyword arguments of {model_cls.__name__}")
+    params = {**(PPO_DEFAULTS if algo == "ppo" else DQN_DEFAULTS), **(hyper or {})}
+    if algo == "ppo":
+        check_int("hyper['n_steps']", params["n_steps"], low=1)
+    return params
+
+
 def train(
     algo: str = "ppo",
     scenario: str = "high_accuracy_low_cost",
@@ -116,51 +207,79 @@ def train(
     torch_threads: int = 1,
     hyper: dict[str, Any] | None = None,
     command: str | None = None,
+    overwrite: bool = False,
+    log: Callable[[str], Any] | None = None,
 ) -> Any:
     """Train one shared policy for every robot of ``scenario``; return the SB3 model.
 
-    ``out`` receives ``model.zip``, ``metadata.json`` and ``checkpoints/``.
+    ``out`` receives ``policy.npz`` and ``metadata.json`` (the policy, in the safe format),
+    SB3's ``model.zip`` and ``checkpoints/``.
 
     Args:
         algo: ``"ppo"`` or ``"dqn"``.
         scenario: A scenario name.
         station: The station's model during training (``"regret"`` or ``"ev"``); it is
             recorded and becomes the station of the learned team.
-        timesteps: Robot-steps of experience (each env step of ``R`` robots counts ``R``).
+        timesteps: Robot-steps of experience (each env step of ``R`` robots counts ``R``),
+            at least 1; rounded up to whole PPO rollouts (:func:`planned_timesteps`).
         seed: Seed of the network, the sampling and the training worlds.
-        out: Directory for ``model.zip``, ``metadata.json``, ``checkpoints/``.
-        n_envs: Environment copies (each gives ``R`` slots of the vector env).
-        num_cpus: Processes stepping the copies (0: in this process).
+        out: Directory for the policy; one that already holds a policy is refused unless
+            ``overwrite``.
+        n_envs: Environment copies (each gives ``R`` slots of the vector env), 1 to 1024.
+        num_cpus: Processes stepping the copies (0: in this process), at most the CPUs
+            and ``n_envs``.
         reward: ``"team"`` (every robot gets the team's mean cost) or ``"own"``.
         ordering: The station's ordering.
         regret_preset: The preset of a ``"regret"`` station.
         checkpoint_freq: Robot-steps between checkpoints (0: none).
         tensorboard: A directory for TensorBoard logs (needs the ``tensorboard`` package).
-        progress_bar: Show SB3's progress bar.
+        progress_bar: Show SB3's progress bar (needs tqdm and rich: the ``rl`` extra).
         torch_threads: ``torch.set_num_threads`` for the updates.
         hyper: Overrides of :data:`PPO_DEFAULTS` / :data:`DQN_DEFAULTS`.
         command: The command line recorded in the metadata.
+        overwrite: Replace a policy already in ``out`` (what an earlier run wrote there is
+            removed first).
+        log: Where a note on the rounding of ``timesteps`` goes (``None``: nowhere).
     """
-    if algo not in ("ppo", "dqn"):
-        raise ValueError(f"algo = {algo!r}: expected 'ppo' or 'dqn'")
-    if reward not in ("team", "own"):
-        raise ValueError(f"reward = {reward!r}: expected 'team' or 'own'")
+    params = check_options(
+        algo,
+        scenario,
+        station,
+        timesteps,
+        seed,
+        out,
+        n_envs=n_envs,
+        num_cpus=num_cpus,
+        reward=reward,
+        ordering=ordering,
+        regret_preset=regret_preset,
+        checkpoint_freq=checkpoint_freq,
+        progress_bar=progress_bar,
+        torch_threads=torch_threads,
+        hyper=hyper,
+        overwrite=overwrite,
+    )
     if tensorboard is not None:
-        try:
-            import tensorboard as _  # noqa: F401  # SB3 logs through torch.utils.tensorboard
-        except ImportError as exc:
-            raise ImportError(
-                "--tensorboard needs the tensorboard package: pip install tensorboard"
-            ) from exc
-    out = Path(out)
+        require(("tensorboard",), "--tensorboard", "pip install tensorboard")
+    out = check_out(out, overwrite)
+    env = parallel_env(scenario, station=station, ordering=ordering, regret_preset=regret_preset)
+    n_robots = env.config.n_robots
+    total = planned_timesteps(algo, timesteps, n_envs * n_robots, params)
+    if total != timesteps and log is not None:
+        unit = (
+            f"whole PPO rollouts of {params['n_steps']} steps x {n_envs * n_robots} robot "
+            f"slots = {params['n_steps'] * n_envs * n_robots:,} robot-steps"
+            if algo == "ppo"
+            else f"whole steps of {n_envs * n_robots} robot slots"
+        )
+        log(f"training {total:,} robot-steps: --timesteps {timesteps:,} rounded up to {unit}")
+    clear_out(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     torch.set_num_threads(torch_threads)
     set_random_seed(seed)
 
     # 1. The environment: every robot is one slot of an SB3 vector env.
-    env = parallel_env(scenario, station=station, ordering=ordering, regret_preset=regret_preset)
-    n_robots = env.config.n_robots
     venv = ss.pettingzoo_env_to_vec_env_v1(env)
     venv = ss.concat_vec_envs_v1(venv, n_envs, num_cpus=num_cpus, base_class="stable_baselines3")
     venv.venv.reset(seed=TRAIN_SEED_OFFSET + seed)  # copy i draws its worlds from seed + i
@@ -174,7 +293,6 @@ def train(
         venv = TeamReward(venv, n_robots, team=reward == "team", scale=scale)
 
     # 3. The model, and learning with checkpoints and a progress bar.
-    params = {**(PPO_DEFAULTS if algo == "ppo" else DQN_DEFAULTS), **(hyper or {})}
     model_cls = sb3.PPO if algo == "ppo" else sb3.DQN
     model = model_cls(
         "MlpPolicy",
@@ -194,7 +312,7 @@ def train(
             )
         )
     model.learn(
-        total_timesteps=timesteps,
+        total_timesteps=total,
         callback=callbacks,
         progress_bar=progress_bar,
         tb_log_name=f"{algo}_{scenario}_{station}",
@@ -202,8 +320,8 @@ def train(
     venv.close()
     seconds = time.perf_counter() - start
 
-    # 4. The model and its metadata.
-    model.save(out / "model.zip")
+    # 4. The policy (safe format) and SB3's own file for resuming training.
+    model.save(out / SB3_MODEL_FILE)
     meta = policy_metadata(
         backend="sb3",
         algo=algo,
@@ -219,14 +337,17 @@ def train(
         hyper={**params, "n_envs": n_envs, "num_cpus": num_cpus},
         command=command,
     )
-    (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+    meta["timesteps_requested"] = timesteps
+    layers, output, source = sb3_layers(model, algo)
+    write_policy(out, layers, output, meta, source=source)
     return model
 
 
 def cli_main(args: Any, console: Any) -> int:
-    """``regret-search train`` (Stable-Baselines3): train, then say where the model went."""
-    if args.algo not in ("ppo", "dqn"):  # pragma: no cover - argparse restricts it
-        raise ValueError(f"--algo {args.algo!r}: expected ppo or dqn")
+    """``regret-search train`` (Stable-Baselines3): train, then say where the policy went."""
+    from baselines.train_common import check_backend_flags
+
+    check_backend_flags(args, "sb3")
     out = Path(args.out)
     train(
         args.algo,
@@ -244,11 +365,16 @@ def cli_main(args: Any, console: Any) -> int:
         tensorboard=args.tensorboard,
         progress_bar=not args.no_progress,
         command=command_line(args),
+        overwrite=args.overwrite,
+        log=lambda line: console.print(line, markup=False, highlight=False),
     )
     meta = json.loads((out / "metadata.json").read_text())
     console.print(
         f"{args.algo} trained for {meta['timesteps']:,} robot-steps in "
-        f"{meta['training_seconds']:.0f} s: {out / 'model.zip'} (use --team learned:{out})"
+        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
+        f"SB3's model.zip to resume from) - use --team learned:{out}",
+        markup=False,
+        highlight=False,
     )
     return 0
 

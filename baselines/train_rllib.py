@@ -12,37 +12,61 @@ Read it top to bottom; :func:`train_rllib` is the whole recipe:
    ``1 / |c_w|``;
 3. one RLModule, ``"shared"``, that every robot maps to (parameter sharing), PPO on
    ``num_env_runners`` env runners (0: sample in the driver);
-4. train until ``timesteps`` robot-steps, checkpointing every ``checkpoint_every``
-   iterations and at the end into ``out/checkpoint``, beside ``metadata.json``, which
-   :meth:`regret_search_env.agents.learned.LearnedAgent.load` reads back.
+4. train until ``timesteps`` robot-steps (whole iterations: RLlib stops at the first
+   that reaches it), checkpointing every ``checkpoint_every`` iterations and at the end
+   into ``out/checkpoint`` (RLlib's own files, to resume from; the loader ignores them);
+   the policy network is written in the project's safe format, ``policy.npz`` and
+   ``metadata.json``, which
+   :meth:`regret_search_env.agents.learned.LearnedAgent.load` reads back without torch or
+   Ray.
+
+Every option is checked before Ray starts (:func:`check_options`); an ``out`` that already
+holds a policy is refused unless ``overwrite``.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import ray
-import torch
-from ray.rllib.algorithms.ppo import PPOConfig
-from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
-from ray.rllib.core.rl_module.rl_module import RLModuleSpec
-from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
-from ray.tune.registry import register_env
+from baselines.train_common import (
+    MAX_ENV_RUNNERS,
+    TRAIN_SEED_OFFSET,
+    check_common,
+    check_finite,
+    check_out,
+    clear_out,
+    cpu_count,
+    opt,
+    require,
+)
 
-from baselines.cli import train_command_line
-from regret_search_env.agents.learned import (
+_EXTRA = "pip install 'regret-search-env[rl,ray]'"
+require(("torch", "ray", "ray.rllib"), "regret-search train --backend rllib", _EXTRA)
+
+import ray  # noqa: E402
+import torch  # noqa: E402
+from ray.rllib.algorithms.ppo import PPOConfig  # noqa: E402
+from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec  # noqa: E402
+from ray.rllib.core.rl_module.rl_module import RLModule, RLModuleSpec  # noqa: E402
+from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv  # noqa: E402
+from ray.tune.registry import register_env  # noqa: E402
+
+from baselines.cli import train_command_line  # noqa: E402
+from regret_search_env._validation import check_int, fail  # noqa: E402
+from regret_search_env.agents.learned import (  # noqa: E402
     RLLIB_CHECKPOINT_DIR,
     RLLIB_POLICY_ID,
     policy_metadata,
+    rllib_layers,
+    write_policy,
 )
-from regret_search_env.regret_search_v0 import parallel_env
+from regret_search_env.regret_search_v0 import parallel_env  # noqa: E402
 
 ENV_NAME = "regret_search_v0"
-#: Training worlds start at this seed (as in :mod:`baselines.train`), far from bench seeds.
-TRAIN_SEED_OFFSET = 1_000_000
 
 
 class TeamRewardPettingZooEnv(ParallelPettingZooEnv):
@@ -85,16 +109,19 @@ def train_rllib(
     num_cpus: int | None = None,
     torch_threads: int = 1,
     command: str | None = None,
-    log: Any = print,
+    log: Callable[[str], Any] | None = print,
+    overwrite: bool = False,
 ) -> Path:
     """Train one RLlib PPO policy shared by every robot; return the ``out`` directory.
 
     Args:
         scenario: A scenario name.
         station: The station's model during training (recorded; the learned team's station).
-        timesteps: Robot-steps of experience to collect (at least one iteration runs).
+        timesteps: Robot-steps of experience to collect, at least 1 (whole iterations:
+            training stops after the first that reaches it).
         seed: Seed of RLlib and of the training worlds.
-        out: Directory for ``checkpoint/`` and ``metadata.json``.
+        out: Directory for ``policy.npz``, ``metadata.json`` and ``checkpoint/``; one that
+            already holds a policy is refused unless ``overwrite``.
         ray_address: An existing Ray cluster (``"auto"`` or ``HOST:PORT``); ``None`` starts
             a local Ray.
         num_env_runners: Remote env runners sampling in parallel (0: the driver samples).
@@ -115,10 +142,39 @@ def train_rllib(
             more threads than free cores make every small forward pass wait for the others.
         command: The command line recorded in the metadata.
         log: Where progress lines go (``None``: nowhere).
+        overwrite: Replace a policy already in ``out``.
     """
-    if reward not in ("team", "own"):
-        raise ValueError(f"reward = {reward!r}: expected 'team' or 'own'")
-    out = Path(out).resolve()
+    check_options(
+        scenario=scenario,
+        station=station,
+        timesteps=timesteps,
+        seed=seed,
+        out=out,
+        ray_address=ray_address,
+        num_env_runners=num_env_runners,
+        reward=reward,
+        ordering=ordering,
+        regret_preset=regret_preset,
+        train_batch_size=train_batch_size,
+        minibatch_size=minibatch_size,
+        num_epochs=num_epochs,
+        gamma=gamma,
+        lambda_=lambda_,
+        lr=lr,
+        entropy_coeff=entropy_coeff,
+        checkpoint_every=checkpoint_every,
+        num_cpus=num_cpus,
+        torch_threads=torch_threads,
+        overwrite=overwrite,
+    )
+    out = check_out(out, overwrite).resolve()
+    n_robots = parallel_env(scenario).config.n_robots  # every robot acts at every env step
+    if log is not None:
+        log(
+            f"training whole iterations of about {train_batch_size * n_robots:,} robot-steps "
+            f"({train_batch_size:,} env steps of {n_robots} robots) until {timesteps:,}"
+        )
+    clear_out(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     torch.set_num_threads(torch_threads)
@@ -168,7 +224,6 @@ def train_rllib(
 
     # 4. Train and checkpoint.
     checkpoint = out / RLLIB_CHECKPOINT_DIR
-    n_robots = parallel_env(scenario).config.n_robots  # every robot acts at every env step
     done, iteration = 0, 0
     try:
         while iteration == 0 or done < timesteps:
@@ -213,7 +268,11 @@ def train_rllib(
             },
             command=command,
         )
-        (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+        meta["timesteps_requested"] = timesteps
+        # The policy network, read back from the checkpoint just written (our own file).
+        module_dir = checkpoint / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
+        layers, output, source = rllib_layers(RLModule.from_checkpoint(module_dir))
+        write_policy(out, layers, output, meta, source=source)
     finally:
         algo.stop()
         if started:
@@ -221,10 +280,71 @@ def train_rllib(
     return out
 
 
+def check_options(
+    *,
+    scenario: Any,
+    station: Any,
+    timesteps: Any,
+    seed: Any,
+    out: Any,
+    ray_address: Any,
+    num_env_runners: Any,
+    reward: Any,
+    ordering: Any,
+    regret_preset: Any,
+    train_batch_size: Any,
+    minibatch_size: Any,
+    num_epochs: Any,
+    gamma: Any,
+    lambda_: Any,
+    lr: Any,
+    entropy_coeff: Any,
+    checkpoint_every: Any,
+    num_cpus: Any,
+    torch_threads: Any,
+    overwrite: Any,
+) -> None:
+    """Check every option of :func:`train_rllib` (the library's ``ValueError`` if one is bad).
+
+    On a local Ray (no ``ray_address``) the env runners must fit its CPUs, one each, or
+    RLlib would wait for them forever.
+    """
+    check_common(
+        scenario=scenario,
+        station=station,
+        timesteps=timesteps,
+        seed=seed,
+        reward=reward,
+        ordering=ordering,
+        regret_preset=regret_preset,
+        out=out,
+        overwrite=overwrite,
+        torch_threads=torch_threads,
+    )
+    if ray_address is not None and (not isinstance(ray_address, str) or not ray_address):
+        raise fail(opt("ray_address"), ray_address, "'auto' or HOST:PORT of a Ray cluster")
+    if num_cpus is not None:
+        check_int("num_cpus", num_cpus, low=1, high=cpu_count())
+    local = num_cpus if num_cpus is not None else cpu_count()
+    high = MAX_ENV_RUNNERS if ray_address is not None else local
+    check_int(opt("num_env_runners"), num_env_runners, low=0, high=high)
+    check_int("train_batch_size", train_batch_size, low=1, high=10_000_000)
+    check_int("minibatch_size", minibatch_size, low=1, high=train_batch_size)
+    check_int("num_epochs", num_epochs, low=1, high=1_000)
+    check_finite("gamma", gamma, 0.0, 1.0, low_open=True)
+    check_finite("lambda_", lambda_, 0.0, 1.0)
+    check_finite("lr", lr, 0.0, 1.0, low_open=True)
+    check_finite("entropy_coeff", entropy_coeff, 0.0, 10.0)
+    check_int(opt("checkpoint_every"), checkpoint_every, low=0)
+
+
 def cli_main(args: Any, console: Any) -> int:
-    """``regret-search train --backend rllib``: train, then say where the checkpoint went."""
+    """``regret-search train --backend rllib``: train, then say where the policy went."""
+    from baselines.train_common import check_backend_flags
+
     if args.algo != "ppo":
-        raise ValueError(f"--algo {args.algo!r}: the rllib backend trains ppo only")
+        raise fail("--algo", args.algo, "ppo (the rllib backend trains ppo only)")
+    check_backend_flags(args, "rllib")
     out = train_rllib(
         args.scenario,
         args.station,
@@ -239,12 +359,15 @@ def cli_main(args: Any, console: Any) -> int:
         checkpoint_every=args.checkpoint_every,
         log=lambda line: console.print(line, markup=False, highlight=False),
         command=command_line(args),
+        overwrite=args.overwrite,
     )
     meta = json.loads((out / "metadata.json").read_text())
     console.print(
         f"rllib ppo trained for {meta['timesteps']:,} robot-steps in "
-        f"{meta['training_seconds']:.0f} s: {out / RLLIB_CHECKPOINT_DIR} "
-        f"(use --team learned:{out})"
+        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; RLlib's "
+        f"{RLLIB_CHECKPOINT_DIR}/ to resume from) - use --team learned:{out}",
+        markup=False,
+        highlight=False,
     )
     return 0
 

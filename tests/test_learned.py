@@ -17,6 +17,8 @@ from gymnasium import spaces
 from regret_search_env.agents import make_team, run_episode
 from regret_search_env.agents.learned import (
     POLICIES_DIR,
+    POLICY_FORMAT,
+    RAW_FORMAT,
     LearnedAgent,
     check_compatible,
     policy_digest,
@@ -31,6 +33,18 @@ SMALL_PPO = {"n_steps": 32, "batch_size": 64, "n_epochs": 1}
 SMALL_DQN = {"learning_starts": 200, "batch_size": 32, "buffer_size": 5_000}
 
 pytestmark = pytest.mark.slow
+
+
+def _observations(scenario, station, seeds=(0, 1)):
+    """Every robot's observation over episodes of the ``random`` team (float32, (N, 16))."""
+    obs = []
+    for seed in seeds:
+        env, agent = make_team("random", scenario, seed=seed)
+        o, _ = env.reset(seed=seed)
+        while env.agents:
+            obs.extend(o.values())
+            o, *_ = env.step(agent.act(o))
+    return np.array(obs, dtype=np.float32)
 
 
 def _episode_actions(env, agent, seed):
@@ -81,9 +95,11 @@ def ppo_run(tmp_path_factory):
 def test_ppo_trains_and_saves(ppo_run):
     out, model = ppo_run
     assert model.num_timesteps >= 2_000
-    assert (out / "model.zip").is_file()
+    assert (out / "model.zip").is_file() and (out / "policy.npz").is_file()
     assert list((out / "checkpoints").glob("ppo_*_steps.zip")), "no periodic checkpoint"
     meta = read_metadata(out)
+    assert meta["format"] == POLICY_FORMAT
+    assert [layer["outputs"] for layer in meta["network"]["layers"]] == [64, 64, 2]
     assert meta["backend"] == "sb3" and meta["algo"] == "ppo"
     assert meta["scenario"] == "high_accuracy_low_cost" and meta["station"] == "regret"
     assert meta["observation"]["version"] == OBSERVATION_VERSION
@@ -111,8 +127,13 @@ def test_dqn_trains_and_saves(tmp_path):
         hyper=SMALL_DQN,
     )
     assert model.num_timesteps >= 2_000
-    agent = LearnedAgent.load(tmp_path / "model.zip")
+    agent = LearnedAgent.load(tmp_path / "model.zip")  # the directory's safe policy
     assert read_metadata(tmp_path)["algo"] == "dqn"
+    assert read_metadata(tmp_path)["network"]["output"] == "q_values"
+    # The numpy network acts as SB3's Q-network (greedy) on real observations.
+    obs = _observations("low_accuracy_high_cost", "ev")
+    sb3_actions, _ = model.predict(obs, deterministic=True)
+    assert (agent.action_probabilities(obs).argmax(axis=1) == sb3_actions).all()
     env, agent = make_team(f"learned:{tmp_path}", "low_accuracy_high_cost")
     assert env.station_model.name == "ev"
     run_episode(env, agent, seed=0)
@@ -178,17 +199,46 @@ def test_mismatched_shape_and_action_space_are_refused(ppo_run):
     assert "action space" in message and "'n': 2" in message and "'n': 3" in message
 
 
-def test_model_spaces_are_checked_not_only_the_metadata(ppo_run, tmp_path):
+def _as_raw(policy, copy):
+    """A copy of ``policy`` as 0.1 wrote it: the SB3 model and metadata, no policy.npz."""
+    shutil.copytree(policy, copy)
+    (copy / "policy.npz").unlink()
+    meta = json.loads((copy / "metadata.json").read_text())
+    meta.pop("network")
+    meta["format"] = RAW_FORMAT
+    (copy / "metadata.json").write_text(json.dumps(meta))
+    return copy
+
+
+@pytest.mark.parametrize("raw", [False, True], ids=["safe", "raw-trusted"])
+def test_model_spaces_are_checked_not_only_the_metadata(ppo_run, tmp_path, raw):
     out, _ = ppo_run
-    copy = tmp_path / "forged"
-    shutil.copytree(out, copy)
+    copy = _as_raw(out, tmp_path / "forged") if raw else shutil.copytree(out, tmp_path / "forged")
     meta = json.loads((copy / "metadata.json").read_text())
     # The metadata claims the other env's layout; the saved model still has 16 inputs.
     meta["observation"].update(shape=[17], low=[-1.0] * 17, high=[1.0] * 17)
     meta["action_space"] = {"type": "Discrete", "n": 3}
     (copy / "metadata.json").write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match=r"the model in .* does not match .*observation shape"):
-        LearnedAgent.load(copy, _OtherEnv())
+    match = (
+        r"the model in .* does not match .*observation shape"
+        if raw
+        else r"network.layers\[0\].inputs = 16 .*observation.shape = \[17\]"
+    )
+    with pytest.raises(ValueError, match=match):
+        LearnedAgent.load(copy, _OtherEnv(), trusted=raw)
+
+
+def test_the_trusted_opt_in_loads_a_raw_sb3_model_we_wrote(ppo_run, tmp_path):
+    out, _ = ppo_run
+    raw = _as_raw(out, tmp_path / "raw")
+    with pytest.raises(ValueError, match="trust-policy-file"):
+        LearnedAgent.load(raw)
+    env = parallel_env("high_accuracy_low_cost", station="regret")
+    trusted, _ = _episode_actions(env, LearnedAgent.load(raw, env, trusted=True), seed=4)
+    safe, _ = _episode_actions(env, LearnedAgent.load(out, env), seed=4)
+    assert trusted == safe
+    env, agent = make_team(f"learned:{raw}", "high_accuracy_low_cost", trusted=True)
+    assert run_episode(env, agent, seed=0)["duration_steps"] > 0
 
 
 def test_compatibility_message_names_every_difference():
@@ -252,6 +302,14 @@ def test_rllib_one_iteration_checkpoint_loads_as_an_agent(tmp_path):
     assert first == second
     env, agent = make_team(f"learned:{out}", "high_accuracy_low_cost")
     assert run_episode(env, agent, seed=0)["duration_steps"] > 0
+    # The safe policy (numpy) is the checkpoint's RLModule: same probabilities.
+    assert meta["format"] == POLICY_FORMAT and (out / "checkpoint").is_dir()
+    obs = _observations("high_accuracy_low_cost", "regret", seeds=(0,))
+    safe = LearnedAgent.load(out).action_probabilities(obs)
+    raw = _as_raw(out, tmp_path / "raw_rllib")
+    trusted = LearnedAgent.load(raw, trusted=True).action_probabilities(obs)
+    assert (safe.argmax(axis=1) == trusted.argmax(axis=1)).all()
+    assert np.abs(safe - trusted).max() < 1e-6
 
 
 def test_cli_train_and_run_with_a_learned_team(tmp_path, capsys):
@@ -262,7 +320,10 @@ def test_cli_train_and_run_with_a_learned_team(tmp_path, capsys):
     argv += ["--timesteps", "500", "--n-envs", "1", "--out", str(out), "--no-progress"]
     argv += ["--checkpoint-freq", "0"]
     assert main(argv) == 0
-    assert (out / "model.zip").is_file()
+    assert (out / "model.zip").is_file() and (out / "policy.npz").is_file()
+    with pytest.raises(ValueError, match=r"out \(--out\) = .*--overwrite"):
+        main(argv)  # an existing policy is not replaced silently
+    assert main([*argv, "--overwrite"]) == 0
     assert main(["run", "--scenario", "low_accuracy_high_cost", "--team", f"learned:{out}"]) == 0
     assert main(["run", "--scenario", "high_accuracy_low_cost", "--team", "ppo"]) == 0
     assert "team_cost" in capsys.readouterr().out
@@ -296,7 +357,15 @@ def test_bench_refuses_to_mix_runs_of_a_policy_retrained_in_place(ppo_run, tmp_p
     run_bench(spec, results, jobs=1, progress=False)
     before = policy_digest(policy)
     run_bench(spec, results, jobs=1, progress=False)  # unchanged: resumes
+    # SB3's model.zip beside the policy is not the policy: it does not change the digest.
     (policy / "model.zip").write_bytes((policy / "model.zip").read_bytes() + b"retrained")
+    assert policy_digest(policy) == before
+    run_bench(spec, results, jobs=1, progress=False)
+    retrained = policy / "policy.npz"
+    with np.load(retrained, allow_pickle=False) as z:
+        weights = {k: z[k] for k in z.files}
+    weights["b0"] = weights["b0"] + 1.0
+    np.savez(retrained, **weights)
     assert policy_digest(policy) != before
     with pytest.raises(ValueError, match=r"out = .*differs in policies"):
         run_bench(spec, results, jobs=1, progress=False)

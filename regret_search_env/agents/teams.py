@@ -78,6 +78,7 @@ def make_team(
     regret_model: RegretModel | None = None,
     seed: int | None = None,
     render_mode: str | None = None,
+    trusted: bool = False,
     **overrides: Any,
 ) -> tuple[RegretSearchEnv, Agent]:
     """Build the environment and the agent of a named team.
@@ -92,6 +93,8 @@ def make_team(
             measured person's, ``RegretModel.from_profile(path)``.
         seed: Seed of a stochastic agent (the world's seed goes to ``env.reset``).
         render_mode: Passed to the environment.
+        trusted: Let a learned team load a raw SB3/RLlib file, which executes code from it
+            (see :meth:`~regret_search_env.agents.learned.LearnedAgent.load`).
         **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`.
     """
     if team == "ppo" or team.startswith("learned:"):
@@ -103,6 +106,7 @@ def make_team(
             ordering=ordering,
             regret_preset=regret_preset,
             render_mode=render_mode,
+            trusted=trusted,
             **overrides,
         )
     if team not in TEAMS:

@@ -1,0 +1,155 @@
+"""What both ``regret-search train`` backends share: option checks and the output directory.
+
+Kept free of torch, Stable-Baselines3 and Ray, so that every option is checked (and a
+missing extra reported) before anything heavy is imported or any work is done. Every bad
+option raises the library's ``ValueError`` naming the option (the Python argument and the
+CLI flag), the value and the allowed range.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env.agents.learned import (
+    METADATA_FILE,
+    RL_EXTRA,
+    RLLIB_CHECKPOINT_DIR,
+    SB3_MODEL_FILE,
+    WEIGHTS_FILE,
+    MissingExtraError,
+)
+
+#: Training worlds start at this seed, so that no bench seed is a training world.
+TRAIN_SEED_OFFSET = 1_000_000
+#: Most environment copies (``--n-envs``) and remote env runners (``--num-env-runners``).
+MAX_N_ENVS = 1024
+MAX_ENV_RUNNERS = 1024
+#: Seeds up to this keep ``TRAIN_SEED_OFFSET + seed + copy`` a valid 31-bit seed.
+MAX_SEED = 2**31 - 1 - TRAIN_SEED_OFFSET - MAX_N_ENVS
+#: What a training run writes into ``--out`` (replaced only with ``--overwrite``).
+OUTPUT_ENTRIES = (METADATA_FILE, WEIGHTS_FILE, SB3_MODEL_FILE, "checkpoints", RLLIB_CHECKPOINT_DIR)
+
+
+def opt(name: str) -> str:
+    """``"n_envs (--n-envs)"``: an option as the Python argument and the CLI flag."""
+    return f"{name} (--{name.replace('_', '-')})"
+
+
+def cpu_count() -> int:
+    """The CPUs this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def check_common(
+    *,
+    scenario: Any,
+    station: Any,
+    timesteps: Any,
+    seed: Any,
+    reward: Any,
+    ordering: Any,
+    regret_preset: Any,
+    out: Any,
+    overwrite: Any,
+    torch_threads: Any,
+) -> None:
+    """Check the options both backends take (raises the library's ``ValueError``)."""
+    from regret_search_env.decision import PRESETS
+    from regret_search_env.env.config import SCENARIOS
+    from regret_search_env.station import METHODS
+
+    check_choice(opt("scenario"), scenario, tuple(SCENARIOS))
+    check_choice(opt("station"), station, ("regret", "ev"))
+    check_int(opt("timesteps"), timesteps, low=1)
+    check_int(opt("seed"), seed, low=0, high=MAX_SEED)
+    check_choice(opt("reward"), reward, ("team", "own"))
+    check_choice(opt("ordering"), ordering, METHODS)
+    if regret_preset is not None:
+        check_choice(opt("regret_preset"), regret_preset, tuple(PRESETS))
+    check_int("torch_threads", torch_threads, low=1, high=max(cpu_count(), 1) * 4)
+    if not isinstance(overwrite, bool):
+        raise fail(opt("overwrite"), overwrite, "True or False")
+    check_out(out, overwrite)
+
+
+def check_out(out: Any, overwrite: bool) -> Path:
+    """``out`` as a path; refused if it is a file, or holds a policy and not ``overwrite``."""
+    if not isinstance(out, (str, os.PathLike)) or not str(out):
+        raise fail(opt("out"), out, "a directory path")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise fail(opt("out"), str(out), "a directory (this is a file)")
+    found = [
+        name for name in OUTPUT_ENTRIES if (path / name).exists() or (path / name).is_symlink()
+    ]
+    if found and not overwrite:
+        raise fail(
+            opt("out"),
+            str(out),
+            f"a directory without a trained policy (it holds {', '.join(found)}; "
+            "pass --overwrite, overwrite=True, to replace them)",
+        )
+    return path
+
+
+def clear_out(out: Path) -> None:
+    """Remove what an earlier run wrote into ``out`` (only :data:`OUTPUT_ENTRIES`)."""
+    for name in OUTPUT_ENTRIES:
+        entry = out / name
+        if entry.is_symlink() or entry.is_file():
+            entry.unlink()
+        elif entry.is_dir():
+            shutil.rmtree(entry)
+
+
+def require(modules: tuple[str, ...], what: str, extra: str = RL_EXTRA) -> None:
+    """Import ``modules`` or raise a :class:`MissingExtraError` naming ``extra``."""
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise MissingExtraError(
+                f"{what} needs {name}, which is not installed: {extra}"
+            ) from exc
+
+
+def check_progress_bar(progress_bar: Any) -> None:
+    """SB3's progress bar needs tqdm and rich: say so before training, not after."""
+    if not isinstance(progress_bar, bool):
+        raise fail("progress_bar", progress_bar, "True or False")
+    if progress_bar:
+        require(("tqdm", "rich"), "the progress bar (pass --no-progress to go without)")
+
+
+def check_finite(name: str, value: Any, low: float, high: float, **kw: bool) -> float:
+    """A real option in an interval (named as the argument and the flag)."""
+    return check_real(opt(name), value, low=low, high=high, **kw)
+
+
+#: The ``train`` flags only one backend reads.
+BACKEND_FLAGS = {
+    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress"),
+    "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
+}
+
+
+def check_backend_flags(args: Any, backend: str) -> None:
+    """Refuse a flag of the other backend given a value (it would be silently ignored)."""
+    from baselines.cli import build_parser
+
+    defaults = vars(build_parser().parse_args(["train", "--out", str(args.out)]))
+    for other, names in BACKEND_FLAGS.items():
+        if other == backend:
+            continue
+        for name in names:
+            if getattr(args, name) != defaults[name]:
+                flag = "--" + name.replace("_", "-")
+                raise fail(flag, getattr(args, name), f"not given with --backend {backend}")
