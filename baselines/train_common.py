@@ -116,8 +116,9 @@ def require(modules: tuple[str, ...], what: str, extra: str = RL_EXTRA) -> None:
         try:
             importlib.import_module(name)
         except ImportError as exc:
+            missing = exc.name or name  # the module missing: ``name`` or one it imports
             raise MissingExtraError(
-                f"{what} needs {name}, which is not installed: {extra}"
+                f"{what} needs {missing}, which is not installed: {extra}"
             ) from exc
 
 
@@ -130,8 +131,8 @@ def check_progress_bar(progress_bar: Any) -> None:
 
 
 def check_finite(name: str, value: Any, low: float, high: float, **kw: bool) -> float:
-    """A real option in an interval (named as the argument and the flag)."""
-    return check_real(opt(name), value, low=low, high=high, **kw)
+    """A real option of the Python API (no CLI flag) in an interval."""
+    return check_real(name, value, low=low, high=high, **kw)
 
 
 #: The ``train`` flags only one backend reads.

@@ -1,0 +1,203 @@
+"""``regret-search train``: every option checked before any work, extras said in one line,
+the progress bar on, ``--timesteps`` rounding said, ``--out`` not overwritten silently."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from baselines.cli import cli_entry
+from regret_search_env.agents.learned import LearnedAgent, read_metadata
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL_PPO = {"n_steps": 32, "batch_size": 64, "n_epochs": 1}
+CPUS = len(os.sched_getaffinity(0))
+
+
+def _error(capsys, argv) -> str:
+    """The one ``regret-search: error:`` line that ``argv`` ends with (exit status 2)."""
+    assert cli_entry(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("regret-search: error: "), captured.err
+    return lines[0].removeprefix("regret-search: error: ")
+
+
+def _range(name: str, value: str, allowed: str) -> str:
+    return f"{name} = {value} is out of range: expected {allowed}"
+
+
+INT = "an integer in"
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--num-cpus", "-1"], _range("num_cpus (--num-cpus)", "-1", f"{INT} [0, {min(CPUS, 8)}]")),
+        (["--n-envs", "0"], _range("n_envs (--n-envs)", "0", f"{INT} [1, 1024]")),
+        (["--timesteps", "0"], _range("timesteps (--timesteps)", "0", f"{INT} [1, inf]")),
+        (["--checkpoint-freq", "-1"], _range("checkpoint_freq (--checkpoint-freq)", "-1", INT)),
+        (["--seed", "-1"], _range("seed (--seed)", "-1", f"{INT} [0, ")),
+        (["--scenario", "x"], _range("scenario (--scenario)", "'x'", "one of 'high_accuracy_")),
+        (["--ordering", "x"], _range("ordering (--ordering)", "'x'", "one of 'paper'")),
+        (["--regret-preset", "x"], _range("regret_preset (--regret-preset)", "'x'", "one of")),
+        (
+            ["--num-env-runners", "2"],
+            _range("--num-env-runners", "2", "not given with --backend sb3"),
+        ),
+        (["--backend", "rllib", "--algo", "dqn"], _range("--algo", "'dqn'", "ppo (the rllib")),
+        (["--backend", "rllib", "--n-envs", "4"], _range("--n-envs", "4", "not given with")),
+        (["--backend", "rllib", "--no-progress"], _range("--no-progress", "True", "not given")),
+    ],
+)
+def test_bad_train_options_are_refused_before_any_work(capsys, tmp_path, flags, message):
+    out = tmp_path / "out"
+    assert message in _error(capsys, ["train", *flags, "--out", str(out)])
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_bad_rllib_options_are_refused_before_ray_starts(capsys, tmp_path):
+    pytest.importorskip("ray.rllib")
+    out = tmp_path / "out"
+    rllib = ["train", "--backend", "rllib", "--out", str(out)]
+    cases = [
+        (["--num-env-runners", "-1"], "num_env_runners (--num-env-runners) = -1 is out of range"),
+        (["--num-env-runners", str(CPUS + 1)], f"expected an integer in [0, {CPUS}]"),
+        (["--checkpoint-every", "-1"], "checkpoint_every (--checkpoint-every) = -1"),
+        (["--timesteps", "0"], "timesteps (--timesteps) = 0 is out of range"),
+        (["--ray-address", ""], "ray_address (--ray-address) = ''"),
+    ]
+    for flags, message in cases:
+        assert message in _error(capsys, [*rllib, *flags])
+    assert not out.exists()
+    from baselines.train_rllib import train_rllib
+
+    for kw, message in [
+        ({"gamma": 0.0}, _range("gamma", "0.0", "a finite real number in (0, 1]")),
+        ({"lr": float("nan")}, "lr = nan"),
+        ({"minibatch_size": 5000}, _range("minibatch_size", "5000", f"{INT} [1, 2000]")),
+        ({"num_cpus": 0}, "num_cpus = 0"),
+    ]:
+        with pytest.raises(ValueError, match=re.escape(message)):
+            train_rllib(out=out, log=None, **kw)
+    assert not out.exists()
+
+
+def test_train_refuses_an_out_that_is_a_file_or_holds_a_policy(capsys, tmp_path):
+    file = tmp_path / "file"
+    file.write_text("x")
+    assert "out (--out) = " in _error(capsys, ["train", "--out", str(file)])
+    policy = tmp_path / "policy"
+    policy.mkdir()
+    (policy / "metadata.json").write_text("{}")
+    message = _error(capsys, ["train", "--out", str(policy)])
+    assert "it holds metadata.json; pass --overwrite" in message
+    assert (policy / "metadata.json").read_text() == "{}"
+
+
+def _cli(argv, prelude=""):
+    code = f"{prelude}\nfrom baselines.cli import cli_entry\nraise SystemExit(cli_entry({argv!r}))"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600
+    )
+
+
+@pytest.mark.parametrize(
+    ("missing", "argv", "extra"),
+    [
+        ("stable_baselines3", [], "pip install 'regret-search-env[rl]'"),
+        ("supersuit", [], "pip install 'regret-search-env[rl]'"),
+        ("torch", [], "pip install 'regret-search-env[rl]'"),
+        ("ray", ["--backend", "rllib"], "pip install 'regret-search-env[rl,ray]'"),
+    ],
+)
+def test_a_missing_extra_is_one_line_naming_it(tmp_path, missing, argv, extra):
+    out = tmp_path / "out"
+    proc = _cli(["train", *argv, "--out", str(out)], f"import sys; sys.modules[{missing!r}] = None")
+    assert proc.returncode == 2 and proc.stdout == ""
+    what = "--backend rllib" if argv else "(Stable-Baselines3)"
+    assert proc.stderr.strip().splitlines() == [
+        f"regret-search: error: regret-search train {what} "
+        f"needs {missing}, which is not installed: {extra}"
+    ]
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_train_with_the_progress_bar_as_documented(tmp_path):
+    """No ``--no-progress``: the bar counts to the rounded number of robot-steps.
+
+    Without tqdm (not installed with the library, only with its ``rl`` extra) the same
+    command says so in one line before any work.
+    """
+    out = tmp_path / "ppo"
+    argv = ["train", "--scenario", "low_accuracy_high_cost", "--station", "ev"]
+    argv += ["--timesteps", "2000", "--n-envs", "1", "--checkpoint-freq", "0", "--out", str(out)]
+    proc = _cli(argv)
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert "Warning" not in proc.stderr + proc.stdout
+    if importlib.util.find_spec("tqdm") is None:
+        assert proc.returncode == 2 and not out.exists()
+        assert proc.stderr.strip().splitlines() == [
+            "regret-search: error: the progress bar (pass --no-progress to go without) needs "
+            "tqdm, which is not installed: pip install 'regret-search-env[rl]'"
+        ]
+        return
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout + proc.stderr
+    assert (
+        "training 2,560 robot-steps: --timesteps 2,000 rounded up to whole PPO rollouts of "
+        "256 steps x 10 robot slots = 2,560 robot-steps"
+    ) in text
+    assert "2,560/2,560" in text
+    assert read_metadata(out)["timesteps"] == 2_560
+    LearnedAgent.load(out)
+
+
+@pytest.mark.slow
+def test_rounding_up_timesteps_trains_exactly_what_the_rounded_number_trains(tmp_path):
+    from baselines.train import planned_timesteps, train
+
+    notes = []
+    kw = dict(n_envs=1, checkpoint_freq=0, progress_bar=False, hyper=SMALL_PPO)
+    assert planned_timesteps("ppo", 700, 10, SMALL_PPO) == 960
+    train("ppo", "high_accuracy_low_cost", "ev", 700, 3, tmp_path / "a", log=notes.append, **kw)
+    train("ppo", "high_accuracy_low_cost", "ev", 960, 3, tmp_path / "b", log=notes.append, **kw)
+    assert notes == [
+        "training 960 robot-steps: --timesteps 700 rounded up to whole PPO rollouts of 32 "
+        "steps x 10 robot slots = 320 robot-steps"
+    ]
+    a, b = (np.load(tmp_path / d / "policy.npz") for d in "ab")
+    assert a.files == b.files and all((a[k] == b[k]).all() for k in a.files)
+    assert read_metadata(tmp_path / "a")["timesteps"] == read_metadata(tmp_path / "b")["timesteps"]
+    assert read_metadata(tmp_path / "a")["timesteps_requested"] == 700
+
+
+@pytest.mark.slow
+def test_overwrite_replaces_what_the_earlier_run_wrote(tmp_path):
+    from baselines.train import train
+
+    out = tmp_path / "ppo"
+    kw = dict(n_envs=1, progress_bar=False, hyper=SMALL_PPO)
+    train("ppo", "high_accuracy_low_cost", "ev", 500, 0, out, checkpoint_freq=100, **kw)
+    assert list((out / "checkpoints").iterdir())
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match=r"out \(--out\) = .*pass --overwrite"):
+        train("ppo", "high_accuracy_low_cost", "ev", 500, 0, out, checkpoint_freq=0, **kw)
+    train(
+        "ppo", "high_accuracy_low_cost", "ev", 500, 1, out, checkpoint_freq=0, overwrite=True, **kw
+    )
+    assert not (out / "checkpoints").exists() and (out / "notes.txt").read_text() == "mine"
+    assert read_metadata(out)["seed"] == 1
