@@ -118,7 +118,7 @@ def require(modules: tuple[str, ...], what: str, extra: str = RL_EXTRA) -> None:
         except ImportError as exc:
             missing = exc.name or name  # the module missing: ``name`` or one it imports
             raise MissingExtraError(
-                f"{what} needs {missing}, which is not installed: {extra}"
+                f"{what} needs {missing}, which is not installed: {extra}", name=missing
             ) from exc
 
 

@@ -893,7 +893,8 @@ def _sb3_classes() -> dict[str, Any]:
         import torch  # noqa: F401
     except ImportError as exc:
         raise MissingExtraError(
-            f"a raw Stable-Baselines3 model needs the rl extra ({exc.name} is missing): {RL_EXTRA}"
+            f"a raw Stable-Baselines3 model needs the rl extra ({exc.name} is missing): {RL_EXTRA}",
+            name=exc.name,
         ) from exc
     return {"ppo": sb3.PPO, "dqn": sb3.DQN}
 
@@ -930,7 +931,8 @@ def _rllib_module(checkpoint: str) -> Any:
     except ImportError as exc:
         raise MissingExtraError(
             f"a raw RLlib checkpoint needs the rl and ray extras ({exc.name} is missing): "
-            "pip install 'regret-search-env[rl,ray]'"
+            "pip install 'regret-search-env[rl,ray]'",
+            name=exc.name,
         ) from exc
     module_dir = Path(checkpoint) / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
     if not module_dir.is_dir():
