@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import base64
 import io
+import itertools
 import json
 import os
 import pickle
@@ -320,12 +321,31 @@ def test_crafted_networks_in_the_metadata_are_refused(safe):
         (layer(2, activation="tanh"), "'identity' (the last layer"),
         (layer(0, extra=1), "exactly inputs, outputs, activation"),
         (lambda m: m["action_space"].update(n=3), "the number of actions"),
+        (lambda m: m["network"].update(layers=_wide()), "'16,859,138 weights'"),
     ]
     original = (safe / "metadata.json").read_text()
     for edit, fragment in cases:
         (safe / "metadata.json").write_text(original)
         _edit_metadata(safe, edit)
         _refused(safe, str(safe / "metadata.json"), fragment)
+
+
+def _wide():
+    """Layers of 4,096 units: each size allowed, the total (16.9 M weights) too large."""
+    sizes = [16, 4096, 4096, 2]
+    return [
+        {"inputs": i, "outputs": o, "activation": "tanh" if o != 2 else "identity"}
+        for i, o in itertools.pairwise(sizes)
+    ]
+
+
+def test_trusted_must_be_a_bool_and_writing_leaves_no_temporary_file(safe, tmp_path):
+    marker = tmp_path / "marker"
+    raw = crafted_sb3(tmp_path / "raw", marker)
+    with pytest.raises(TypeError, match="trusted = 'yes'"):
+        LearnedAgent.load(raw, trusted="yes")
+    assert not marker.exists()
+    assert sorted(p.name for p in safe.iterdir()) == ["metadata.json", "policy.npz"]
 
 
 def test_unreadable_metadata_is_refused_naming_the_file(safe):

@@ -42,8 +42,10 @@ trained with).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
+import os
 import platform
 import tokenize
 import zipfile
@@ -80,6 +82,7 @@ MAX_METADATA_BYTES = 1 << 20
 MAX_WEIGHTS_BYTES = 64 << 20
 MAX_LAYERS = 16
 MAX_UNITS = 4096
+MAX_PARAMETERS = 4_000_000
 #: Activations of the network's layers, by the name ``metadata.json`` gives them.
 ACTIVATIONS: dict[str, Callable[[NDArray[np.float64]], NDArray[np.float64]]] = {
     "tanh": np.tanh,
@@ -386,6 +389,9 @@ def _network_spec(meta: dict[str, Any], file: Path) -> tuple[list[dict[str, Any]
             layers[-1]["outputs"],
             f"the number of actions (action_space.n = {_short(n)})",
         )
+    total = sum(layer["outputs"] * (layer["inputs"] + 1) for layer in layers)
+    if total > MAX_PARAMETERS:
+        raise bad("network.layers", _Shown(f"{total:,} weights"), f"at most {MAX_PARAMETERS:,}")
     return layers, output
 
 
@@ -521,10 +527,23 @@ def write_policy(
         "format": POLICY_FORMAT,
         "network": {"weights": WEIGHTS_FILE, "layers": spec, "output": output, "source": source},
     }
-    np.savez(out / WEIGHTS_FILE, **arrays)
-    (out / METADATA_FILE).write_text(json.dumps(meta, indent=2) + "\n")
+    # Each file replaces the old one whole (a reader never sees half a file), weights first.
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    _write_atomic(out / WEIGHTS_FILE, buf.getvalue())
+    _write_atomic(out / METADATA_FILE, (json.dumps(meta, indent=2) + "\n").encode())
     read_policy(out)
     return out
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _torch_layers(modules: Sequence[Any], what: str) -> Layers:
@@ -699,6 +718,8 @@ class LearnedAgent(Agent):
                 **That executes code from the file** (they are pickles): use it only for
                 files you trust, or convert them once with :func:`export_policy`.
         """
+        if not isinstance(trusted, bool):
+            raise TypeError(f"trusted = {trusted!r}: expected True or False")
         root = _policy_dir(path)
         metadata = read_metadata(root)
         if env is not None:
@@ -744,7 +765,11 @@ class LearnedAgent(Agent):
 
     def action_probabilities(self, observations: NDArray[np.float32]) -> NDArray[np.float64]:
         """``(N, n_actions)`` probabilities of the actions for a batch of observations."""
-        n = len(self.metadata.get("observation", {}).get("fields", INDEX)) or len(INDEX)
+        if isinstance(self._probs, MlpPolicy):
+            n = self._probs.n_inputs
+        else:
+            shape = self.metadata.get("observation", {}).get("shape")
+            n = shape[0] if isinstance(shape, list) and shape else len(OBSERVATION_FIELDS)
         return self._probs(np.asarray(observations, dtype=np.float32).reshape(-1, n))
 
     def reset(self, seed: int | None = None) -> None:
