@@ -650,7 +650,7 @@ def export_policy(
         model_cls = _sb3_classes().get(algo)
         if model_cls is None:
             raise fail("metadata.algo", algo, "'ppo' or 'dqn' for a Stable-Baselines3 model")
-        model = model_cls.load(str(root / SB3_MODEL_FILE), device="cpu")
+        model = _sb3_read(model_cls, root / SB3_MODEL_FILE)
         layers, output, source = sb3_layers(model, algo)
     elif backend == "rllib":
         module = _rllib_module(str(root / RLLIB_CHECKPOINT_DIR))
@@ -931,7 +931,7 @@ def _load_sb3(model_path: Path, algo: str) -> Policy:
         raise fail("metadata.algo", algo, "'ppo' or 'dqn' for a Stable-Baselines3 model")
     import torch
 
-    model = model_cls.load(str(model_path), device="cpu")
+    model = _sb3_read(model_cls, model_path)
     policy = model.policy
     policy.set_training_mode(False)
 
@@ -962,7 +962,24 @@ def _rllib_module(checkpoint: str) -> Any:
     module_dir = Path(checkpoint) / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
     if not module_dir.is_dir():
         raise fail("path", checkpoint, f"an RLlib checkpoint with the module {RLLIB_POLICY_ID!r}")
-    return RLModule.from_checkpoint(module_dir)
+    try:
+        return RLModule.from_checkpoint(module_dir)
+    except Exception as exc:  # any failure of the library on a bad file: one clear line
+        raise ValueError(
+            f"{module_dir}: RLlib could not read this checkpoint ({type(exc).__name__}: {exc})"
+        ) from exc
+
+
+def _sb3_read(model_cls: Any, model_path: Path) -> Any:
+    """``model_cls.load(model_path)`` (**unpickles the file**), its failures as a ValueError."""
+    if not model_path.is_file():
+        raise fail("path", str(model_path.parent), f"a directory holding {SB3_MODEL_FILE}")
+    try:
+        return model_cls.load(str(model_path), device="cpu")
+    except Exception as exc:  # any failure of the library on a bad file: one clear line
+        raise ValueError(
+            f"{model_path}: Stable-Baselines3 could not read it ({type(exc).__name__}: {exc})"
+        ) from exc
 
 
 def _load_rllib(checkpoint: Path) -> Policy:
