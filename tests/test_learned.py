@@ -35,7 +35,7 @@ SMALL_DQN = {"learning_starts": 200, "batch_size": 32, "buffer_size": 5_000}
 pytestmark = pytest.mark.slow
 
 
-def _observations(scenario, station, seeds=(0, 1)):
+def _observations(scenario, seeds=(0, 1)):
     """Every robot's observation over episodes of the ``random`` team (float32, (N, 16))."""
     obs = []
     for seed in seeds:
@@ -131,7 +131,7 @@ def test_dqn_trains_and_saves(tmp_path):
     assert read_metadata(tmp_path)["algo"] == "dqn"
     assert read_metadata(tmp_path)["network"]["output"] == "q_values"
     # The numpy network acts as SB3's Q-network (greedy) on real observations.
-    obs = _observations("low_accuracy_high_cost", "ev")
+    obs = _observations("low_accuracy_high_cost")
     sb3_actions, _ = model.predict(obs, deterministic=True)
     assert (agent.action_probabilities(obs).argmax(axis=1) == sb3_actions).all()
     env, agent = make_team(f"learned:{tmp_path}", "low_accuracy_high_cost")
@@ -304,7 +304,7 @@ def test_rllib_one_iteration_checkpoint_loads_as_an_agent(tmp_path):
     assert run_episode(env, agent, seed=0)["duration_steps"] > 0
     # The safe policy (numpy) is the checkpoint's RLModule: same probabilities.
     assert meta["format"] == POLICY_FORMAT and (out / "checkpoint").is_dir()
-    obs = _observations("high_accuracy_low_cost", "regret", seeds=(0,))
+    obs = _observations("high_accuracy_low_cost", seeds=(0,))
     safe = LearnedAgent.load(out).action_probabilities(obs)
     raw = _as_raw(out, tmp_path / "raw_rllib")
     trusted = LearnedAgent.load(raw, trusted=True).action_probabilities(obs)
