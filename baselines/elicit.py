@@ -18,11 +18,16 @@ question with ``c_w = -100`` is the environment's situation (``c_range = |c_w|``
 detection costs one range), the others probe Q below and above it. Environment costs map
 to the instrument by ``D = cost / c_range``.
 
-Answers are saved after every question to ``PROFILE.json.partial``; running the same
-command again resumes from it. At the end the answers are fitted by maximum likelihood
+Answers are saved after every question to ``PROFILE.json.partial`` (written through a
+fresh temporary file beside it, then renamed: a symlink planted anywhere is never followed);
+running the same command again resumes from it. ``Q`` stops with exit status 0 and says how
+to resume. At the end the answers are fitted by maximum likelihood
 (:func:`regret_search_env.decision.fit`, the regret model and expected value) and the
 profile is written to ``PROFILE.json``, readable by
-:meth:`regret_search_env.decision.RegretModel.from_profile` (and ``from_json``).
+:meth:`regret_search_env.decision.RegretModel.from_profile` (and ``from_json``). A fit that
+says little about the person (:func:`degeneracy`: every answer the same, a huge noise
+``tau`` or linear term ``alpha3``) is reported
+with a warning line and marked ``"degenerate": true`` in the profile, with its reasons.
 
 Layout: :class:`Elicitation` holds the state and the question logic (no terminal needed);
 :func:`run_session` is the thin terminal loop around it; :class:`SimulatedRespondent`
@@ -35,6 +40,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -59,6 +65,10 @@ H_ANSWERS = frozenset({"h", "human", "1"})
 R_ANSWERS = frozenset({"r", "robot", "2"})
 QUIT_ANSWERS = frozenset({"q", "quit", "exit", "stop"})
 HELP_ANSWERS = frozenset({"?", "help"})
+#: Above these, a fitted regret model is degenerate (see :func:`degeneracy`): ``tau`` and
+#: ``alpha3`` in units of ``alpha1 = 1`` (Q(1) is about 1 to 10 for a plausible person).
+DEGENERATE_TAU = 1e3
+DEGENERATE_ALPHA3 = 1e3
 HINT = (
     "Please type H (or 1) to ask the human, R (or 2) to trust the robot, "
     "or Q to stop and resume later."
@@ -258,9 +268,16 @@ class Elicitation:
         return regret, ev
 
     def profile(self, regret: FitResult, ev: FitResult) -> dict[str, Any]:
-        """The profile written to ``PROFILE.json``: the regret fit, the ev fit, the answers."""
+        """The profile written to ``PROFILE.json``: the regret fit, the ev fit, the answers.
+
+        ``degenerate`` and ``degenerate_reasons`` say whether the regret fit describes the
+        person at all (see :func:`degeneracy`).
+        """
+        reasons = degeneracy(regret, self.answers)
         return {
             **regret.to_dict(),
+            "degenerate": bool(reasons),
+            "degenerate_reasons": reasons,
             "ev_fit": ev.to_dict(),
             "preferred_by_aic": "regret" if regret.aic < ev.aic else "ev",
             "instrument": self.design(),
@@ -302,6 +319,36 @@ class Elicitation:
                 raise fail(f"{source} answer {i}", a, f"the answer to question {q}")
             session.answer(a["choice"] == "H")
         return session
+
+
+def degeneracy(regret: FitResult, answers: Sequence[dict[str, Any]]) -> list[str]:
+    """Why a regret fit says little about the person (empty: nothing found).
+
+    A fit is degenerate when the answers do not pin the model down, so that its parameters
+    are whatever the optimiser stopped at: every answer the same option (nothing was traded
+    off), a noise ``tau`` above :data:`DEGENERATE_TAU` (the choices look random to the
+    model), a linear term ``alpha3`` above :data:`DEGENERATE_ALPHA3` (Q is a straight line
+    scaled out of any plausible range). These are checks of the result, not a test of
+    significance; respondents simulated from the presets pass them
+    (``tests/test_elicit.py``). Wide intervals alone are not flagged: a consistent person
+    often leaves ``alpha3`` or ``tau`` unbounded on one side (``FitResult.at_bound``).
+    """
+    reasons = []
+    choices = {a.get("choice") for a in answers}
+    if len(answers) > 1 and len(choices) == 1:
+        reasons.append(f"all {len(answers)} answers were {choices.pop()}")
+    if regret.tau > DEGENERATE_TAU:
+        reasons.append(
+            f"tau = {regret.tau:.3g} > {DEGENERATE_TAU:g}: the choices barely follow the "
+            "stakes, or the scale of Q is not identified"
+        )
+    alpha3 = regret.params.get("alpha3", 0.0)
+    if alpha3 > DEGENERATE_ALPHA3:
+        reasons.append(
+            f"alpha3 = {alpha3:.3g} > {DEGENERATE_ALPHA3:g}: the sinh term of Q is lost "
+            "against the linear one (a search bound)"
+        )
+    return reasons
 
 
 def _answers(record: Any, q: Question) -> bool:
@@ -363,10 +410,20 @@ def partial_path(out: str | Path) -> Path:
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write JSON atomically (a cut session never leaves a half-written file)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
+    """Write JSON atomically (a cut session never leaves a half-written file).
+
+    The data goes to a fresh temporary file in the same directory (``mkstemp``: a random
+    name created with ``O_EXCL``, so a planted file or symlink is never opened), which then
+    replaces ``path`` (``os.replace`` replaces a symlink at ``path``, not its target).
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(data, indent=2))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _progress_line(done: int, total: int, width: int = 30) -> str:
@@ -467,9 +524,10 @@ def run_session(
         seed: Seed of the fit.
 
     Returns:
-        The exit status: 0 when the profile was written, 1 when the session stopped early
-        (end of input, Q or Ctrl-C; answers kept), 2 when there was nothing to do (a profile
-        already exists) or the saved session could not be read.
+        The exit status: 0 when the profile was written or the person stopped with Q
+        (answers kept; the same command resumes), 1 when the session was cut (end of input
+        or Ctrl-C; answers kept), 2 when there was nothing to do (a profile already
+        exists) or the saved session could not be read.
     """
     check_choice("weight", weight, WEIGHTS)
     check_choice("interval", interval, ("profile", "bootstrap", "parametric"))
@@ -504,8 +562,9 @@ def run_session(
             term.say(f"Question {q.index + 1} of {session.total}")
             term.say(q.text())
             choice = _read_choice(term)
-            if choice is None:
-                return _stopped(term, session, partial)
+            if choice is None or choice == "quit":
+                status = 0 if choice == "quit" else 1
+                return _stopped(term, session, partial, status)
             session.answer(choice)
             _write_json(partial, session.state())
     except KeyboardInterrupt:
@@ -518,12 +577,12 @@ def run_session(
         return _stopped(term, session, partial)
     _write_json(out, session.profile(regret, ev))
     partial.unlink(missing_ok=True)
-    _report(term, regret, ev, out)
+    _report(term, regret, ev, out, session.answers)
     return 0
 
 
-def _read_choice(term: _Terminal) -> bool | None:
-    """Read until a valid answer: True (H), False (R), or None (stop / end of input)."""
+def _read_choice(term: _Terminal) -> bool | str | None:
+    """Read until a valid answer: True (H), False (R), ``"quit"`` (Q), None (end of input)."""
     while True:
         line = term.ask("Your choice [H/R, Q to stop]: ")
         if line is None:
@@ -534,21 +593,28 @@ def _read_choice(term: _Terminal) -> bool | None:
         if word in R_ANSWERS:
             return False
         if word in QUIT_ANSWERS:
-            return None
+            return "quit"
         term.say(HINT if word not in HELP_ANSWERS else INTRO)
 
 
-def _stopped(term: _Terminal, session: Elicitation, partial: Path) -> int:
+def _stopped(term: _Terminal, session: Elicitation, partial: Path, status: int = 1) -> int:
     _write_json(partial, session.state())
     term.say()
     term.say(
         f"Stopped after {session.done} of {session.total} questions; your answers are kept "
-        f"in {partial}. Run the same command again to resume."
+        f"in {partial}. Run the same command again to resume "
+        f"(regret-search elicit --out {partial.with_name(partial.name[: -len('.partial')])})."
     )
-    return 1
+    return status
 
 
-def _report(term: _Terminal, regret: FitResult, ev: FitResult, out: Path) -> None:
+def _report(
+    term: _Terminal,
+    regret: FitResult,
+    ev: FitResult,
+    out: Path,
+    answers: Sequence[dict[str, Any]] = (),
+) -> None:
     lines = [f"Profile written to {out} ({regret.n} answers; alpha1 = 1 by normalisation)."]
     for key in ("alpha2", "alpha3", "beta1", "beta2", "gamma0", "gamma1", "tau"):
         if key in regret.intervals:
@@ -565,6 +631,18 @@ def _report(term: _Terminal, regret: FitResult, ev: FitResult, out: Path) -> Non
     )
     better = "the regret model" if regret.aic < ev.aic else "expected value"
     lines.append(f"  by AIC your choices are better described by {better}.")
+    reasons = degeneracy(regret, answers)
+    if reasons:
+        advice = (
+            "expected value describes these choices better (use an ev team)"
+            if ev.aic < regret.aic
+            else "answer again with --restart, choosing as you would in each case"
+        )
+        lines.append(
+            "WARNING: degenerate fit, its regret parameters do not describe this person: "
+            + "; ".join(reasons)
+            + f'. The profile is marked "degenerate"; {advice}.'
+        )
     term.say("\n".join(lines))
 
 

@@ -188,8 +188,9 @@ def test_cut_session_resumes(tmp_path):
     assert rc == 1 and "Stopped after 20 of 72" in text and not out.exists()
     saved = json.loads(partial_path(out).read_text())
     assert len(saved["answers"]) == 20
-    rc, out, text = run(tmp_path, [*lines[20:30], "q"])  # resumes, then quits
-    assert rc == 1 and "Resuming" in text and "20 of 72 answered" in text
+    rc, out, text = run(tmp_path, [*lines[20:30], "q"])  # resumes, then quits: status 0
+    assert rc == 0 and "Resuming" in text and "20 of 72 answered" in text
+    assert "Stopped after 30 of 72" in text and f"regret-search elicit --out {out}" in text
     assert len(json.loads(partial_path(out).read_text())["answers"]) == 30
     rc, out, text = run(tmp_path, lines[30:])
     assert rc == 0 and not partial_path(out).exists()
@@ -244,14 +245,97 @@ def test_command_line_session(tmp_path):
     assert isinstance(RegretModel.from_profile(out), RegretModel)
 
 
-def test_command_line_refuses_bad_options(tmp_path, capsys):
-    out = str(tmp_path / "p.json")
-    assert main(["elicit", "--out", out, "--n-boot", "1", "--intervals", "bootstrap"]) == 2
-    assert "n_boot = 1 is out of range" in capsys.readouterr().err
-    assert main(["elicit", "--out", out, "--steps", "0"]) == 2
-    assert "steps = 0" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["elicit", "--out", out, "--weight", "linear"])
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--n-boot", "1", "--intervals", "bootstrap"], "argument --n-boot: 1 is out of range"),
+        (["--steps", "0"], "argument --steps: 0 is out of range: expected an integer in [1, 30]"),
+        (["--steps", "31"], "argument --steps: 31 is out of range"),
+        (["--seed", "-1"], "argument --seed: -1 is out of range: expected an integer >= 0"),
+        (["--weight", "linear"], "argument --weight: invalid choice: 'linear'"),
+    ],
+)
+def test_command_line_refuses_bad_options(tmp_path, capsys, args, expected):
+    with pytest.raises(SystemExit) as exit_:
+        main(["elicit", "--out", str(tmp_path / "p.json"), *args])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and expected in err and err.count("\n") == 1
+    assert not (tmp_path / "p.json.partial").exists()
+
+
+def test_run_session_refuses_bad_arguments(tmp_path):
+    with pytest.raises(ValueError, match="n_boot = 1 is out of range"):
+        run_session(tmp_path / "p.json", io.StringIO(""), io.StringIO(), n_boot=1)
+    with pytest.raises(ValueError, match="steps = 0"):
+        run_session(tmp_path / "p.json", io.StringIO(""), io.StringIO(), steps=0)
+
+
+def test_temporary_files_never_follow_a_planted_symlink(tmp_path):
+    """The old fixed name ``PROFILE.json.partial.tmp`` is no longer used: a symlink planted
+    there (or at ``PROFILE.json.tmp``) is neither followed nor written through."""
+    target = tmp_path / "victim.txt"
+    target.write_text("precious")
+    out = tmp_path / "p.json"
+    for name in ("p.json.partial.tmp", "p.json.tmp"):
+        (tmp_path / name).symlink_to(target)
+    lines = SimulatedRespondent(YG, tau=0.3, seed=3).script()
+    rc, _, _ = run(tmp_path, lines[:5])
+    assert rc == 1 and len(json.loads(partial_path(out).read_text())["answers"]) == 5
+    rc, _, _ = run(tmp_path, lines[5:])
+    assert rc == 0 and json.loads(out.read_text())["answers"][0]["choice"] in ("H", "R")
+    assert target.read_text() == "precious"
+    assert all((tmp_path / n).is_symlink() for n in ("p.json.partial.tmp", "p.json.tmp"))
+    # no temporary file is left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "p.json",
+        "p.json.partial.tmp",
+        "p.json.tmp",
+        "victim.txt",
+    ]
+
+
+def test_a_symlink_at_the_partial_file_is_replaced_not_followed(tmp_path):
+    target = tmp_path / "victim.json"
+    target.write_text("precious")
+    out = tmp_path / "p.json"
+    partial_path(out).symlink_to(tmp_path / "missing.json")  # dangling: a new session
+    rc, _, _ = run(tmp_path, ["h", "q"], restart=True)
+    assert rc == 0 and not partial_path(out).is_symlink()
+    assert not (tmp_path / "missing.json").exists() and target.read_text() == "precious"
+
+
+@pytest.mark.parametrize(
+    ("lines", "reason"),
+    [
+        (["h"] * 72, "all 72 answers were H"),
+        (["r"] * 72, "all 72 answers were R"),
+        (["h", "r"] * 36, "tau = 7.28e+08 > 1000"),  # the issue's case: alpha3 ~ 1e6 too
+    ],
+)
+def test_a_degenerate_fit_is_flagged(tmp_path, lines, reason):
+    rc, out, text = run(tmp_path, lines, interval="profile")
+    assert rc == 0
+    warning = [line for line in text.splitlines() if line.startswith("WARNING: degenerate")]
+    assert len(warning) == 1 and reason in warning[0] and "alpha3 = " in warning[0]
+    assert "--restart" in warning[0] or "expected value describes" in warning[0]
+    profile = json.loads(out.read_text())
+    assert profile["degenerate"] is True
+    assert any(reason in r for r in profile["degenerate_reasons"])
+
+
+def test_a_consistent_person_is_not_flagged(tmp_path):
+    people = [
+        (RegretModel.preset("calibrated"), None),
+        (YG, None),
+        (ExpectedValueModel(), None),
+        (RegretModel.preset("calibrated"), 0.3),
+    ]
+    for i, (model, tau) in enumerate(people):
+        lines = SimulatedRespondent(model, tau=tau, seed=1).script()
+        rc, out, text = run(tmp_path, lines, name=f"p{i}.json", interval="profile")
+        assert rc == 0 and "WARNING" not in text
+        profile = json.loads(out.read_text())
+        assert profile["degenerate"] is False and profile["degenerate_reasons"] == []
 
 
 def test_regret_profile_drives_run_and_bench(tmp_path, capsys):
