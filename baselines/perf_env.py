@@ -19,8 +19,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from rich.console import Console
-from rich.table import Table
 
+from baselines.tables import FitTable
 from regret_search_env.agents import make_team
 from regret_search_env.env.config import SCENARIOS
 
@@ -155,8 +155,13 @@ def measure(
 
 def report(results: dict[str, Any], console: Console | None = None) -> None:
     """Print the results as a table."""
-    console = console or Console(width=150)
-    t = Table(title="Environment speed (whole episodes) against the do-nothing ParallelEnv")
+    console = console or Console()
+    t = FitTable(
+        "Environment speed (whole episodes) against the do-nothing ParallelEnv",
+        keys=2,
+        caption="ratio: step time over the floor's; planner, station, rest: shares of a "
+        "step's time (rest: actions, rewards, observations, infos)",
+    )
     for col in (
         "scenario",
         "team",
@@ -166,9 +171,9 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         "ratio",
         "planner",
         "station",
-        "bookkeeping",
+        "rest",
     ):
-        t.add_column(col, justify="right")
+        t.add_column(col)
     for scenario, res in results.items():
         for team, r in res["teams"].items():
             t.add_row(

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.table import Table
 
+from baselines.tables import FitTable
 from regret_search_env.agents import make_team, run_episode
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.planners import DPPlanner
@@ -265,9 +265,9 @@ def measure(quick: bool = False) -> dict[str, Any]:
 
 def report(results: dict[str, Any], console: Console | None = None) -> None:
     """Print the results as tables."""
-    console = console or Console(width=150)
+    console = console or Console()
     peak = results["single_core_peak_ops_per_second"]
-    t = Table(title="DP planner: numpy reference vs compiled kernel (same run, same states)")
+    t = FitTable("DP planner: numpy reference vs compiled kernel (same run, same states)")
     for col in (
         "workload",
         "calls",
@@ -280,7 +280,7 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         "speed-up env",
         "identical",
     ):
-        t.add_column(col, justify="right")
+        t.add_column(col)
     for name, r in results["episodes"].items():
         s = r["seconds_per_call"]
         t.add_row(
@@ -309,9 +309,9 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         str(r["identical"]),
     )
     console.print(t)
-    t = Table(title="Max-plus operations per second (one core)")
+    t = FitTable("Max-plus operations per second (one core)")
     for col in ("what", "ops/s", "of the compiled peak"):
-        t.add_column(col, justify="right")
+        t.add_column(col)
     rows = [
         ("peak: compiled max-plus loop, L1-resident", peak["compiled_loop"]),
         ("peak: numpy broadcast 100 x 100", peak["numpy_broadcast_100x100"]),

@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.table import Table
 
 from baselines.perf_env import timed_steps
+from baselines.tables import FitTable
 
 ROBOTS = (10, 100, 1000)
 REGIONS = ((10, 10), (20, 20), (30, 30))
@@ -143,8 +143,8 @@ def measure(quick: bool = False, isolate: bool = True) -> dict[str, Any]:
 
 def report(results: dict[str, Any], console: Console | None = None) -> None:
     """Print the results as a table."""
-    console = console or Console(width=160)
-    t = Table(title="Step time against robots and region size (regret team, DP h = 10)")
+    console = console or Console()
+    t = FitTable("Step time against robots and region size (regret team, DP h = 10)", keys=2)
     for col in (
         "robots",
         "region",
@@ -161,7 +161,7 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         "DP tables MiB",
         "peak RSS MiB",
     ):
-        t.add_column(col, justify="right")
+        t.add_column(col)
     for r in results["configs"]:
         s = r["split"]
         t.add_row(

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.table import Table
 
+from baselines.tables import FitTable
 from regret_search_env.beliefs import posterior_correct
 from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, RegretModel
 from regret_search_env.station import METHODS, net_advantage_matrix, order_from_matrix, order_line
@@ -135,11 +135,11 @@ def measure(quick: bool = False, seed: int = 0) -> dict[str, Any]:
 
 def report(results: dict[str, Any], console: Console | None = None) -> None:
     """Print the results as tables."""
-    console = console or Console(width=150)
-    t = Table(title="Seconds per call, N = 4..8 (regret station)")
+    console = console or Console()
+    t = FitTable("Seconds per call, N = 4..8 (regret station)")
     t.add_column("N", justify="right")
     for m in METHODS:
-        t.add_column(m, justify="right")
+        t.add_column(m)
     for n, row in results["seconds_per_call_small"].items():
         t.add_row(n, *[f"{row[m]:.2e}" for m in METHODS])
     console.print(t)
@@ -152,17 +152,17 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
         f"identical values: {results['optimal_equals_brute_force_n8']}"
     )
     large = results["seconds_per_call_large"]
-    t = Table(title="Seconds per call, long lines")
+    t = FitTable("Seconds per call, long lines")
     t.add_column("N", justify="right")
     methods = list(next(iter(large.values())))
     for m in methods:
-        t.add_column(m, justify="right")
+        t.add_column(m)
     for n, row in large.items():
         t.add_row(n, *[f"{row[m]:.2e}" for m in methods])
     console.print(t)
-    t = Table(title="Optimality gap of 'paper' against 'optimal' (lines of 1..10 robots)")
+    t = FitTable("Optimality gap of 'paper' against 'optimal' (lines of 1..10 robots)")
     for col in ("scenario / station", "optimal share", "mean gap", "worst gap", "instances"):
-        t.add_column(col, justify="right")
+        t.add_column(col)
     for key, g in results["paper_gap"].items():
         t.add_row(
             key,
