@@ -19,12 +19,19 @@ two paper scenarios, refine the best with ``--refine`` local perturbations, then
 winner on ``--verify-seeds`` fresh seeds (the seeds after the search seeds). The score of a
 parameter set is its smallest claim margin, the paired mean difference in the claimed
 direction divided by its standard error (a t statistic). The result (parameters, every
-margin, the seeds, the command) is written to a JSON file kept beside the preset.
+margin, the seeds, the command) is written to ``--out`` (``./calibration.json`` by default;
+never inside the installed package). It is readable by ``--regret-profile`` (``run``,
+``bench``) and :meth:`~regret_search_env.decision.RegretModel.from_profile`. The shipped
+``calibrated`` preset is the committed output of the default command,
+:data:`SHIPPED_PATH`, which :mod:`regret_search_env.decision.presets` loads; re-running the
+search never changes it (replace the package file by hand, in a commit, to ship a new one).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -36,7 +43,9 @@ from rich.console import Console
 from rich.progress import Progress
 from scipy.stats import qmc
 
+import regret_search_env
 from baselines.claims import PAPER_CLAIMS
+from regret_search_env._validation import check_int, fail
 from regret_search_env.agents import ExpectedValueAgent, RegretAgent, run_episode
 from regret_search_env.decision import RegretModel
 from regret_search_env.regret_search_v0 import parallel_env
@@ -49,9 +58,14 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "beta1": (0.5, 1.5),
     "beta2": (0.35, 0.95),  # strictly inside the literature's (0.3, 1)
 }
-#: Where the result is kept (beside the presets).
-RESULT_PATH = (
-    Path(__file__).resolve().parents[1] / "regret_search_env" / "decision" / "calibration.json"
+#: The shipped result of the default command (the ``calibrated`` preset is read from it).
+SHIPPED_PATH = Path(regret_search_env.__file__).resolve().parent / "decision" / "calibration.json"
+#: Where ``regret-search calibrate`` writes by default: the current directory.
+DEFAULT_OUT = Path("calibration.json")
+#: Directories the result is never written into (the installed packages).
+PROTECTED = (
+    Path(regret_search_env.__file__).resolve().parent,
+    Path(__file__).resolve().parent,
 )
 SCENARIOS = tuple(PAPER_CLAIMS)
 
@@ -119,6 +133,42 @@ class Evaluator:
         return out
 
 
+def check_out(out: str | Path) -> Path:
+    """Return ``out`` if a result may be written there, else raise a ``ValueError``.
+
+    Refused: a path inside the installed packages (:data:`PROTECTED`: site-packages in a
+    wheel install, tracked files in a clone), a directory, or a file in a directory that
+    does not exist.
+    """
+    path = Path(out)
+    resolved = path.resolve()
+    for root in PROTECTED:
+        if resolved == root or root in resolved.parents:
+            raise fail(
+                "--out",
+                str(out),
+                f"a path outside the installed package {root} (the shipped preset is not "
+                "overwritten; write elsewhere, e.g. ./calibration.json)",
+            )
+    if resolved.is_dir():
+        raise fail("--out", str(out), "a file path, not a directory")
+    if not resolved.parent.is_dir():
+        raise fail("--out", str(out), f"a file in an existing directory ({path.parent})")
+    return path
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` to ``path`` atomically, through a fresh temporary file beside it."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(data, indent=2) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def _to_params(x: np.ndarray) -> dict[str, float]:
     params = {
         k: float(round(lo + v * (hi - lo), 4))
@@ -134,11 +184,34 @@ def calibrate(
     verify_seeds: int = 30,
     seed: int = 0,
     jobs: int | None = None,
-    out: Path = RESULT_PATH,
+    out: str | Path = DEFAULT_OUT,
     console: Console | None = None,
 ) -> dict[str, Any]:
-    """Run the search and the verification; write and return the result."""
-    console = console or Console(width=150)
+    """Run the search and the verification; write and return the result.
+
+    Args:
+        candidates: Parameter sets drawn from the Latin hypercube (>= 1).
+        refine: Local perturbations of the best candidate (>= 0).
+        search_seeds: Paired seeds ``0 .. search_seeds - 1`` scoring each candidate (>= 2:
+            a margin is a t statistic, which needs a variance).
+        verify_seeds: Fresh seeds verifying the winner (>= 2).
+        seed: Seed of the Latin hypercube and the perturbations (>= 0).
+        jobs: Worker processes (>= 1; ``None``: the CPU cores).
+        out: The JSON file written (see :func:`check_out`; never inside the package).
+        console: Where progress is shown.
+
+    Raises:
+        ValueError: Naming the flag, for a count out of its range or a refused ``out``.
+    """
+    check_int("--candidates", candidates, low=1)
+    check_int("--refine", refine, low=0)
+    check_int("--search-seeds", search_seeds, low=2)
+    check_int("--verify-seeds", verify_seeds, low=2)
+    check_int("--seed", seed, low=0)
+    if jobs is not None:
+        check_int("--jobs", jobs, low=1)
+    out = check_out(out)
+    console = console or Console()
     start = time.perf_counter()
     sampler = qmc.LatinHypercube(d=len(BOUNDS), seed=seed)
     points = sampler.random(candidates)
@@ -166,6 +239,7 @@ def calibrate(
         verified = verify.score_many([best])[0]
         bar.advance(task)
     result = {
+        "model": "regret",
         "params": best,
         "search": {
             "seeds": list(range(search_seeds)),
@@ -187,5 +261,5 @@ def calibrate(
         "seconds": time.perf_counter() - start,
         "note": "Derived by search, not measured: this is not the paper's subject 12.",
     }
-    Path(out).write_text(json.dumps(result, indent=2) + "\n")
+    _write_json(out, result)
     return result

@@ -25,15 +25,17 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from rich.console import Console
-from rich.table import Table
+
+from baselines.tables import FitTable, fmt_interval, make_console
 
 REPRODUCE_SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost", "path_planning")
 
@@ -42,119 +44,366 @@ def _csv(value: str) -> tuple[str, ...]:
     return tuple(v.strip() for v in value.split(",") if v.strip())
 
 
+def int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type=`` for an integer in ``[low, high]`` (``high=None``: no bound).
+
+    A bad value fails in argparse, which names the flag: ``argument --seed: -1 is out of
+    range: expected an integer >= 0``.
+    """
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{value} is out of range: expected {allowed}")
+        return value
+
+    parse.__name__ = f"int_at_least_{low}"
+    return parse
+
+
+#: ``type=`` of seeds and other counts from 0.
+non_negative_int = int_at_least(0)
+#: ``type=`` of counts from 1 (seeds to run, worker processes, ...).
+positive_int = int_at_least(1)
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to every option's help that has a default worth showing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        default = action.default
+        if (
+            "%(default)" not in text
+            and "default:" not in text
+            and action.option_strings
+            and not any(default is v for v in (None, False, argparse.SUPPRESS))
+        ):
+            text += " (default: %(default)s)"
+        return text
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line, like every other CLI error."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``regret-search: error: MESSAGE`` (with where to find help) and exit 2."""
+        self.exit(2, f"regret-search: error: {message} (see {self.prog} --help)\n")
+
+
+def _names(values: Sequence[str]) -> str:
+    return ", ".join(values)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """Build the argument parser of ``regret-search``."""
-    parser = argparse.ArgumentParser(
+    """Build the argument parser of ``regret-search``.
+
+    Every option says what it is, its default and its range (a test walks them all).
+    Integer options parse with :func:`int_at_least`, so ``--seed -1`` fails in one line
+    that names the flag.
+    """
+    from regret_search_env.agents.teams import team_names
+    from regret_search_env.decision import DEFAULT_PRESET, PRESETS
+    from regret_search_env.env.config import SCENARIOS
+    from regret_search_env.station import METHODS
+
+    scenarios = _names(SCENARIOS)
+    teams = _names(team_names())
+    orderings = _names(METHODS)
+    presets = f"{_names(PRESETS)} (default: {DEFAULT_PRESET})"
+    fmt = {"formatter_class": _HelpFormatter}
+    parser = _Parser(
         prog="regret-search",
         description="Human-multi-robot search with a regret model of human emotion.",
+        **fmt,
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = sub.add_parser("run", help="one episode, its metrics as a table")
-    run.add_argument("--scenario", default="high_accuracy_low_cost")
+    run = sub.add_parser("run", help="one episode, its metrics as a table", **fmt)
+    run.add_argument("--scenario", default="high_accuracy_low_cost", help=f"one of {scenarios}")
+    run.add_argument("--team", default="regret", help=f"who decides: {teams}")
     run.add_argument(
-        "--team", default="regret", help="regret, ev, always, never, random, ppo, learned:PATH"
+        "--seed", type=non_negative_int, default=0, help="seed of the world, an integer >= 0"
     )
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--ordering", default="paper")
-    run.add_argument("--regret-preset", default=None)
+    run.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
+    run.add_argument(
+        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
+    )
     run.add_argument(
         "--regret-profile",
         type=Path,
         default=None,
         metavar="PROFILE.json",
-        help="a measured person's regret model (regret-search elicit)",
+        help="a measured person's regret model (regret-search elicit) or the output of "
+        "regret-search calibrate, instead of a preset (default: none)",
     )
-    run.add_argument("--render", choices=["ansi"], default=None, help="print the text view")
-    run.add_argument("--record", type=Path, default=None, metavar="FILE.gif")
+    run.add_argument(
+        "--render", choices=["ansi"], default=None, help="print the text view of every step"
+    )
+    run.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="FILE.gif",
+        help="also write an animation of the episode (default: none)",
+    )
+    run.add_argument(
+        "--json", action="store_true", help="print the metrics as one JSON object, no table"
+    )
 
-    bench = sub.add_parser("bench", help="compare teams over paired worlds (resumable)")
+    bench = sub.add_parser("bench", help="compare teams over paired worlds (resumable)", **fmt)
     bench.add_argument(
-        "--scenario", type=_csv, default=("high_accuracy_low_cost",), help="S[,S...]"
+        "--scenario",
+        type=_csv,
+        default="high_accuracy_low_cost",
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {scenarios}",
     )
-    bench.add_argument("--teams", type=_csv, default=("regret", "ev"), help="T[,T...]")
-    bench.add_argument("--seeds", type=int, default=30)
-    bench.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    bench.add_argument("--backend", choices=["process", "ray"], default="process")
-    bench.add_argument("--ray-address", default=None)
-    bench.add_argument("--ordering", default="paper")
-    bench.add_argument("--regret-preset", default=None)
+    bench.add_argument(
+        "--teams", type=_csv, default="regret,ev", metavar="T[,T...]", help=f"teams: {teams}"
+    )
+    bench.add_argument(
+        "--seeds", type=positive_int, default=30, help="paired seeds 0..N-1, an integer >= 1"
+    )
+    bench.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    bench.add_argument(
+        "--backend", choices=["process", "ray"], default="process", help="where episodes run"
+    )
+    bench.add_argument(
+        "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
+    )
+    bench.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
+    bench.add_argument(
+        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
+    )
     bench.add_argument(
         "--regret-profile",
         type=Path,
         default=None,
         metavar="PROFILE.json",
-        help="a measured person's regret model (regret-search elicit)",
+        help="a measured person's regret model (regret-search elicit) or the output of "
+        "regret-search calibrate, instead of a preset (default: none)",
     )
-    bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument(
+        "--out", type=Path, required=True, help="directory of the results (required; resumed)"
+    )
+    bench.add_argument(
+        "--json", action="store_true", help="print the summary as one JSON object, no tables"
+    )
 
-    rep = sub.add_parser("reproduce", help="the paper's comparison, tables, claims and plots")
-    rep.add_argument("--seeds", type=int, default=30)
-    rep.add_argument("--out", type=Path, default=Path("results/reproduce"))
-    rep.add_argument("--jobs", type=int, default=None)
-    rep.add_argument("--regret-preset", default=None)
+    rep = sub.add_parser(
+        "reproduce", help="the paper's comparison, tables, claims and plots", **fmt
+    )
+    rep.add_argument(
+        "--seeds", type=positive_int, default=30, help="paired seeds 0..N-1, an integer >= 1"
+    )
+    rep.add_argument(
+        "--out", type=Path, default=Path("results/reproduce"), help="directory of the results"
+    )
+    rep.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    rep.add_argument(
+        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
+    )
+    rep.add_argument(
+        "--json", action="store_true", help="print the summary as one JSON object, no tables"
+    )
 
-    cal = sub.add_parser("calibrate", help="derive the calibrated regret preset (SPEC 4)")
-    cal.add_argument("--candidates", type=int, default=48)
-    cal.add_argument("--refine", type=int, default=16)
-    cal.add_argument("--search-seeds", type=int, default=8)
-    cal.add_argument("--verify-seeds", type=int, default=30)
-    cal.add_argument("--seed", type=int, default=0)
-    cal.add_argument("--jobs", type=int, default=None)
-    cal.add_argument("--out", type=Path, default=None, help="default: beside the preset")
+    cal = sub.add_parser(
+        "calibrate",
+        help="search regret parameters under which the paper's claims hold",
+        description="Search the regret parameters (within the literature's ranges) for a set "
+        "under which every claim of the paper holds with a clear margin, and write the result "
+        "to --out. The shipped 'calibrated' preset is never changed: use the result with "
+        "--regret-profile FILE.",
+        **fmt,
+    )
+    cal.add_argument(
+        "--candidates",
+        type=positive_int,
+        default=48,
+        help="parameter sets drawn (a Latin hypercube), an integer >= 1",
+    )
+    cal.add_argument(
+        "--refine",
+        type=non_negative_int,
+        default=16,
+        help="local perturbations of the best candidate, an integer >= 0",
+    )
+    cal.add_argument(
+        "--search-seeds",
+        type=int_at_least(2),
+        default=8,
+        help="paired seeds that score each candidate, an integer >= 2 (a margin needs a variance)",
+    )
+    cal.add_argument(
+        "--verify-seeds",
+        type=int_at_least(2),
+        default=30,
+        help="fresh seeds that verify the winner, an integer >= 2",
+    )
+    cal.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of the search, an integer >= 0"
+    )
+    cal.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    cal.add_argument(
+        "--out",
+        type=Path,
+        default=Path("calibration.json"),
+        help="where the result is written; never inside the installed package",
+    )
 
-    tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)")
-    tr.add_argument("--backend", choices=["sb3", "rllib"], default="sb3")
-    tr.add_argument("--algo", choices=["ppo", "dqn"], default="ppo", help="dqn: sb3 only")
-    tr.add_argument("--scenario", default="high_accuracy_low_cost")
-    tr.add_argument("--station", choices=["regret", "ev"], default="regret")
-    tr.add_argument("--timesteps", type=int, default=500_000, help="robot-steps")
-    tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--out", type=Path, required=True, help="directory for the model")
-    tr.add_argument("--reward", choices=["team", "own"], default="team")
-    tr.add_argument("--ordering", default="paper")
-    tr.add_argument("--regret-preset", default=None)
-    tr.add_argument("--n-envs", type=int, default=8, help="sb3: env copies")
-    tr.add_argument("--num-cpus", type=int, default=0, help="sb3: processes stepping them")
-    tr.add_argument("--checkpoint-freq", type=int, default=100_000, help="sb3: robot-steps")
-    tr.add_argument("--tensorboard", type=Path, default=None, metavar="DIR", help="sb3 logs")
+    tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)", **fmt)
+    tr.add_argument(
+        "--backend", choices=["sb3", "rllib"], default="sb3", help="the training library"
+    )
+    tr.add_argument(
+        "--algo", choices=["ppo", "dqn"], default="ppo", help="the algorithm (dqn: sb3 only)"
+    )
+    tr.add_argument("--scenario", default="high_accuracy_low_cost", help=f"one of {scenarios}")
+    tr.add_argument(
+        "--station", choices=["regret", "ev"], default="regret", help="the station's model"
+    )
+    tr.add_argument(
+        "--timesteps",
+        type=positive_int,
+        default=500_000,
+        help="robot-steps of training, an integer >= 1",
+    )
+    tr.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of training, an integer >= 0"
+    )
+    tr.add_argument("--out", type=Path, required=True, help="directory for the model (required)")
+    tr.add_argument(
+        "--reward",
+        choices=["team", "own"],
+        default="team",
+        help="each robot's reward: the team's or its own",
+    )
+    tr.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
+    tr.add_argument(
+        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
+    )
+    tr.add_argument(
+        "--n-envs", type=positive_int, default=8, help="sb3: env copies, an integer >= 1"
+    )
+    tr.add_argument(
+        "--num-cpus",
+        type=non_negative_int,
+        default=0,
+        help="sb3: processes stepping them, an integer >= 0 (0: in this process)",
+    )
+    tr.add_argument(
+        "--checkpoint-freq",
+        type=positive_int,
+        default=100_000,
+        help="sb3: robot-steps between checkpoints, an integer >= 1",
+    )
+    tr.add_argument(
+        "--tensorboard",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="sb3: write TensorBoard logs to DIR (default: none)",
+    )
     tr.add_argument("--no-progress", action="store_true", help="sb3: no progress bar")
-    tr.add_argument("--ray-address", default=None, help="rllib: an existing Ray cluster")
-    tr.add_argument("--num-env-runners", type=int, default=0, help="rllib: sampling workers")
-    tr.add_argument("--checkpoint-every", type=int, default=10, help="rllib: iterations")
-
-    eli = sub.add_parser("elicit", help="measure a person's regret model (a questionnaire)")
-    eli.add_argument("--out", type=Path, required=True, metavar="PROFILE.json")
-    eli.add_argument("--weight", choices=["affine", "prelec"], default="affine")
-    eli.add_argument("--steps", type=int, default=4, help="bisection questions per block")
-    eli.add_argument(
-        "--intervals", choices=["profile", "bootstrap", "parametric"], default="profile"
+    tr.add_argument(
+        "--ray-address",
+        default=None,
+        help="rllib: an existing Ray cluster (default: a local one)",
     )
-    eli.add_argument("--n-boot", type=int, default=40, help="bootstrap replicates")
-    eli.add_argument("--seed", type=int, default=0, help="seed of the fit")
-    eli.add_argument("--restart", action="store_true", help="discard saved answers, start anew")
+    tr.add_argument(
+        "--num-env-runners",
+        type=non_negative_int,
+        default=0,
+        help="rllib: sampling workers, an integer >= 0 (0: the driver samples)",
+    )
+    tr.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=10,
+        help="rllib: iterations between checkpoints, an integer >= 1",
+    )
 
-    perf = sub.add_parser("perf", help="performance benchmarks that print figures")
-    perf_sub = perf.add_subparsers(dest="target", required=True)
-    station = perf_sub.add_parser("station", help="speed and optimality of the line orderings")
-    station.add_argument("--json", action="store_true", help="print one JSON object")
-    station.add_argument("--quick", action="store_true", help="short timings (for tests)")
-    env = perf_sub.add_parser("env", help="robot-steps per second against the API floor")
-    env.add_argument("--json", action="store_true", help="print one JSON object")
-    env.add_argument("--quick", action="store_true", help="short episodes (for tests)")
-    planner = perf_sub.add_parser("planner", help="DP kernel against the numpy reference")
-    planner.add_argument("--json", action="store_true", help="print one JSON object")
-    planner.add_argument("--quick", action="store_true", help="short runs (for tests)")
-    scaling = perf_sub.add_parser("scaling", help="step time against robots and region size")
-    scaling.add_argument("--json", action="store_true", help="print one JSON object")
-    scaling.add_argument("--quick", action="store_true", help="small configurations (for tests)")
+    eli = sub.add_parser("elicit", help="measure a person's regret model (a questionnaire)", **fmt)
+    eli.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="PROFILE.json",
+        help="the profile to write (required); answers are kept in PROFILE.json.partial "
+        "until then, and the same command resumes",
+    )
+    eli.add_argument(
+        "--weight",
+        choices=["affine", "prelec"],
+        default="affine",
+        help="form of the fitted probability weight",
+    )
+    eli.add_argument(
+        "--steps",
+        type=int_at_least(1, 30),
+        default=4,
+        help="bisection questions per block, an integer in [1, 30]",
+    )
+    eli.add_argument(
+        "--intervals",
+        choices=["profile", "bootstrap", "parametric"],
+        default="profile",
+        help="how the fit's intervals are computed",
+    )
+    eli.add_argument(
+        "--n-boot",
+        type=int_at_least(2),
+        default=40,
+        help="bootstrap replicates (bootstrap intervals only), an integer >= 2",
+    )
+    eli.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of the fit, an integer >= 0"
+    )
+    eli.add_argument(
+        "--restart", action="store_true", help="discard saved answers and a profile, start anew"
+    )
+
+    perf = sub.add_parser("perf", help="performance benchmarks that print figures", **fmt)
+    perf_sub = perf.add_subparsers(dest="target", required=True, metavar="TARGET")
+    targets = (
+        ("station", "speed and optimality of the line orderings", "short timings"),
+        ("env", "robot-steps per second against the API floor", "short episodes"),
+        ("planner", "DP kernel against the numpy reference", "short runs"),
+        ("scaling", "step time against robots and region size", "small configurations"),
+    )
+    for name, about, quick in targets:
+        target = perf_sub.add_parser(name, help=about, description=about, **fmt)
+        target.add_argument("--json", action="store_true", help="print one JSON object, no table")
+        target.add_argument("--quick", action="store_true", help=f"{quick} (for tests)")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``regret-search`` with ``argv`` (default: the process arguments)."""
     args = build_parser().parse_args(argv)
-    console = Console(width=150)
+    # the terminal's width (COLUMNS, else 80 when not a tty); with --json, tables and
+    # progress go to stderr and stdout holds the one JSON object
+    console = make_console(stderr=getattr(args, "json", False))
     if args.command == "run":
         return cmd_run(args, console)
     if args.command == "bench":
@@ -175,14 +424,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return elicit.main(args)
     # perf targets: each module measures (``measure(quick=)``) and prints (``report``).
     import importlib
-    import json
 
     perf = importlib.import_module(f"baselines.perf_{args.target}")
     results = perf.measure(quick=args.quick)
     if args.json:
         print(json.dumps(results, indent=2))
     else:
-        perf.report(results)
+        perf.report(results, console)
     return 0
 
 
@@ -207,12 +455,16 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         if args.render == "ansi":
             console.print(env.render(), markup=False, highlight=False)
     metrics = env.metrics()
-    table = Table(title=f"{args.scenario}, team {args.team}, seed {args.seed}")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for name, value in metrics.items():
-        table.add_row(name, f"{value:,.2f}")
-    console.print(table)
+    if args.json:
+        record = {"scenario": args.scenario, "team": args.team, "seed": args.seed}
+        print(json.dumps({**record, "metrics": metrics}, indent=2))
+    else:
+        table = FitTable(f"{args.scenario}, team {args.team}, seed {args.seed}")
+        table.add_column("metric")
+        table.add_column("value")
+        for name, value in metrics.items():
+            table.add_row(name, f"{value:,.2f}")
+        console.print(table)
     if args.record is not None:
         from baselines.plots import record_gif
 
@@ -280,7 +532,10 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         ray_address=args.ray_address,
         console=console,
     )
-    print_summary(summary, args.out, console)
+    if args.json:
+        print(json.dumps({**summary, "out": str(args.out)}, indent=2))
+    else:
+        print_summary(summary, args.out, console)
     return 0
 
 
@@ -296,19 +551,27 @@ def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
         regret_preset=args.regret_preset,
     )
     summary = run_bench(spec, args.out, jobs=args.jobs, console=console)
-    print_summary(summary, args.out, console)
     held = sum(c["holds"] for c in summary["claims"])
-    console.print(
-        f"{held} of {len(summary['claims'])} claims hold; "
-        f"finished in {time.perf_counter() - start:.1f} s"
-    )
+    seconds = time.perf_counter() - start
+    if args.json:
+        extra = {"out": str(args.out), "claims_held": held, "seconds": seconds}
+        print(json.dumps({**summary, **extra}, indent=2))
+        return 0
+    print_summary(summary, args.out, console)
+    console.print(f"{held} of {len(summary['claims'])} claims hold; finished in {seconds:.1f} s")
     return 0
 
 
 def cmd_calibrate(args: argparse.Namespace, console: Console) -> int:
-    """``regret-search calibrate``: search the regret parameters (see baselines.calibrate)."""
+    """``regret-search calibrate``: search the regret parameters (see baselines.calibrate).
+
+    The result goes to ``--out`` (``./calibration.json`` by default), never into the
+    installed package: the shipped ``calibrated`` preset stays what it is. The path is
+    checked before the (long) search starts.
+    """
     from baselines import calibrate
 
+    out = calibrate.check_out(args.out)
     result = calibrate.calibrate(
         candidates=args.candidates,
         refine=args.refine,
@@ -316,21 +579,27 @@ def cmd_calibrate(args: argparse.Namespace, console: Console) -> int:
         verify_seeds=args.verify_seeds,
         seed=args.seed,
         jobs=args.jobs,
-        out=args.out or calibrate.RESULT_PATH,
+        out=out,
         console=console,
     )
-    table = Table(title="Calibrated regret parameters")
+    table = FitTable("Calibrated regret parameters")
     table.add_column("parameter")
-    table.add_column("value", justify="right")
+    table.add_column("value")
     for k, v in result["params"].items():
         table.add_row(k, f"{v:g}")
     console.print(table)
-    table = Table(title="Claim margins (t statistic of the paired difference, > 0 holds)")
+    table = FitTable("Claim margins (t statistic of the paired difference, > 0 holds)")
     for col in ("claim", "search", "verification"):
-        table.add_column(col, justify="right")
+        table.add_column(col)
     for k, v in result["verification"]["margins"].items():
         table.add_row(k, f"{result['search']['margins'][k]:.2f}", f"{v:.2f}")
     console.print(table)
+    console.print(
+        f"calibration written to {out}; use it with --regret-profile {out} "
+        "(run, bench); the shipped 'calibrated' preset is unchanged",
+        markup=False,
+        highlight=False,
+    )
     return 0
 
 
@@ -340,21 +609,26 @@ def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
 
     for scenario in dict.fromkeys(r["scenario"] for r in summary["rows"]):
         rows = [r for r in summary["rows"] if r["scenario"] == scenario]
-        table = Table(title=f"{scenario} ({rows[0]['n_seeds']} paired seeds, mean [95% CI])")
+        table = FitTable(
+            f"{scenario} ({rows[0]['n_seeds']} paired seeds, mean [95% CI])",
+            transposed_label="metric",
+        )
         table.add_column("team")
         for _, heading in TABLE_COLUMNS:
-            table.add_column(heading, justify="right")
+            table.add_column(heading)
         for r in rows:
             cells = []
             for metric, _ in TABLE_COLUMNS:
                 s = r["metrics"][metric]
-                cells.append(f"{s['mean']:.2f} [{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}]")
+                cells.append(fmt_interval(s["mean"], *s["ci95"]))
             table.add_row(r["team"], *cells)
         console.print(table)
     if summary["claims"]:
-        table = Table(title="Claims of the paper (SPEC section 9): regret team vs ev team")
-        for col in ("scenario", "claim", "holds", "paired difference [95% CI]"):
-            table.add_column(col)
+        table = FitTable("Claims of the paper (SPEC section 9): regret team vs ev team")
+        table.add_column("scenario")
+        table.add_column("claim", wrap=True)
+        table.add_column("holds", justify="left")
+        table.add_column("paired difference [95% CI]", wrap=True)
         for c in summary["claims"]:
             table.add_row(c["scenario"], c["claim"], "yes" if c["holds"] else "NO", c["detail"])
         console.print(table)
@@ -363,11 +637,12 @@ def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
     console.print(f"results in {out}/ (runs.jsonl, summary.json, table.md, *.png)")
 
 
-def fatigue_table(scenario: str, trend: dict[str, Any]) -> Table:
+def fatigue_table(scenario: str, trend: dict[str, Any]) -> FitTable:
     """Early against late quarter of the episodes with a tiring human (baselines.fatigue)."""
-    table = Table(
-        title=f"{scenario}: a tiring human, first vs last quarter of each episode "
-        "(mean [95% CI] over seeds)"
+    table = FitTable(
+        f"{scenario}: a tiring human, first vs last quarter of each episode "
+        "(mean [95% CI] over seeds)",
+        transposed_label="team, quarter",
     )
     table.add_column("measure")
     columns = []
@@ -377,7 +652,7 @@ def fatigue_table(scenario: str, trend: dict[str, Any]) -> Table:
     for when in ("early", "late"):
         columns.append((f"regret - ev {when}", trend["regret_minus_ev"][when]))
     for heading, _ in columns:
-        table.add_column(heading, justify="right")
+        table.add_column(heading)
     labels = {
         "fatigue": "fatigue f",
         "request_share": "share asking the human",

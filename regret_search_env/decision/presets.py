@@ -12,7 +12,10 @@
     scenarios, and verified the winner on 30 fresh seeds (8 to 37): every claim holds, the
     smallest margin is t = 13.9 ("somewhat fewer objects found" when the human is
     expensive). The full output (parameters, every margin, the seeds, the command, the
-    runners-up) is ``calibration.json`` beside this file; a test keeps the two identical.
+    runners-up) is ``calibration.json`` beside this file (package data), and the preset's
+    parameters are read from it: the shipped preset and its record are one thing. Running
+    ``regret-search calibrate`` again writes its own file elsewhere (``--out``) and never
+    changes this one; use such a result with ``--regret-profile FILE``.
     Its weight is inverse-S (small probabilities over-weighted), its Q convex for gains.
 ``yg``
     A subject measured by the same lab and published in its later public code:
@@ -23,17 +26,34 @@
 
 from __future__ import annotations
 
+import json
+from importlib import resources
+
+#: The parameters of a regret model, in the order of its constructor.
+_PARAMS = ("alpha1", "alpha2", "alpha3", "beta1", "beta2", "gamma0", "gamma1")
+
+
+def shipped_calibration() -> dict[str, object]:
+    """The committed output of ``regret-search calibrate``, ``calibration.json`` (package data).
+
+    Raises:
+        ValueError: If the file lacks the parameters of a regret model (a broken install).
+    """
+    text = resources.files(__package__).joinpath("calibration.json").read_text()
+    data = json.loads(text)
+    params = data.get("params") if isinstance(data, dict) else None
+    if not isinstance(params, dict) or set(params) != set(_PARAMS):
+        raise ValueError(
+            f"calibration.json params = {params!r} is out of range: expected the keys {_PARAMS}"
+        )
+    return data
+
+
+_CALIBRATED: dict[str, float] = shipped_calibration()["params"]  # type: ignore[assignment]
+
 #: Preset name -> keyword arguments of :class:`~regret_search_env.decision.RegretModel`.
 PRESETS: dict[str, dict[str, float]] = {
-    "calibrated": {
-        "alpha1": 1.2008,
-        "alpha2": 2.6847,
-        "alpha3": 0.5569,
-        "beta1": 0.5808,
-        "beta2": 0.3968,
-        "gamma0": 0.0,
-        "gamma1": 1.0,
-    },
+    "calibrated": {k: float(_CALIBRATED[k]) for k in _PARAMS},
     "yg": {
         "alpha1": 1.305,
         "alpha2": 2.388,
