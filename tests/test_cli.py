@@ -308,3 +308,47 @@ def test_calibrate_writes_to_out_and_says_where(tmp_path, monkeypatch, capsys):
     model = RegretModel.from_profile(written)
     assert model.params() == {**result["params"]}
     assert [p.name for p in tmp_path.iterdir()] == ["calibration.json"]  # no temporary left
+
+
+# -- the ANSI view ------------------------------------------------------------------------
+def test_ansi_view_shows_who_was_served_and_the_line_as_ordered():
+    from regret_search_env import regret_search_v0
+    from regret_search_env.env.rendering import ANSI_LEGEND, render_ansi
+
+    env = regret_search_v0.parallel_env("low_accuracy_high_cost", render_mode="ansi")
+    env.reset(seed=0)
+    base = env.unwrapped
+    assert "this step: (no step yet)" in env.render() and ANSI_LEGEND in env.render()
+    served_seen = 0
+    for _ in range(30):
+        env.step({a: 1 for a in env.agents})  # everyone asks
+        ev = base.history[-1]
+        text = env.render()
+        assert text.count(ANSI_LEGEND) == (1 if base.step_count <= 1 else 0)
+        ordered = " ".join(
+            f"{i + 1}:r{r}(p={p:.2f})"
+            for i, (r, p) in enumerate(zip(ev.line, ev.line_p, strict=True))
+        )
+        assert f"line as ordered {ordered or '(empty)'};" in text
+        served = " ".join(f"r{r}" for r in ev.services) or "none"
+        assert f"served {served}" in text
+        if ev.services:
+            served_seen += 1
+        if ev.rejections:
+            assert "turned away " + " ".join(f"r{r}" for r in ev.rejections) in text
+        if not base.line:
+            assert "line: (nobody waiting after service)" in text
+    assert served_seen > 10  # the view names who was served, step after step
+    assert ANSI_LEGEND in render_ansi(base, legend=True)
+    assert ANSI_LEGEND not in render_ansi(base, legend=False)
+
+
+def test_run_render_ansi_prints_the_legend_once(monkeypatch, capsys):
+    from regret_search_env.env.rendering import ANSI_LEGEND
+
+    monkeypatch.setenv("COLUMNS", "1000")  # no wrapping, to count the legend
+    argv = ["run", "--scenario", "low_accuracy_high_cost", "--render", "ansi"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.count(ANSI_LEGEND) == 1 and out.count("this step: asked") > 10
+    assert "line: (empty)" not in out

@@ -1,6 +1,8 @@
 """Rendering of :class:`~regret_search_env.env.regret_search.RegretSearchEnv`.
 
-* ``"ansi"``: a compact text view (one line per robot, the station's line, the metrics);
+* ``"ansi"``: a compact text view: the metrics, what the station did this step (who asked,
+  the line as it was ordered with each robot's ``p_r``, who was served or turned away),
+  the line left waiting, one line per robot; the legend on the first frame only;
 * ``"rgb_array"``: a matplotlib frame showing every region (the robot's belief as shading,
   finalised cells, declared objects, true objects, each robot with its id and status) and a
   panel with the station's ordered line (each waiting robot's position and ``p_r``), the
@@ -20,6 +22,13 @@ if TYPE_CHECKING:  # pragma: no cover
     from regret_search_env.env.regret_search import RegretSearchEnv
 
 _STATUS_CHAR = {0: "?", 1: "W", 2: "X", 3: "."}
+#: The ANSI view's legend (shown on an episode's first frame, or with ``legend=True``).
+ANSI_LEGEND = (
+    "legend: r<i>[s] robot i with status s: ? deciding (it observed its cell), W waiting in "
+    "the line, X served or turned away (it moves this step), . finished; p = its detection's "
+    "probability of being right; 1:r3(p=0.88) = position 1 of the line, robot 3; avg line = "
+    "mean length of the line as ordered, before the human serves"
+)
 
 
 def _fatigue_line(env: RegretSearchEnv) -> str:
@@ -27,19 +36,44 @@ def _fatigue_line(env: RegretSearchEnv) -> str:
     return f"human fatigue {env.fatigue:.2f}  c_H(n) = {env.human_costs[0]:.2f} n"
 
 
-def render_ansi(env: RegretSearchEnv) -> str:
-    """Text view: per robot its cell, status and progress; the line; the metrics."""
+def _robots(robots: list[int]) -> str:
+    return " ".join(f"r{r}" for r in robots) or "none"
+
+
+def _station_line(env: RegretSearchEnv) -> str:
+    """What the station did in the last step: asked, the line as ordered, served, rejected."""
+    if not env.history:
+        return "this step: (no step yet)"
+    ev = env.history[-1]
+    ordered = " ".join(
+        f"{i + 1}:r{r}(p={p:.2f})" for i, (r, p) in enumerate(zip(ev.line, ev.line_p, strict=True))
+    )
+    text = (
+        f"this step: asked {_robots(ev.requests)}; line as ordered {ordered or '(empty)'}; "
+        f"served {_robots(ev.services)}"
+    )
+    if ev.rejections:
+        text += f"; turned away {_robots(ev.rejections)}"
+    return text
+
+
+def render_ansi(env: RegretSearchEnv, *, legend: bool | None = None) -> str:
+    """Text view: the metrics; the station's step; the waiting line; each robot.
+
+    Args:
+        env: The environment (after ``reset``).
+        legend: Whether to end with :data:`ANSI_LEGEND`; ``None`` (what ``env.render()``
+            uses): on an episode's first frame only (step 0 or 1), not on every step.
+    """
     m = env.metrics()
     cfg = env.config
+    waiting = " ".join(f"{i + 1}:r{r}(p={env.pending_p(r):.2f})" for i, r in enumerate(env.line))
     lines = [
         f"step {env.step_count}/{cfg.max_steps}  found {m['objects_found_pct']:.0f}%  "
         f"false alarms {m['false_alarms']:.0f}  services {m['human_services']:.0f}  "
         f"avg line {m['avg_queue_length']:.2f}  cost {m['team_cost']:.1f}",
-        "line: "
-        + (
-            " ".join(f"{i + 1}:r{r}(p={env.pending_p(r):.2f})" for i, r in enumerate(env.line))
-            or "(empty)"
-        ),
+        _station_line(env),
+        "line: " + (waiting or "(nobody waiting after service)"),
     ]
     if env.fatigue is not None:
         lines.insert(1, _fatigue_line(env))
@@ -51,7 +85,8 @@ def render_ansi(env: RegretSearchEnv) -> str:
             f"r{r:<3d}[{status}] at ({row:2d},{col:2d}) p={env.pending_p(r):.2f} "
             f"done {done:4.0%} declared {int(env.declared_map(r).sum())}"
         )
-    lines.append("status: ? deciding, W waiting, X leaving the line, . finished")
+    if legend or (legend is None and env.step_count <= 1):
+        lines.append(ANSI_LEGEND)
     return "\n".join(lines)
 
 
