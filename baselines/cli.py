@@ -62,6 +62,7 @@ def int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
         return value
 
     parse.__name__ = f"int_at_least_{low}"
+    parse.__doc__ = f"Parse {allowed} from a flag's text (an argparse ``type=``)."
     return parse
 
 
