@@ -137,8 +137,8 @@ def check_out(out: str | Path) -> Path:
     """Return ``out`` if a result may be written there, else raise a ``ValueError``.
 
     Refused: a path inside the installed packages (:data:`PROTECTED`: site-packages in a
-    wheel install, tracked files in a clone), a directory, or a file in a directory that
-    does not exist.
+    wheel install, tracked files in a clone), a directory, a file in a directory that does
+    not exist or cannot be written.
     """
     path = Path(out)
     resolved = path.resolve()
@@ -154,6 +154,11 @@ def check_out(out: str | Path) -> Path:
         raise fail("--out", str(out), "a file path, not a directory")
     if not resolved.parent.is_dir():
         raise fail("--out", str(out), f"a file in an existing directory ({path.parent})")
+    try:  # found out now, not after the search
+        with tempfile.TemporaryFile(dir=resolved.parent):
+            pass
+    except OSError as exc:
+        raise fail("--out", str(out), f"a writable directory ({exc.strerror})") from None
     return path
 
 

@@ -271,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=Path("calibration.json"),
         help="where the result is written; never inside the installed package",
     )
+    cal.add_argument(
+        "--json", action="store_true", help="print the result as one JSON object, no tables"
+    )
 
     tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)", **fmt)
     tr.add_argument(
@@ -583,6 +586,9 @@ def cmd_calibrate(args: argparse.Namespace, console: Console) -> int:
         out=out,
         console=console,
     )
+    if args.json:
+        print(json.dumps({**result, "out": str(out)}, indent=2))
+        return 0
     table = FitTable("Calibrated regret parameters")
     table.add_column("parameter")
     table.add_column("value")

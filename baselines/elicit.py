@@ -659,5 +659,9 @@ def main(args: Any) -> int:
             seed=args.seed,
         )
     except ValueError as exc:
-        print(f"regret-search elicit: {exc}", file=sys.stderr)
+        print(f"regret-search: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # --out under a file, in an unwritable place, ...
+        allowed = f"a writable file path ({exc.strerror or exc})"
+        print(f"regret-search: error: {fail('--out', str(args.out), allowed)}", file=sys.stderr)
         return 2

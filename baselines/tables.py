@@ -36,6 +36,8 @@ from rich.console import Console, ConsoleOptions, RenderResult
 from rich.table import Table
 from rich.text import Text
 
+#: Narrowest console the CLI prints to (a narrower ``COLUMNS`` is raised to it).
+MIN_WIDTH = 40
 #: Narrowest a wrapped text column is made before a layout counts as not fitting (the
 #: last resort goes below it).
 TEXT_MIN_WIDTH = 30
@@ -50,11 +52,16 @@ _SPLIT = re.compile(r" (?=[\[(])")
 def make_console(*, stderr: bool = False) -> Console:
     """The console of the CLI: the terminal's width (``COLUMNS``, else 80 when not a tty).
 
+    A width below :data:`MIN_WIDTH` (``COLUMNS=0``, a tiny window) is raised to it.
+
     Args:
         stderr: Write to standard error instead (used with ``--json``, so that standard
             output holds only the JSON object while progress bars and notices still show).
     """
-    return Console(stderr=stderr)
+    console = Console(stderr=stderr)
+    if console.width < MIN_WIDTH:
+        console = Console(stderr=stderr, width=MIN_WIDTH)
+    return console
 
 
 def fmt_interval(mean: float, low: float, high: float) -> str:

@@ -308,6 +308,8 @@ def test_calibrate_writes_to_out_and_says_where(tmp_path, monkeypatch, capsys):
     model = RegretModel.from_profile(written)
     assert model.params() == {**result["params"]}
     assert [p.name for p in tmp_path.iterdir()] == ["calibration.json"]  # no temporary left
+    assert main([*argv, "--search-seeds", "2", "--verify-seeds", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["params"] == result["params"]  # deterministic
 
 
 # -- the ANSI view ------------------------------------------------------------------------
@@ -352,3 +354,21 @@ def test_run_render_ansi_prints_the_legend_once(monkeypatch, capsys):
     out = capsys.readouterr().out
     assert out.count(ANSI_LEGEND) == 1 and out.count("this step: asked") > 10
     assert "line: (empty)" not in out
+
+
+@pytest.mark.parametrize("columns", ["0", "7", "-3", "abc"])
+def test_a_silly_columns_value_still_prints_a_readable_table(columns, monkeypatch, capsys):
+    from baselines.tables import MIN_WIDTH, make_console
+
+    monkeypatch.setenv("COLUMNS", columns)
+    assert make_console().width >= MIN_WIDTH
+    assert main(["run", "--scenario", "low_accuracy_high_cost", "--team", "never"]) == 0
+    out = capsys.readouterr().out
+    assert "objects_found_pct" in out and "…" not in out
+
+
+def test_elicit_out_under_a_file_is_one_line(tmp_path, capsys):
+    (tmp_path / "file").write_text("")
+    assert cli_entry(["elicit", "--out", str(tmp_path / "file" / "p.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("regret-search: error: --out = ")
