@@ -168,6 +168,7 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
     try:
         with os.fdopen(fd, "w") as f:
             f.write(json.dumps(data, indent=2) + "\n")
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; this is a shareable result
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

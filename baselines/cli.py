@@ -120,6 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="regret-search",
         description="Human-multi-robot search with a regret model of human emotion.",
+        epilog="regret-search COMMAND --help lists a command's options, each with its default "
+        "and range. Tables take the terminal's width (COLUMNS; 80 when not a terminal).",
         **fmt,
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -317,9 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument(
         "--checkpoint-freq",
-        type=positive_int,
+        type=non_negative_int,
         default=100_000,
-        help="sb3: robot-steps between checkpoints, an integer >= 1",
+        help="sb3: robot-steps between checkpoints, an integer >= 0 (0: none)",
     )
     tr.add_argument(
         "--tensorboard",
@@ -342,9 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument(
         "--checkpoint-every",
-        type=positive_int,
+        type=non_negative_int,
         default=10,
-        help="rllib: iterations between checkpoints, an integer >= 1",
+        help="rllib: iterations between checkpoints, an integer >= 0 (0: none)",
     )
 
     eli = sub.add_parser("elicit", help="measure a person's regret model (a questionnaire)", **fmt)

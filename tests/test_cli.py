@@ -89,6 +89,14 @@ def test_a_bad_integer_is_one_line_naming_the_flag(argv, flag, allowed, capsys, 
     assert f"argument {flag}: " in err and allowed in err and "Traceback" not in err
 
 
+def test_zero_means_none_where_documented():
+    parser = build_parser()
+    args = parser.parse_args(["train", "--out", "o", "--checkpoint-freq", "0"])
+    assert args.checkpoint_freq == 0
+    args = parser.parse_args(["train", "--out", "o", "--checkpoint-every", "0", "--num-cpus", "0"])
+    assert args.checkpoint_every == 0 and args.num_cpus == 0
+
+
 def test_int_at_least_parses_and_refuses():
     parse = int_at_least(2, 5)
     assert parse("2") == 2 and parse("5") == 5
