@@ -103,6 +103,11 @@ def _longest_word(text: str) -> int:
     return max((cell_len(w) for w in text.split()), default=0)
 
 
+def _text(text: str | None) -> Text | None:
+    """Titles and captions as plain text (a ``[`` in them is not rich markup)."""
+    return None if text is None else Text(text)
+
+
 def _split(cell: str) -> str:
     return _SPLIT.sub("\n", cell, count=1)
 
@@ -187,14 +192,14 @@ class FitTable:
         for n, row in enumerate(self.rows):
             label = " / ".join(row[: self.keys]) or f"row {n + 1}"
             title = f"{self.title}: {label}" if self.title and n == 0 else label
-            table = Table(title=title, title_justify="left", show_header=False)
+            table = Table(title=_text(title), title_justify="left", show_header=False)
             table.add_column(overflow="fold")
             table.add_column(overflow="fold")
             for col, cell in zip(self.columns[self.keys :], row[self.keys :], strict=True):
                 table.add_row(Text(col.header), Text(cell))
             tables.append(table)
         if tables and self.caption:
-            tables[-1].caption = self.caption
+            tables[-1].caption = _text(self.caption)
         return tables
 
     def _grouped(self, width: int) -> list[Table] | None:
@@ -219,7 +224,7 @@ class FitTable:
                 return None
             tables += fitted
         if self.caption:
-            tables[-1].caption = self.caption
+            tables[-1].caption = _text(self.caption)
         return tables
 
     def _fitting(self, width: int) -> list[Table] | None:
@@ -263,12 +268,12 @@ class FitTable:
             widths.append(w)
         if sum(widths) + 3 * len(columns) + 1 > width:
             return None
-        table = Table(title=title, caption=self.caption, title_justify="left")
+        table = Table(title=_text(title), caption=_text(self.caption), title_justify="left")
         for col, header, w in zip(columns, headers, widths, strict=True):
             if col.kind == "text":
-                table.add_column(header, justify=col.justify, overflow="fold", min_width=w)  # type: ignore[arg-type]
+                table.add_column(Text(header), justify=col.justify, overflow="fold", min_width=w)  # type: ignore[arg-type]
             else:
-                table.add_column(header, justify=col.justify, no_wrap=True, min_width=w)  # type: ignore[arg-type]
+                table.add_column(Text(header), justify=col.justify, no_wrap=True, min_width=w)  # type: ignore[arg-type]
         for r in rows:
             table.add_row(*(Text(c) for c in r))
         return table
@@ -333,16 +338,18 @@ class FitTable:
         title = self.title or ""
         if total > 1:
             title = f"{title} (part {n + 1} of {total})".strip()
-        table = Table(title=title or None, title_justify="left")
-        table.add_column(label.header, no_wrap=True)
+        table = Table(title=_text(title or None), title_justify="left")
+        table.add_column(Text(label.header), no_wrap=True)
         for i in part:
             w = max(_width(row[i]) for row in cells)
             head = "\n".join(wrap_header(line, max(w, 1)) for line in heads[i].split("\n"))
-            table.add_column(head, justify="right", no_wrap=True, min_width=max(w, _width(head)))
+            table.add_column(
+                Text(head), justify="right", no_wrap=True, min_width=max(w, _width(head))
+            )
         for j, col in enumerate(values):
             table.add_row(Text(col.header), *(Text(cells[j][i]) for i in part))
         if n == total - 1 and self.caption:
-            table.caption = self.caption
+            table.caption = _text(self.caption)
         return table
 
 

@@ -380,3 +380,14 @@ def test_elicit_out_under_a_file_is_one_line(tmp_path, capsys):
     assert cli_entry(["elicit", "--out", str(tmp_path / "file" / "p.json")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("regret-search: error: --out = ")
+
+
+def test_fit_table_text_is_never_markup():
+    t = FitTable("title [bold]x[/bold]", caption="cap [i]y")
+    t.add_column("k")
+    t.add_column("[b]v")
+    t.add_row("[bold]a", "1 [2, 3]")
+    for width in (40, 80):
+        text = render(t, width)
+        for shown in ("title [bold]x[/bold]", "cap [i]y", "[b]v", "[bold]a", "1 [2, 3]"):
+            assert shown in text
