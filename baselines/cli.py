@@ -10,7 +10,8 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     The paper's comparison: both paper scenarios and ``path_planning``, regret against
     expected value, with every claim of SPEC section 9 checked. The README's main job.
 ``calibrate``
-    Derive the ``calibrated`` regret preset by a search under the literature's ranges.
+    Search regret parameters under the literature's ranges (how the shipped ``calibrated``
+    preset was derived); writes ``./calibration.json`` (``--out``), for ``--regret-profile``.
 ``train``
     Train one policy shared by all robots: PPO or DQN with Stable-Baselines3 and SuperSuit,
     or PPO with RLlib (``--backend rllib``, locally or on a Ray cluster).
@@ -20,6 +21,10 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 ``perf station`` / ``perf env`` / ``perf planner`` / ``perf scaling``
     Benchmarks that print figures: the station's orderings; the environment's speed; the
     DP kernel against its numpy reference; step time against robots and region size.
+
+Every option's help gives its default and range. Tables fit the terminal's width
+(:mod:`baselines.tables`); commands that print tables take ``--json``. A user's error ends
+in one line ``regret-search: error: ...`` with exit status 2.
 """
 
 from __future__ import annotations
