@@ -22,8 +22,16 @@ CPUS = len(os.sched_getaffinity(0))
 
 
 def _error(capsys, argv) -> str:
-    """The one ``regret-search: error:`` line that ``argv`` ends with (exit status 2)."""
-    assert cli_entry(argv) == 2
+    """The one ``regret-search: error:`` line that ``argv`` ends with (exit status 2).
+
+    Integer flags are checked twice: their lower bound by the parser (which exits), the
+    rest by the trainer's own checks (which ``cli_entry`` reports); both end in one line.
+    """
+    try:
+        status = cli_entry(argv)
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 2
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("regret-search: error: "), captured.err
@@ -40,11 +48,16 @@ INT = "an integer in"
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
-        (["--num-cpus", "-1"], _range("num_cpus (--num-cpus)", "-1", f"{INT} [0, {min(CPUS, 8)}]")),
-        (["--n-envs", "0"], _range("n_envs (--n-envs)", "0", f"{INT} [1, 1024]")),
-        (["--timesteps", "0"], _range("timesteps (--timesteps)", "0", f"{INT} [1, inf]")),
-        (["--checkpoint-freq", "-1"], _range("checkpoint_freq (--checkpoint-freq)", "-1", INT)),
-        (["--seed", "-1"], _range("seed (--seed)", "-1", f"{INT} [0, ")),
+        (["--num-cpus", "-1"], "argument --num-cpus: -1 is out of range: expected an integer >= 0"),
+        (
+            ["--num-cpus", "999"],
+            _range("num_cpus (--num-cpus)", "999", f"{INT} [0, {min(CPUS, 8)}]"),
+        ),
+        (["--n-envs", "0"], "argument --n-envs: 0 is out of range: expected an integer >= 1"),
+        (["--n-envs", "2000"], _range("n_envs (--n-envs)", "2000", f"{INT} [1, 1024]")),
+        (["--timesteps", "0"], "argument --timesteps: 0 is out of range: expected an integer >= 1"),
+        (["--checkpoint-freq", "-1"], "argument --checkpoint-freq: -1 is out of range"),
+        (["--seed", "-1"], "argument --seed: -1 is out of range: expected an integer >= 0"),
         (["--scenario", "x"], _range("scenario (--scenario)", "'x'", "one of 'high_accuracy_")),
         (["--ordering", "x"], _range("ordering (--ordering)", "'x'", "one of 'paper'")),
         (["--regret-preset", "x"], _range("regret_preset (--regret-preset)", "'x'", "one of")),
@@ -69,10 +82,10 @@ def test_bad_rllib_options_are_refused_before_ray_starts(capsys, tmp_path):
     out = tmp_path / "out"
     rllib = ["train", "--backend", "rllib", "--out", str(out)]
     cases = [
-        (["--num-env-runners", "-1"], "num_env_runners (--num-env-runners) = -1 is out of range"),
+        (["--num-env-runners", "-1"], "argument --num-env-runners: -1 is out of range"),
         (["--num-env-runners", str(CPUS + 1)], f"expected an integer in [0, {CPUS}]"),
-        (["--checkpoint-every", "-1"], "checkpoint_every (--checkpoint-every) = -1"),
-        (["--timesteps", "0"], "timesteps (--timesteps) = 0 is out of range"),
+        (["--checkpoint-every", "-1"], "argument --checkpoint-every: -1 is out of range"),
+        (["--timesteps", "0"], "argument --timesteps: 0 is out of range"),
         (["--ray-address", ""], "ray_address (--ray-address) = ''"),
     ]
     for flags, message in cases:
@@ -156,7 +169,7 @@ def test_train_with_the_progress_bar_as_documented(tmp_path):
         ]
         return
     assert proc.returncode == 0, proc.stderr
-    text = proc.stdout + proc.stderr
+    text = " ".join((proc.stdout + proc.stderr).split())  # the console wraps long lines
     assert (
         "training 2,560 robot-steps: --timesteps 2,000 rounded up to whole PPO rollouts of "
         "256 steps x 10 robot slots = 2,560 robot-steps"
