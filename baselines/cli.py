@@ -224,6 +224,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
             ordering=args.ordering,
             regret_preset=args.regret_preset,
             regret_model=regret_model,
+            console=console,
         )
         console.print(f"animation written to {path}")
     return 0

@@ -24,6 +24,7 @@ the functions are safe in tests, scripts and worker processes.
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -36,7 +37,9 @@ from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
+from matplotlib.text import Text
 
+from regret_search_env._validation import check_int, check_real, fail
 from regret_search_env.agents.teams import make_team
 
 PathLike = str | os.PathLike[str]
@@ -255,6 +258,7 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     scenarios = list(dict.fromkeys(str(r["scenario"]) for r in rows))
     fig = Figure(figsize=(8.0, 5.6), layout="constrained")
     ax = fig.add_subplot()
+    points: list[tuple[float, float, str, str]] = []
     for row in rows:
         team, scenario = str(row["team"]), str(row["scenario"])
         x, xm, xp = _errors(row["metrics"]["human_services"])
@@ -276,16 +280,7 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
             capsize=3,
             alpha=0.95,
         )
-        ax.annotate(
-            team,
-            (x, y),
-            xytext=(7, 6),
-            textcoords="offset points",
-            fontsize=8,
-            color=colour,
-            fontweight="bold",
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75},
-        )
+        points.append((x, y, team, colour))
     # The paper's comparison: an arrow from the expected-value team to the regret team.
     means = {
         (str(r["team"]), str(r["scenario"])): (
@@ -342,7 +337,86 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
             Line2D([], [], color="#444444", lw=1.0, ls="--", label="ev -> regret (same worlds)")
         )
     ax.legend(handles=scen_handles, title="scenario", loc="lower right", fontsize=8)
+    # Objects found is a percentage: keep the axis inside [0, 100] (plus room for markers).
+    low, high = ax.get_ylim()
+    ax.set_ylim(max(low, -4.0), min(high, 104.0))
+    ax.set_xlim(left=max(ax.get_xlim()[0], -0.04 * ax.get_xlim()[1]))
+    _place_labels(fig, ax, points)
     return _save(fig, path)
+
+
+#: Offsets (points) tried for a point's label, nearest first: right, left, above, below...
+_LABEL_OFFSETS = tuple(
+    (r * math.cos(a), r * math.sin(a))
+    for r in (14.0, 26.0, 40.0, 56.0)
+    for a in np.deg2rad((20, 160, 90, 270, -20, 200, 55, 125, 235, 305, 0, 180))
+)
+
+
+def _place_labels(fig: Figure, ax: Axes, points: Sequence[tuple[float, float, str, str]]) -> None:
+    """Label each point with its team where the label covers no point, bar or other label.
+
+    The figure is laid out first and its layout then frozen, so the pixel positions used
+    here are the saved ones. Each label tries offsets around its point, nearest first, and
+    takes the first whose box overlaps no marker, error bar, legend or placed label (else
+    the least-overlapping one); a thin leader line joins a label set apart to its point.
+    """
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()  # runs the constrained layout
+    fig.set_layout_engine("none")  # freeze it: the boxes below stay valid when saved
+    renderer = canvas.get_renderer()
+    obstacles = []
+    for line in ax.lines:  # markers and error bar caps
+        obstacles.append(line.get_window_extent(renderer).expanded(1.15, 1.15))
+    for coll in ax.collections:  # error bars
+        for path in coll.get_paths():
+            box = path.transformed(coll.get_transform()).get_extents()
+            obstacles.append(box.expanded(1.0, 1.0).padded(2.0))
+    for legend in [*ax.get_children()]:
+        if type(legend).__name__ == "Legend":
+            obstacles.append(legend.get_window_extent(renderer))
+    frame = ax.get_window_extent(renderer)
+    scale = fig.dpi / 72.0
+    for x, y, team, colour in points:
+        px, py = ax.transData.transform((x, y))
+        best = None
+        for dx, dy in _LABEL_OFFSETS:
+            text = ax.annotate(
+                team,
+                (x, y),
+                xytext=(dx, dy),
+                textcoords="offset points",
+                ha="left" if dx > 1 else "right" if dx < -1 else "center",
+                va="bottom" if dy > 1 else "top" if dy < -1 else "center",
+                fontsize=8,
+                color=colour,
+                fontweight="bold",
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
+                arrowprops={
+                    "arrowstyle": "-",
+                    "color": colour,
+                    "lw": 0.8,
+                    "shrinkA": 0,
+                    "shrinkB": 5,
+                },
+                zorder=6,
+            )
+            box = Text.get_window_extent(text, renderer).padded(2.0)  # without its leader
+            hits = sum(box.overlaps(o) for o in obstacles)
+            inside = frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
+            cost = hits + (0 if inside else 10) + math.hypot(dx, dy) * scale / 1000.0
+            if best is None or cost < best[0]:
+                if best is not None:
+                    best[1].remove()
+                best = (cost, text, box)
+            else:
+                text.remove()
+            if hits == 0 and inside:
+                break
+        assert best is not None
+        if math.hypot(*(np.asarray(best[2].p0) - (px, py))) < 18 * scale:
+            best[1].arrow_patch.set_visible(False)  # right beside its point: no leader line
+        obstacles.append(best[2])
 
 
 def _robot_colours(n_robots: int) -> Colormap:
@@ -367,17 +441,26 @@ def _marker_size(p: float) -> float:
 _REJECTED_ROW = -1
 
 
-def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: Colormap) -> int:
-    """Draw one team's line over time on ``ax``; return the highest position drawn.
+def _window_steps(
+    timeline: Mapping[str, Any], start: int, max_steps: int
+) -> list[Mapping[str, Any]]:
+    """The recorded steps ``start .. start + max_steps - 1`` of a timeline."""
+    stop = start + max_steps
+    return [s for s in timeline["steps"] if start <= int(s["step"]) < stop]
+
+
+def _draw_timeline(
+    ax: Axes, steps: Sequence[Mapping[str, Any]], n_robots: int, k: int, cmap: Colormap
+) -> int:
+    """Draw one team's line over the window ``steps`` on ``ax``; return the top position.
 
     Markers of one kind go into one ``scatter`` call (a collection each), which keeps a
-    panel of hundreds of markers quick to draw.
+    panel of hundreds of markers quick to draw. A robot placed behind a newcomer gets a
+    thick red edge; nothing else is drawn per step (no vertical line, no arrow), so a busy
+    window stays readable.
     """
     from matplotlib.collections import LineCollection
 
-    n_robots = int(timeline["n_robots"])
-    k = int(timeline["service_rate"])
-    steps = list(timeline["steps"])[:max_steps]
     top = k
     # Line length after ordering, as a step line: it traces the top of the line.
     if steps:
@@ -392,7 +475,6 @@ def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: 
     rej_x: list[float] = []
     rej_y: list[float] = []
     rej_c: list[Any] = []
-    over_steps: list[int] = []
     prev: dict[int, tuple[int, int]] = {}
     for s in steps:
         t = int(s["step"])
@@ -413,7 +495,7 @@ def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: 
             ss_.append(_marker_size(p))
             fc_.append(colour)
             ec_.append("#d00000" if r in overtaken else "black")
-            lw_.append(2.0 if r in overtaken else 0.6)
+            lw_.append(2.4 if r in overtaken else 0.6)
             if n_robots <= 20:
                 ax.text(
                     t,
@@ -421,7 +503,7 @@ def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: 
                     str(r),
                     ha="center",
                     va="center",
-                    fontsize=5.5,
+                    fontsize=7,
                     color="white",
                     fontweight="bold",
                     zorder=4,
@@ -434,8 +516,6 @@ def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: 
                 _REJECTED_ROW + (0.6 * j / (len(rejected) - 1) - 0.3 if len(rejected) > 1 else 0)
             )
             rej_c.append(_robot_colour(cmap, int(r), n_robots))
-        if overtaken:
-            over_steps.append(t)
     if segments:
         ax.add_collection(LineCollection(segments, colors=seg_colours, lw=1.6, alpha=0.8, zorder=2))
     for marker, (xs_, ys_, ss_, fc_, ec_, lw_) in kinds.items():
@@ -444,65 +524,122 @@ def _draw_timeline(ax: Axes, timeline: Mapping[str, Any], max_steps: int, cmap: 
                 xs_, ys_, s=ss_, c=fc_, marker=marker, edgecolors=ec_, linewidths=lw_, zorder=3
             )
     if rej_x:
-        ax.scatter(rej_x, rej_y, s=22, c=rej_c, marker="x", linewidths=1.3, zorder=3)
-    for t in over_steps:
-        ax.axvline(t, color="#d00000", lw=0.9, ls="--", alpha=0.5, zorder=0)
-    if over_steps:
-        ax.scatter(
-            over_steps,
-            [0.96] * len(over_steps),
-            marker="v",
-            s=34,
-            c="#d00000",
-            zorder=4,
-            transform=ax.get_xaxis_transform(),
-        )
+        ax.scatter(rej_x, rej_y, s=30, c=rej_c, marker="x", linewidths=1.5, zorder=3)
     # Positions the human serves this step (1..k), and the rejected row's separator.
     ax.axhspan(0.5, k + 0.5, color="#2ca02c", alpha=0.08, zorder=0)
     ax.axhline(_REJECTED_ROW + 0.5, color="#999999", lw=0.8, zorder=0)
     return top
 
 
-def plot_queue_timeline(
-    timelines: dict[str, dict[str, Any]], path: PathLike, max_steps: int = 60
-) -> Path:
-    """The station's line over time, one panel per team (SPEC sections 5-6, 9).
+def _rolling_mean(values: Sequence[float], width: int) -> np.ndarray:
+    """Trailing mean over up to ``width`` values (shorter at the start): no lag at the end."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return x
+    cum = np.concatenate([[0.0], np.cumsum(x)])
+    idx = np.arange(1, x.size + 1)
+    lo = np.maximum(idx - width, 0)
+    return (cum[idx] - cum[lo]) / (idx - lo)
 
-    x is the step, y the position in the line after the station's ordering (1 at the
-    bottom; the human serves the shaded positions ``1..k``; row 0 collects the requests the
-    station rejected). Every waiting robot is a marker in its own colour (the same in every
-    step and panel) with its id written on it, and its area grows with its ``p_r``;
-    circles are requests made this step, squares robots that were already waiting, and a
-    thin line joins a robot's positions on consecutive steps. A robot placed behind a
-    newcomer (``overtaken``) gets a red edge, and its step a red dashed line and a red
-    triangle on top: the line is dynamic. The black step line is the line's length.
+
+def _draw_overview(
+    ax: Axes,
+    timelines: Mapping[str, Mapping[str, Any]],
+    start: int,
+    stop: int,
+    smooth: int,
+) -> None:
+    """Whole episodes: each team's line length (a ``smooth``-step mean), the window shaded."""
+    names = list(timelines)
+    for name in names:
+        steps = timelines[name]["steps"]
+        if not steps:
+            continue
+        xs = np.array([int(s["step"]) for s in steps])
+        lengths = [len(s["line"]) for s in steps]
+        ax.plot(
+            xs,
+            _rolling_mean(lengths, smooth),
+            color=_team_colour(name, names),
+            lw=1.8,
+            label=f"{name} team",
+        )
+    ax.axvspan(start - 0.5, stop + 0.5, color="#ffd400", alpha=0.3, lw=0, zorder=0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_ylabel(f"line length\n({smooth}-step mean)")
+    ax.set_xlabel("step (whole episode; shaded: the window drawn below)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8, ncols=len(names))
+
+
+def plot_queue_timeline(
+    timelines: dict[str, dict[str, Any]],
+    path: PathLike,
+    max_steps: int = 30,
+    start: int = 1,
+    smooth: int = 10,
+) -> Path:
+    """The station's line over time: whole episodes on top, one panel per team below.
+
+    The top panel gives each team's line length over its whole episode (a trailing
+    ``smooth``-step mean) and shades the window of ``max_steps`` steps from ``start``
+    that the panels below draw in detail (a window keeps them readable: a whole episode
+    of a busy regret team is hundreds of markers).
+
+    In a team's panel x is the step, y the position in the line after the station's
+    ordering (1 at the bottom; the human serves the shaded positions ``1..k``; the lowest
+    row collects the requests the station rejected). Every waiting robot is a marker in
+    its own colour (the same in every step and panel) with its id written on it, and its
+    area grows with its ``p_r``; circles are requests made this step, squares robots that
+    were already waiting, and a thin line joins a robot's positions on consecutive steps.
+    A robot placed behind a newcomer (``overtaken``: the line is dynamic, SPEC sections
+    5-6) has a thick red edge. The black step line is the line's length.
 
     Args:
         timelines: Team name -> :func:`record_queue_timeline` dict (same scenario and seed,
             so the panels compare paired episodes).
         path: Where to write the PNG.
-        max_steps: Draw at most the first ``max_steps`` steps of each episode.
+        max_steps: Steps in the detailed window (at least 1).
+        start: First step of the window (at least 1).
+        smooth: Steps averaged in the overview's line length (at least 1).
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
     """
     if not timelines:
         raise ValueError("plot_queue_timeline needs at least one timeline")
+    max_steps = check_int("max_steps", max_steps, low=1)
+    start = check_int("start", start, low=1)
+    smooth = check_int("smooth", smooth, low=1)
     names = list(timelines)
+    stop = start + max_steps - 1
     n_robots = max(int(t["n_robots"]) for t in timelines.values())
     cmap = _robot_colours(n_robots)
-    fig = Figure(figsize=(12.0, 2.9 * len(names) + 0.8), layout="constrained")
-    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    fig = Figure(figsize=(12.0, 3.0 * len(names) + 2.4), layout="constrained")
+    axes = fig.subplots(
+        len(names) + 1,
+        1,
+        squeeze=False,
+        height_ratios=[0.55] + [1.0] * len(names),
+    )[:, 0]
+    _draw_overview(axes[0], timelines, start, stop, smooth)
+    panels = axes[1:]
     tops = []
-    for ax, name in zip(axes, names, strict=True):
+    for ax, name in zip(panels, names, strict=True):
         tl = timelines[name]
-        tops.append(_draw_timeline(ax, tl, max_steps, cmap))
+        window = _window_steps(tl, start, max_steps)
+        tops.append(_draw_timeline(ax, window, int(tl["n_robots"]), int(tl["service_rate"]), cmap))
         m = tl["metrics"]
         n_over = sum(1 for s in tl["steps"] if s["overtaken"])
-        shown = min(len(tl["steps"]), max_steps)
+        w_over = sum(1 for s in window if s["overtaken"])
+        shown = (
+            f"steps {window[0]['step']}-{window[-1]['step']} of {int(tl['n_steps'])}"
+            if window
+            else f"no step in {start}-{stop} (the episode has {int(tl['n_steps'])})"
+        )
         ax.set_title(
-            f"{name} team  ({tl['scenario']}, seed {tl['seed']}; first {shown} of "
-            f"{int(tl['n_steps'])} steps shown)\nwhole episode: avg line "
+            f"{name} team  ({tl['scenario']}, seed {tl['seed']}; {shown}; {w_over} steps "
+            f"with an overtaking here)\nwhole episode: avg line "
             f"{m['avg_queue_length']:.2f}, {m['human_services']:.0f} services, "
             f"{m['rejections']:.0f} rejections, {n_over} steps with an overtaking, "
             f"{m['objects_found_pct']:.0f}% objects found",
@@ -511,18 +648,19 @@ def plot_queue_timeline(
         )
         ax.set_ylabel("position in line")
         ax.grid(True, axis="x", alpha=0.25)
+        ax.set_xlim(start - 0.7, stop + 0.7)
     top = max(tops)
-    for ax in axes:
-        ax.set_ylim(_REJECTED_ROW - 0.5, top + 0.9)
-        ax.set_yticks(
-            range(_REJECTED_ROW, top + 1), ["rejected", *(str(i) for i in range(top + 1))]
-        )
-    last = max((min(len(t["steps"]), max_steps) for t in timelines.values()), default=1)
-    axes[-1].set_xlim(0.3, max(last, 1) + 0.7)
-    axes[-1].set_xlabel("step")
+    for ax in panels:
+        ax.set_ylim(_REJECTED_ROW - 0.5, top + 0.7)
+        ax.set_yticks([_REJECTED_ROW, *range(1, top + 1)])
+        ax.set_yticklabels(["rejected", *(str(i) for i in range(1, top + 1))])
+    for ax in panels[:-1]:
+        ax.sharex(panels[-1])
+        ax.tick_params(labelbottom=False)
+    panels[-1].set_xlabel("step")
     legend = [
-        Line2D([], [], marker="o", ls="", mfc="#bbbbbb", mec="black", ms=8, label="new request"),
-        Line2D([], [], marker="s", ls="", mfc="#bbbbbb", mec="black", ms=8, label="was waiting"),
+        Line2D([], [], marker="o", ls="", mfc="#bbbbbb", mec="black", ms=9, label="new request"),
+        Line2D([], [], marker="s", ls="", mfc="#bbbbbb", mec="black", ms=9, label="was waiting"),
         Line2D(
             [],
             [],
@@ -530,12 +668,11 @@ def plot_queue_timeline(
             ls="",
             mfc="#bbbbbb",
             mec="#d00000",
-            mew=2,
-            ms=8,
+            mew=2.4,
+            ms=9,
             label="overtaken by a newcomer",
         ),
-        Line2D([], [], marker="v", ls="--", color="#d00000", ms=6, label="step with overtaking"),
-        Line2D([], [], marker="x", ls="", color="#555555", ms=7, label="rejected"),
+        Line2D([], [], marker="x", ls="", color="#555555", ms=7, mew=1.5, label="rejected"),
         Line2D([], [], color="black", alpha=0.55, label="line length"),
         Patch(color="#2ca02c", alpha=0.25, label="served this step (1..k)"),
     ]
@@ -562,31 +699,51 @@ def plot_queue_timeline(
         fig.legend(
             handles=robots, loc="outside right lower", fontsize=8, title="robot", frameon=False
         )
-    fig.suptitle("The station's line after ordering, step by step (marker area ~ p_r)", fontsize=11)
+    fig.suptitle(
+        f"The station's line after ordering: whole episodes, then steps {start}-{stop} "
+        "(marker area ~ p_r)",
+        fontsize=11,
+    )
     return _save(fig, path)
 
 
+def _bin_threshold(most: int, min_seeds: int, min_share: float) -> int:
+    """Seeds a bin needs to be drawn: ``min_seeds`` (at most all seeds), or the share."""
+    return max(min(min_seeds, most), math.ceil(min_share * most), 1)
+
+
 def plot_fatigue_trend(
-    trend: Mapping[str, Any], path: PathLike, scenario: str = "fatigue", min_share: float = 0.5
+    trend: Mapping[str, Any],
+    path: PathLike,
+    scenario: str = "fatigue",
+    min_share: float = 0.75,
+    min_seeds: int = 10,
 ) -> Path:
     """A tiring human within one episode: fatigue, requests, line and risk attitude over time.
 
-    Five panels over the step (bins of ``trend["bin_steps"]`` steps), each team's mean over
-    the seeds still running in a bin with its 95% interval shaded: (1) the fatigue that
-    prices the step; (2) the share of deciding robots that ask the human (the request
-    rate); (3) the line's length after ordering; (4) the paired difference regret minus
-    expected value of (2) and (3), seed by seed, over the seeds where both still run; (5) for
-    the ``regret`` team, the share of its decisions that depart from expected value at the
-    same ``p`` and ``c_H``: asking where expected value would not (risk-averse) and not
-    asking where it would (risk-seeking). A regret team turning risk-seeking shows as a
-    difference in (4) crossing from above zero to below it, or as (5)'s curves crossing.
+    Panels over the step (bins of ``trend["bin_steps"]`` steps), each team's mean over the
+    seeds still running in a bin with its 95% interval shaded: (1) the fatigue that prices
+    the step; (2) the share of deciding robots that ask the human (the request rate); (3)
+    the line's length after ordering; (4) the paired difference regret minus expected value
+    of (2) and (3), seed by seed, over the seeds where both still run; (5) for the
+    ``regret`` team, the share of its decisions that depart from expected value at the same
+    ``p`` and ``c_H``: asking where expected value would not (risk-averse) and not asking
+    where it would (risk-seeking); (6) the number of seeds n still running in each bin. A
+    regret team turning risk-seeking shows as a difference in (4) crossing from above zero
+    to below it, or as (5)'s curves crossing.
+
+    Only bins where enough seeds still run are drawn (late bins hold the few longest
+    episodes, whose means and intervals are noise): at least ``min_seeds`` seeds (all of
+    them when fewer were run) and at least ``min_share`` of the seeds. Panel (6) shows n
+    and that threshold. Intervals are clipped to the measure's possible range (shares and
+    fatigue in [0, 1], line lengths >= 0); the statistics themselves are the trend's.
 
     Args:
         trend: One scenario of :func:`baselines.fatigue.summarise_fatigue`.
         path: Where to write the PNG.
         scenario: Shown in the title.
-        min_share: Bins where fewer than this share of a team's seeds still run are not
-            drawn (the few long episodes would make the tail noise).
+        min_share: Share of the seeds (of the bin with the most) a bin needs, in [0, 1].
+        min_seeds: Seeds a bin needs (capped at the seeds run), at least 1.
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
@@ -594,26 +751,40 @@ def plot_fatigue_trend(
     teams = trend["teams"]
     if not teams:
         raise ValueError("plot_fatigue_trend needs at least one team")
+    min_share = check_real("min_share", min_share, low=0.0, high=1.0)
+    min_seeds = check_int("min_seeds", min_seeds, low=1)
     order = list(teams)
     width = int(trend["bin_steps"])
-    fig = Figure(figsize=(10.0, 12.5), layout="constrained")
-    axes = fig.subplots(5, 1, sharex=True)
+    fig = Figure(figsize=(10.0, 14.0), layout="constrained")
+    axes = fig.subplots(6, 1, sharex=True, height_ratios=[1, 1, 1, 1, 1, 0.6])
+    # measure -> the range its values can take (intervals are clipped to it)
+    limits = {
+        "fatigue": (0.0, 1.0),
+        "request_share": (0.0, 1.0),
+        "line": (0.0, math.inf),
+        "averse_share": (0.0, 1.0),
+        "seeking_share": (0.0, 1.0),
+    }
     panels = (
         ("fatigue", "fatigue f"),
         ("request_share", "share of decisions\nasking the human"),
         ("line", "line length\nafter ordering"),
     )
+    most = max(b["seeds"] for t in teams.values() for b in t["bins"])
+    need = _bin_threshold(most, min_seeds, min_share)
 
     def series(
-        team: str, measure: str, bins: Sequence[Mapping[str, Any]] | None = None
+        team: str, measure: str, bins: Sequence[Mapping[str, Any]] | None = None, paired=False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         bins = teams[team]["bins"] if bins is None else bins
-        most = max(b["seeds"] for b in bins)
-        keep = [b for b in bins if b["seeds"] >= min_share * most and b[measure] is not None]
+        keep = [b for b in bins if b["seeds"] >= need and b.get(measure) is not None]
         x = np.array([b["start"] + (width - 1) / 2 for b in keep])
-        mean = np.array([b[measure]["mean"] for b in keep])
-        lo = np.array([b[measure]["ci95"][0] for b in keep])
-        hi = np.array([b[measure]["ci95"][1] for b in keep])
+        mean = np.array([b[measure]["mean"] for b in keep], dtype=float)
+        lo = np.array([b[measure]["ci95"][0] for b in keep], dtype=float)
+        hi = np.array([b[measure]["ci95"][1] for b in keep], dtype=float)
+        if not paired:  # a difference may be negative; a level may not leave its range
+            low, high = limits.get(measure, (-math.inf, math.inf))
+            lo, hi = np.clip(lo, low, high), np.clip(hi, low, high)
         return x, mean, lo, hi
 
     for ax, (measure, label) in zip(axes[:3], panels, strict=True):
@@ -625,7 +796,9 @@ def plot_fatigue_trend(
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="lower right", fontsize=9)
+    axes[0].set_ylim(0.0, 1.0)
     axes[1].set_ylim(0.0, 1.02)
+    axes[2].set_ylim(bottom=0.0)
     ax = axes[3]
     paired = trend.get("regret_minus_ev_bins") or []
     if paired:
@@ -633,7 +806,7 @@ def plot_fatigue_trend(
             ("request_share", "#8c564b", "share asking the human"),
             ("line", "#17becf", "line length"),
         ):
-            x, mean, lo, hi = series("regret", measure, paired)
+            x, mean, lo, hi = series("regret", measure, paired, paired=True)
             ax.plot(x, mean, color=colour, lw=2, label=label)
             ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
         ax.axhline(0.0, color="black", lw=0.8)
@@ -652,15 +825,32 @@ def plot_fatigue_trend(
             ax.plot(x, mean, color=colour, lw=2, label=label)
             ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
         ax.legend(loc="upper right", fontsize=9)
+        ax.set_ylim(0.0, 1.02)
     else:
         ax.text(0.5, 0.5, "no regret team benchmarked", ha="center", transform=ax.transAxes)
     ax.set_ylabel("regret team's decisions\nthat differ from EV")
-    ax.set_xlabel(f"step (bins of {width})")
     ax.grid(True, alpha=0.3)
-    seeds = max(b["seeds"] for t in teams.values() for b in t["bins"])
+    ax = axes[5]
+    for team in order:
+        bins = teams[team]["bins"]
+        x = np.array([b["start"] + (width - 1) / 2 for b in bins])
+        ax.step(
+            x,
+            [b["seeds"] for b in bins],
+            where="mid",
+            color=_team_colour(team, order),
+            lw=1.6,
+            label=f"{team} team",
+        )
+    ax.axhline(need, color="black", lw=0.9, ls="--", label=f"drawn from n = {need}")
+    ax.set_ylim(0, most * 1.1 + 0.5)
+    ax.set_ylabel("seeds still\nrunning (n)")
+    ax.legend(loc="lower left", fontsize=8, ncols=len(order) + 1)
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel(f"step (bins of {width})")
     fig.suptitle(
-        f"{scenario}: a human who tires during the episode ({seeds} seeds, mean and 95% CI "
-        "over the seeds still running)",
+        f"{scenario}: a human who tires during the episode ({most} seeds; mean and 95% CI "
+        f"over the seeds still running,\nbins where at least n = {need} of them run)",
         fontsize=11,
     )
     return _save(fig, path)
@@ -835,11 +1025,60 @@ def plot_path(snapshot: dict[str, Any], path: PathLike) -> Path:
 def _frame_steps(n_steps: int, max_frames: int) -> set[int]:
     """Steps (0 = after reset) to render: all, or ``max_frames`` spread evenly, ends kept."""
     if max_frames < 2:
-        raise ValueError(f"max_frames must be at least 2 (first and last frame), got {max_frames}")
+        raise fail("max_frames", max_frames, "an integer >= 2 (the first and the last frame)")
     if n_steps + 1 <= max_frames:
         return set(range(n_steps + 1))
     picks = np.round(np.linspace(0, n_steps, max_frames)).astype(int)
     return {int(v) for v in picks} | {0, n_steps}
+
+
+def _shared_palette(frames: Sequence[np.ndarray], exact: int = 64) -> Any:
+    """One ``P``-mode palette image for all ``frames``, so every frame uses the same colours.
+
+    Quantising each frame on its own (Pillow's default when saving a GIF) picks a palette
+    per frame, and a colour shown in every frame (the colour bar, a region's shading) then
+    changes from frame to frame. The shared palette keeps the ``exact`` colours that cover
+    the most pixels over all frames as they are (the background, flat cells, the markers'
+    fill) and fits the other entries (Pillow's octree) to the remaining distinct colours,
+    each weighted by the square root of its pixel count, so that small areas (the colour
+    bar's ends, anti-aliased edges) keep a near colour instead of yielding to large ones.
+    On an episode's frames this is about 1.5 of 765 off per pixel on average (sum over
+    R, G, B), under 25 on the colour bar.
+    """
+    from PIL import Image
+
+    packed, counts = np.unique(
+        np.concatenate(
+            [
+                (
+                    f[..., 0].astype(np.uint32) << 16 | f[..., 1].astype(np.uint32) << 8 | f[..., 2]
+                ).ravel()
+                for f in (np.asarray(f) for f in frames)
+            ]
+        ),
+        return_counts=True,
+    )
+
+    def rgb(values: np.ndarray) -> np.ndarray:
+        return np.stack([values >> 16, (values >> 8) & 255, values & 255], axis=1).astype(np.uint8)
+
+    if packed.size <= 256:
+        chosen = rgb(packed)
+    else:
+        by_count = np.argsort(-counts, kind="stable")
+        keep, rest = by_count[:exact], by_count[exact:]
+        weighted = np.repeat(rgb(packed[rest]), np.ceil(np.sqrt(counts[rest])).astype(int), axis=0)
+        fitted = Image.fromarray(weighted.reshape(1, -1, 3)).quantize(
+            256 - exact, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
+        )
+        fitted_rgb = np.asarray(fitted.getpalette()[: 3 * (256 - exact)], np.uint8)
+        chosen = np.concatenate([rgb(packed[keep]), fitted_rgb.reshape(-1, 3)])
+    flat = np.empty((256, 3), np.uint8)
+    flat[: len(chosen)] = chosen
+    flat[len(chosen) :] = chosen[0]  # unused entries repeat a used colour
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(flat.ravel().tolist())
+    return palette
 
 
 def record_gif(
@@ -849,15 +1088,18 @@ def record_gif(
     path: PathLike,
     max_frames: int = 80,
     fps: int = 4,
+    console: Any | None = None,
     **kw: Any,
 ) -> Path:
     """Render one episode (``render_mode="rgb_array"``) to an animated GIF.
 
     The episode is played twice on the same seed: once without rendering, to learn its
-    length, then again rendering only the frames kept (rendering is the expensive part).
-    Teams and worlds are deterministic given the seed, so both plays are the same episode.
-    Episodes longer than ``max_frames`` frames are subsampled evenly; the first frame
-    (after reset) and the last one (the final state) are always kept.
+    length, then again rendering only the frames kept (rendering is the expensive part,
+    about half a second a frame). Teams and worlds are deterministic given the seed, so
+    both plays are the same episode. Episodes longer than ``max_frames`` frames are
+    subsampled evenly; the first frame (after reset) and the last one (the final state)
+    are always kept. All frames share one palette (:func:`_shared_palette`), so a colour
+    means the same in every frame.
 
     Args:
         scenario: A scenario name.
@@ -865,16 +1107,21 @@ def record_gif(
         seed: The world's seed.
         path: Where to write the GIF.
         max_frames: Most frames in the GIF (at least 2).
-        fps: Frames per second of the animation.
+        fps: Frames per second of the animation (at least 1).
+        console: A :class:`rich.console.Console` to show a progress bar on while the
+            frames are rendered (``None``: no output).
         **kw: Forwarded to ``make_team`` (e.g. ``max_steps=6`` for a short episode).
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
     """
-    from PIL import Image
+    from contextlib import nullcontext
 
-    if fps < 1:
-        raise ValueError(f"fps must be a positive integer, got {fps}")
+    from PIL import Image
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    max_frames = check_int("max_frames", max_frames, low=2)
+    fps = check_int("fps", fps, low=1)
     env, agent = make_team(team, scenario, seed=seed, **kw)
     observations, _ = env.reset(seed=seed)
     agent.reset(seed)
@@ -882,24 +1129,50 @@ def record_gif(
         observations, *_ = env.step(agent.act(observations))
     keep = _frame_steps(env.step_count, max_frames)
 
-    env, agent = make_team(team, scenario, seed=seed, render_mode="rgb_array", **kw)
-    observations, _ = env.reset(seed=seed)
-    agent.reset(seed)
-    frames = [Image.fromarray(np.asarray(env.render()))]
-    while env.agents:
-        observations, *_ = env.step(agent.act(observations))
-        if env.step_count in keep or not env.agents:
-            frames.append(Image.fromarray(np.asarray(env.render())))
-    env.close()
+    bar = (
+        Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+            transient=False,
+        )
+        if console is not None
+        else None
+    )
+    with bar if bar is not None else nullcontext():
+        task = bar.add_task(f"recording {Path(path).name}", total=len(keep)) if bar else None
+
+        def grab() -> np.ndarray:
+            frame = np.asarray(env.render())
+            if bar is not None and task is not None:
+                bar.advance(task)
+            return frame
+
+        env, agent = make_team(team, scenario, seed=seed, render_mode="rgb_array", **kw)
+        observations, _ = env.reset(seed=seed)
+        agent.reset(seed)
+        frames = [grab()]
+        while env.agents:
+            observations, *_ = env.step(agent.act(observations))
+            if env.step_count in keep or not env.agents:
+                frames.append(grab())
+        env.close()
+    palette = _shared_palette(frames)
+    images = [
+        Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames
+    ]
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(
+    images[0].save(
         out,
         format="GIF",
         save_all=True,
-        append_images=frames[1:],
+        append_images=images[1:],
         duration=round(1000 / fps),
         loop=0,
+        optimize=False,
     )
     return out
 

@@ -227,3 +227,111 @@ def test_frame_steps_keeps_the_ends() -> None:
     assert {0, 1000} <= picks and len(picks) <= 80
     with pytest.raises(ValueError, match="max_frames"):
         plots._frame_steps(10, 1)
+
+
+# -- readability of the figures ------------------------------------------------------------
+def test_queue_timeline_window_and_refusals(timelines: dict[str, dict], tmp_path: Path) -> None:
+    steps = plots._window_steps(timelines["regret"], start=5, max_steps=10)
+    assert [s["step"] for s in steps] == list(range(5, 15))
+    assert plots._window_steps(timelines["regret"], start=100, max_steps=10) == []
+    # A window past the episode's end still draws (the overview) and says so.
+    _check_png(plots.plot_queue_timeline(timelines, tmp_path / "late.png", start=100))
+    for bad in ({"start": 0}, {"max_steps": 0}, {"smooth": -1}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            plots.plot_queue_timeline(timelines, tmp_path / "bad.png", **bad)
+    with pytest.raises(ValueError, match="max_steps"):
+        plots.plot_queue_timeline(timelines, tmp_path / "bad.png", max_steps=2.5)
+
+
+def test_rolling_mean_is_trailing_and_exact() -> None:
+    assert plots._rolling_mean([], 3).size == 0
+    np.testing.assert_allclose(plots._rolling_mean([2, 4, 6, 8], 2), [2, 3, 5, 7])
+    np.testing.assert_allclose(plots._rolling_mean([1, 2, 3], 10), [1, 1.5, 2])
+
+
+def test_fatigue_bins_need_enough_seeds() -> None:
+    assert plots._bin_threshold(30, 10, 0.75) == 23  # the share is the stricter
+    assert plots._bin_threshold(30, 25, 0.75) == 25  # the count is the stricter
+    assert plots._bin_threshold(3, 10, 0.75) == 3  # fewer seeds than min_seeds: all of them
+    assert plots._bin_threshold(1, 10, 0.0) == 1
+
+
+def test_fatigue_trend_refuses_bad_thresholds(tmp_path: Path) -> None:
+    trend = {"bin_steps": 10, "teams": {"ev": {"bins": []}}}
+    with pytest.raises(ValueError, match="min_share"):
+        plots.plot_fatigue_trend(trend, tmp_path / "x.png", min_share=1.5)
+    with pytest.raises(ValueError, match="min_seeds"):
+        plots.plot_fatigue_trend(trend, tmp_path / "x.png", min_seeds=0)
+
+
+def test_pareto_labels_cover_no_point_and_no_other_label() -> None:
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    # Six points crowded together, as at small n: labels must find free places.
+    fig = Figure(figsize=(6, 4), layout="constrained")
+    ax = fig.add_subplot()
+    points = []
+    for i, (x, y) in enumerate([(10, 50), (11, 50.5), (10.5, 49), (12, 51), (9, 50), (10, 52)]):
+        ax.errorbar(x, y, xerr=0.3, yerr=0.4, fmt="o", ms=9)
+        points.append((float(x), float(y), f"team{i}", "#d62728"))
+    ax.set_xlim(0, 25)
+    ax.set_ylim(30, 70)
+    plots._place_labels(fig, ax, points)
+    renderer = fig.canvas.get_renderer()
+    labels = [Text.get_window_extent(t, renderer) for t in ax.texts]  # text, not leader
+    markers = [line.get_window_extent(renderer) for line in ax.lines]
+    assert len(labels) == len(points)
+    for i, box in enumerate(labels):
+        assert not any(box.overlaps(m) for m in markers), f"label {i} covers a marker"
+        assert not any(box.overlaps(o) for o in labels[:i] + labels[i + 1 :])
+
+
+def test_gif_frames_share_one_palette(tmp_path: Path) -> None:
+    from rich.console import Console
+
+    console = Console(file=__import__("io").StringIO(), width=100)
+    out = plots.record_gif(
+        "high_accuracy_low_cost",
+        "regret",
+        seed=0,
+        path=tmp_path / "ep.gif",
+        max_steps=12,
+        n_robots=2,
+        console=console,
+    )
+    assert "recording ep.gif" in console.file.getvalue()  # the progress bar was shown
+    with Image.open(out) as img:
+        frames = []
+        for i in range(img.n_frames):
+            img.seek(i)
+            frames.append(np.asarray(img.convert("RGB")).astype(np.int32))
+    packed = np.concatenate(
+        [(f[..., 0] << 16 | f[..., 1] << 8 | f[..., 2]).ravel() for f in frames]
+    )
+    assert np.unique(packed).size <= 256  # one palette for the whole animation
+    # Pixels that are the same in every rendered frame (legend, colour bar, background)
+    # are shown the same in every GIF frame.
+    same = (frames[0] == frames[-1]).all(axis=-1).mean()
+    assert same > 0.6
+    with pytest.raises(ValueError, match="fps"):
+        plots.record_gif("high_accuracy_low_cost", "ev", 0, tmp_path / "x.gif", fps=0)
+
+
+def test_shared_palette_keeps_rare_colours() -> None:
+    # A large flat background and a small gradient (like the colour bar): every colour of
+    # the gradient must stay close after quantising with the shared palette.
+    rng = np.random.default_rng(0)
+    frame = np.full((200, 300, 3), 250, np.uint8)
+    frame[:100, :150] = rng.integers(0, 256, size=(100, 150, 3), dtype=np.uint8)  # noise
+    gradient = np.linspace(0, 255, 64).astype(np.uint8)
+    frame[150:160, :64, 0] = gradient
+    frame[150:160, :64, 1] = 255 - gradient
+    frame[150:160, :64, 2] = 40
+    palette = plots._shared_palette([frame, frame[::-1]])
+    quant = np.asarray(
+        Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE).convert("RGB")
+    ).astype(int)
+    assert (quant[180:, :] == 250).all()  # the background is exact
+    err = np.abs(quant[150:160, :64] - frame[150:160, :64].astype(int)).sum(axis=-1)
+    assert err.max() <= 60

@@ -20,6 +20,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from regret_search_env.env.regret_search import RegretSearchEnv
 
 _STATUS_CHAR = {0: "?", 1: "W", 2: "X", 3: "."}
+#: The veil over a finalised cell in the rgb frame (light grey, mostly opaque).
+_FINALISED_RGBA = (0.82, 0.82, 0.82, 0.78)
 
 
 def _fatigue_line(env: RegretSearchEnv) -> str:
@@ -87,20 +89,18 @@ def render_rgb(env: RegretSearchEnv, dpi: int = 90) -> NDArray[np.uint8]:
         ax = fig.add_subplot(grid[r // cols, r % cols])
         image = ax.imshow(env.belief_map(r), cmap="viridis", norm=norm, interpolation="nearest")
         final = env.finalised_map(r).astype(float)
-        ax.imshow(
-            np.where(final > 0, 1.0, np.nan),
-            cmap="Greys",
-            vmin=0,
-            vmax=1.4,
-            alpha=0.55,
-            interpolation="nearest",
-        )
+        # Finalised cells: a light grey veil, opaque enough to tell them from any belief.
+        veil = np.zeros((*final.shape, 4))
+        veil[final > 0] = _FINALISED_RGBA
+        ax.imshow(veil, interpolation="nearest")
         oy, ox = np.nonzero(world.objects[r])
         ax.scatter(
-            ox, oy, marker="o", s=16, facecolors="none", edgecolors="#00e5ff", linewidths=0.9
+            ox, oy, marker="o", s=30, facecolors="none", edgecolors="#00e5ff", linewidths=1.2
         )
         dy, dx = np.nonzero(env.declared_map(r))
-        ax.scatter(dx, dy, marker="x", s=18, c="#d62728", linewidths=1.3)
+        ax.scatter(
+            dx, dy, marker="X", s=70, c="#d62728", edgecolors="white", linewidths=0.7, zorder=3
+        )
         path = np.asarray(env.robot_path(r))
         ax.plot(path[:, 1], path[:, 0], c="white", lw=0.7, alpha=0.8)
         cy, cx = env.robot_cell(r)
@@ -148,9 +148,11 @@ def render_rgb(env: RegretSearchEnv, dpi: int = 90) -> NDArray[np.uint8]:
     handles = [
         Line2D([], [], marker="*", ls="", c="#d62728", ms=10, label="robot (id)"),
         Line2D([], [], c="white", marker="", lw=1.5, label="path so far"),
-        Patch(color="#9a9a9a", label="finalised cell"),
-        Line2D([], [], marker="x", ls="", c="#d62728", label='declared "present"'),
-        Line2D([], [], marker="o", ls="", mfc="none", c="#00e5ff", label="true object"),
+        Patch(color=_FINALISED_RGBA[:3], label="finalised cell"),
+        Line2D(
+            [], [], marker="X", ls="", c="#d62728", mec="white", ms=9, label='declared "present"'
+        ),
+        Line2D([], [], marker="o", ls="", mfc="none", mew=1.2, c="#00e5ff", label="true object"),
     ]
     legend = panel.legend(handles=handles, loc="lower left", fontsize=7, frameon=True)
     legend.get_frame().set_facecolor("#444444")
