@@ -707,6 +707,20 @@ def plot_queue_timeline(
     return _save(fig, path)
 
 
+def _seeds_through(bins: Sequence[Mapping[str, Any]], width: int) -> list[int]:
+    """Seeds that run through each bin: those still running in the next bin (0 for the last).
+
+    A bin's ``seeds`` also counts episodes that end inside it, whose last steps (the line
+    draining as robots finish) would pull the bin's mean; a bin is drawn on the seeds that
+    run through it.
+    """
+    out = []
+    for i, b in enumerate(bins):
+        nxt = bins[i + 1] if i + 1 < len(bins) else None
+        out.append(int(nxt["seeds"]) if nxt and nxt["start"] == b["start"] + width else 0)
+    return out
+
+
 def _bin_threshold(most: int, min_seeds: int, min_share: float) -> int:
     """Seeds a bin needs to be drawn: ``min_seeds`` (at most all seeds), or the share."""
     return max(min(min_seeds, most), math.ceil(min_share * most), 1)
@@ -732,11 +746,13 @@ def plot_fatigue_trend(
     regret team turning risk-seeking shows as a difference in (4) crossing from above zero
     to below it, or as (5)'s curves crossing.
 
-    Only bins where enough seeds still run are drawn (late bins hold the few longest
-    episodes, whose means and intervals are noise): at least ``min_seeds`` seeds (all of
-    them when fewer were run) and at least ``min_share`` of the seeds. Panel (6) shows n
-    and that threshold. Intervals are clipped to the measure's possible range (shares and
-    fatigue in [0, 1], line lengths >= 0); the statistics themselves are the trend's.
+    Only bins through which enough seeds run are drawn (late bins hold the few longest
+    episodes, whose means and intervals are noise, and a bin where many episodes end
+    holds their draining last steps): at least ``min_seeds`` seeds (all of them when fewer
+    were run) and at least ``min_share`` of the seeds must still run in the next bin
+    (:func:`_seeds_through`). Panel (6) shows n per bin and that threshold. Intervals are
+    clipped to the measure's possible range (shares and fatigue in [0, 1], line lengths
+    >= 0); the statistics themselves are the trend's.
 
     Args:
         trend: One scenario of :func:`baselines.fatigue.summarise_fatigue`.
@@ -777,7 +793,12 @@ def plot_fatigue_trend(
         team: str, measure: str, bins: Sequence[Mapping[str, Any]] | None = None, paired=False
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         bins = teams[team]["bins"] if bins is None else bins
-        keep = [b for b in bins if b["seeds"] >= need and b.get(measure) is not None]
+        through = _seeds_through(bins, width)
+        keep = [
+            b
+            for b, n in zip(bins, through, strict=True)
+            if n >= need and b.get(measure) is not None
+        ]
         x = np.array([b["start"] + (width - 1) / 2 for b in keep])
         mean = np.array([b[measure]["mean"] for b in keep], dtype=float)
         lo = np.array([b[measure]["ci95"][0] for b in keep], dtype=float)
@@ -797,7 +818,7 @@ def plot_fatigue_trend(
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="lower right", fontsize=9)
     axes[0].set_ylim(0.0, 1.0)
-    axes[1].set_ylim(0.0, 1.02)
+    axes[1].set_ylim(-0.02, 1.02)
     axes[2].set_ylim(bottom=0.0)
     ax = axes[3]
     paired = trend.get("regret_minus_ev_bins") or []
@@ -825,7 +846,7 @@ def plot_fatigue_trend(
             ax.plot(x, mean, color=colour, lw=2, label=label)
             ax.fill_between(x, lo, hi, color=colour, alpha=0.2, lw=0)
         ax.legend(loc="upper right", fontsize=9)
-        ax.set_ylim(0.0, 1.02)
+        ax.set_ylim(-0.02, 1.02)
     else:
         ax.text(0.5, 0.5, "no regret team benchmarked", ha="center", transform=ax.transAxes)
     ax.set_ylabel("regret team's decisions\nthat differ from EV")
@@ -842,7 +863,9 @@ def plot_fatigue_trend(
             lw=1.6,
             label=f"{team} team",
         )
-    ax.axhline(need, color="black", lw=0.9, ls="--", label=f"drawn from n = {need}")
+    ax.axhline(
+        need, color="black", lw=0.9, ls="--", label=f"drawn where n >= {need} in the next bin"
+    )
     ax.set_ylim(0, most * 1.1 + 0.5)
     ax.set_ylabel("seeds still\nrunning (n)")
     ax.legend(loc="lower left", fontsize=8, ncols=len(order) + 1)
@@ -850,7 +873,7 @@ def plot_fatigue_trend(
     ax.set_xlabel(f"step (bins of {width})")
     fig.suptitle(
         f"{scenario}: a human who tires during the episode ({most} seeds; mean and 95% CI "
-        f"over the seeds still running,\nbins where at least n = {need} of them run)",
+        f"over the seeds still running,\nbins through which at least n = {need} of them run)",
         fontsize=11,
     )
     return _save(fig, path)

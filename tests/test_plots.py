@@ -335,3 +335,10 @@ def test_shared_palette_keeps_rare_colours() -> None:
     assert (quant[180:, :] == 250).all()  # the background is exact
     err = np.abs(quant[150:160, :64] - frame[150:160, :64].astype(int)).sum(axis=-1)
     assert err.max() <= 60
+
+
+def test_seeds_through_a_bin_are_those_in_the_next() -> None:
+    bins = [{"start": 1, "seeds": 30}, {"start": 11, "seeds": 25}, {"start": 21, "seeds": 4}]
+    assert plots._seeds_through(bins, 10) == [25, 4, 0]
+    gap = [{"start": 1, "seeds": 30}, {"start": 31, "seeds": 30}]  # not consecutive
+    assert plots._seeds_through(gap, 10) == [0, 0]
