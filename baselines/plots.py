@@ -569,7 +569,8 @@ def _draw_overview(
     ax.set_ylabel(f"line length\n({smooth}-step mean)")
     ax.set_xlabel("step (whole episode; shaded: the window drawn below)")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8, ncols=len(names))
+    if ax.lines:  # no recorded step at all: nothing to label
+        ax.legend(loc="upper right", fontsize=8, ncols=len(names))
 
 
 def plot_queue_timeline(
@@ -786,7 +787,7 @@ def plot_fatigue_trend(
         ("request_share", "share of decisions\nasking the human"),
         ("line", "line length\nafter ordering"),
     )
-    most = max(b["seeds"] for t in teams.values() for b in t["bins"])
+    most = max((b["seeds"] for t in teams.values() for b in t["bins"]), default=0)
     need = _bin_threshold(most, min_seeds, min_share)
 
     def series(

@@ -342,3 +342,12 @@ def test_seeds_through_a_bin_are_those_in_the_next() -> None:
     assert plots._seeds_through(bins, 10) == [25, 4, 0]
     gap = [{"start": 1, "seeds": 30}, {"start": 31, "seeds": 30}]  # not consecutive
     assert plots._seeds_through(gap, 10) == [0, 0]
+
+
+def test_figures_of_empty_records_draw_without_warnings(
+    timelines: dict[str, dict], tmp_path: Path
+) -> None:
+    empty = dict(timelines["ev"], steps=[], n_steps=0)
+    _check_png(plots.plot_queue_timeline({"ev": empty}, tmp_path / "empty.png"), (300, 200))
+    trend = {"bin_steps": 10, "teams": {"ev": {"bins": []}}}
+    _check_png(plots.plot_fatigue_trend(trend, tmp_path / "trend.png"))
