@@ -191,6 +191,10 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     from regret_search_env.agents import make_team
 
     regret_model = _profile_model(args)
+    if args.record is not None:  # a bad path fails now, not after the episode
+        from baselines.plots import check_writable_file
+
+        check_writable_file(args.record, "--record")
     env, agent = make_team(
         args.team,
         args.scenario,

@@ -1146,6 +1146,7 @@ def record_gif(
 
     max_frames = check_int("max_frames", max_frames, low=2)
     fps = check_int("fps", fps, low=1)
+    out = check_writable_file(path)  # before the rendering, not after it
     env, agent = make_team(team, scenario, seed=seed, **kw)
     observations, _ = env.reset(seed=seed)
     agent.reset(seed)
@@ -1187,23 +1188,44 @@ def record_gif(
     images = [
         Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames
     ]
+    try:
+        images[0].save(
+            out,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000 / fps),
+            loop=0,
+            optimize=False,
+        )
+    except OSError as err:
+        raise fail("path", str(path), f"a writable file ({err.strerror or err})") from err
+    return out
+
+
+def check_writable_file(path: PathLike, name: str = "path") -> Path:
+    """``path`` as a Path whose folder exists (created if needed) and is writable.
+
+    Checked before an expensive recording, so a bad path fails at once and not after
+    minutes of rendering. Raises a ``ValueError`` naming ``name`` (the argument or flag)
+    and the path otherwise.
+    """
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(
-        out,
-        format="GIF",
-        save_all=True,
-        append_images=images[1:],
-        duration=round(1000 / fps),
-        loop=0,
-        optimize=False,
-    )
+    if out.is_dir():
+        raise fail(name, str(path), "a file to write, not a directory")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise fail(name, str(path), f"a file in a folder that can be made ({err})") from err
+    if not os.access(out.parent, os.W_OK):
+        raise fail(name, str(path), "a file in a writable folder")
     return out
 
 
 __all__ = [
     "SCENARIO_MARKERS",
     "TEAM_COLOURS",
+    "check_writable_file",
     "plot_fatigue_trend",
     "plot_pareto",
     "plot_path",

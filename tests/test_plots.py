@@ -351,3 +351,19 @@ def test_figures_of_empty_records_draw_without_warnings(
     _check_png(plots.plot_queue_timeline({"ev": empty}, tmp_path / "empty.png"), (300, 200))
     trend = {"bin_steps": 10, "teams": {"ev": {"bins": []}}}
     _check_png(plots.plot_fatigue_trend(trend, tmp_path / "trend.png"))
+
+
+def test_a_bad_record_path_fails_before_any_rendering(tmp_path: Path, capsys) -> None:
+    from baselines.cli import cli_entry
+
+    with pytest.raises(ValueError, match="not a directory"):
+        plots.check_writable_file(tmp_path)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match=r"--record.*folder that can be made"):
+        plots.check_writable_file(tmp_path / "file" / "ep.gif", "--record")
+    assert plots.check_writable_file(tmp_path / "new" / "ep.gif") == tmp_path / "new" / "ep.gif"
+    assert (tmp_path / "new").is_dir()
+    argv = ["run", "--scenario", "low_accuracy_high_cost", "--team", "ev", "--record"]
+    assert cli_entry([*argv, str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("regret-search: error: --record") and err.count("\n") == 1

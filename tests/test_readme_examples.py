@@ -112,7 +112,7 @@ def _run(block: dict[str, object], cwd: Path) -> subprocess.CompletedProcess[str
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_every_readme_example_runs(tmp_path: Path) -> None:
-    ran = 0
+    ran, trained = 0, False
     for block in readme_blocks():
         if block["skip"] is not None:
             continue
@@ -121,8 +121,11 @@ def test_every_readme_example_runs(tmp_path: Path) -> None:
         assert done.returncode == 0, f"{where} exited {done.returncode}:\n{done.stderr[-3000:]}"
         for bad in ("Traceback", "Warning"):
             assert bad not in done.stderr, f"{where} printed a {bad}:\n{done.stderr[-3000:]}"
+        if "regret-search train" in str(block["body"]):  # with its progress bar, to the end
+            assert "100%" in done.stdout + done.stderr, f"{where}: no progress bar"
+            trained = True
         ran += 1
-    assert ran >= 8
+    assert ran >= 8 and trained
     # What the examples promise is there: the GIF, the bench's figures, a trained policy.
     assert (tmp_path / "ep.gif").stat().st_size > 10_000
     for name in ("pareto.png", "queue_timeline.png", "summary.json"):
