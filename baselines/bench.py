@@ -146,7 +146,12 @@ class BenchSpec:
         learned = [t for t in self.teams if t == "ppo" or t.startswith("learned:")]
         if not learned:
             return
-        from regret_search_env.agents.learned import check_compatible, read_metadata, shipped_policy
+        from regret_search_env.agents.learned import (
+            LearnedAgent,
+            check_compatible,
+            read_metadata,
+            shipped_policy,
+        )
         from regret_search_env.regret_search_v0 import parallel_env
 
         for team in learned:
@@ -167,6 +172,9 @@ class BenchSpec:
                     **self.overrides,
                 )
                 check_compatible(metadata, env, source=f"team {team!r} (scenario {scenario!r})")
+                # Reads the policy's files now (an untrusted raw SB3/RLlib file is refused
+                # here, before any episode, not when its first episode runs).
+                LearnedAgent.load(path, env, trusted=self.trust_policy_files)
 
     def regret_model(self) -> RegretModel | None:
         """The regret model given by parameters, if any (else the preset is used)."""

@@ -138,7 +138,8 @@ def test_the_cli_refuses_a_crafted_raw_policy_in_one_line(craft, tmp_path):
         "bench", "--teams", f"learned:{policy}", "--seeds", "1", "--jobs", "1",
         "--out", str(tmp_path / "bench"),
     )  # fmt: skip
-    _one_line_error(bench, "--trust-policy-file", quiet=False)  # after its progress bar
+    _one_line_error(bench, "--trust-policy-file")  # at validation, before any episode
+    assert not (tmp_path / "bench").exists()
     _one_line_error(
         _cli("convert-policy", str(policy), "--out", str(tmp_path / "safe")),
         "--trust-policy-file",
