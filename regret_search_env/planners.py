@@ -69,6 +69,7 @@ except ImportError:  # pragma: no cover - numba is a core dependency
 __all__ = [
     "COUNTER_NAMES",
     "HAVE_KERNEL",
+    "MATRIX_LIMIT_BYTES",
     "PLANNER_NAMES",
     "TIE_RTOL",
     "DPMemo",
@@ -76,6 +77,8 @@ __all__ = [
     "GreedyPlanner",
     "LawnmowerPlanner",
     "Planner",
+    "RegionDistances",
+    "distance_table",
     "make_planner",
     "region_distances",
 ]
@@ -87,24 +90,124 @@ PLANNER_NAMES: tuple[str, ...] = ("dp", "greedy", "lawnmower")
 TIE_RTOL = 1e-9
 
 
-def region_distances(region_shape: Sequence[int]) -> NDArray[np.float64]:
-    """Euclidean distances between the centres of all pairs of cells of a region.
+#: Largest full ``(H*W, H*W)`` matrix :func:`region_distances` (and the ``distances`` and
+#: ``transition_cost`` properties of :class:`DPPlanner`) will build: 256 MiB of float64.
+#: The planners never need it; they read the ``(H, W)`` :func:`distance_table`.
+MATRIX_LIMIT_BYTES = 256 * 2**20
+
+#: Rows of an ``|A| x |A|`` block the numpy reference DP evaluates at once: its temporaries
+#: stay near ``_BLOCK_ELEMENTS`` floats (32 MiB) whatever the region's size.
+_BLOCK_ELEMENTS = 2**22
+
+
+def distance_table(region_shape: Sequence[int]) -> NDArray[np.float64]:
+    """Euclidean distance of every cell offset ``(|dr|, |dc|)`` of a region, as ``(H, W)``.
+
+    The distance between the centres of cells ``(r1, c1)`` and ``(r2, c2)`` depends only on
+    ``(|r1 - r2|, |c1 - c2|)``, so this ``O(H W)`` table holds every distance of the region:
+    ``table[abs(r1 - r2), abs(c1 - c2)]``. The entries are the very floats of
+    :func:`region_distances` (the same ``np.hypot`` of the same integers; a test checks
+    equality with ``==``), which is what keeps the planners' choices bit for bit.
 
     Args:
         region_shape: ``(H, W)``, each ``>= 1``.
+
+    Returns:
+        float64 array of shape ``(H, W)``; ``table[dr, dc] = sqrt(dr**2 + dc**2)``.
+
+    Raises:
+        ValueError: If ``region_shape`` is not a pair of integers >= 1.
+    """
+    height, width = check_region_shape(region_shape)
+    return np.hypot(np.arange(height)[:, None], np.arange(width)[None, :]).astype(np.float64)
+
+
+def region_distances(region_shape: Sequence[int]) -> NDArray[np.float64]:
+    """Euclidean distances between the centres of all pairs of cells of a region.
+
+    An ``(H*W)^2`` matrix: for inspection and tests of small regions only (a 100 x 100
+    region would take 800 MiB). The planners and the environment read the ``O(H W)``
+    :func:`distance_table` instead, whose entries are these floats.
+
+    Args:
+        region_shape: ``(H, W)``, each ``>= 1``, with ``(H*W)^2 * 8`` bytes at most
+            :data:`MATRIX_LIMIT_BYTES`.
 
     Returns:
         float64 array of shape ``(H*W, H*W)``; entry ``[i, j]`` is the distance between
         cell ``i = row_i * W + col_i`` and cell ``j``. Symmetric, zero on the diagonal.
 
     Raises:
-        ValueError: If ``region_shape`` is not a pair of integers >= 1.
+        ValueError: If ``region_shape`` is not a pair of integers >= 1, or the matrix would
+            exceed :data:`MATRIX_LIMIT_BYTES` (the message gives its size).
     """
     height, width = check_region_shape(region_shape)
-    rows, cols = np.divmod(np.arange(height * width), width)
+    n = height * width
+    if n * n * 8 > MATRIX_LIMIT_BYTES:
+        raise fail(
+            "region_shape",
+            (height, width),
+            f"at most {MATRIX_LIMIT_BYTES // 2**20} MiB for the full distance matrix (this one "
+            f"would take {n * n * 8 / 2**30:.1f} GiB); use distance_table(region_shape), "
+            "indexed by (|dr|, |dc|), for larger regions",
+        )
+    rows, cols = np.divmod(np.arange(n), width)
     drow = rows[:, None] - rows[None, :]
     dcol = cols[:, None] - cols[None, :]
     return np.hypot(drow, dcol).astype(np.float64)
+
+
+class RegionDistances:
+    """The distance matrix of a region, read from its :func:`distance_table`, never stored.
+
+    ``d[i, j]`` is the distance between cells ``i`` and ``j`` (the float of
+    :func:`region_distances`); each of ``i``, ``j`` may be an integer, an integer array or
+    a bool mask over the cells, and arrays broadcast against each other (so ``d[i, mask]``
+    is the row of ``i`` on the masked cells). ``O(H W)`` memory whatever is read.
+
+    Args:
+        region_shape: ``(H, W)``, each ``>= 1``.
+    """
+
+    def __init__(self, region_shape: Sequence[int]) -> None:
+        """Build the ``(H, W)`` table of the region."""
+        height, width = check_region_shape(region_shape)
+        self.table: NDArray[np.float64] = distance_table((height, width))
+        self.table.setflags(write=False)
+        self.width = width
+        self.n_cells = height * width
+        #: The table as nested lists, for scalar reads on Python ints (the env's moves).
+        self.table_list: list[list[float]] = self.table.tolist()
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(H*W, H*W)``, the shape of the matrix it stands for."""
+        return (self.n_cells, self.n_cells)
+
+    def distance(self, i: int, j: int) -> float:
+        """The distance between cells ``i`` and ``j`` (Python ints, not validated), fast."""
+        w = self.width
+        return self.table_list[abs(i // w - j // w)][abs(i % w - j % w)]
+
+    def __getitem__(self, key: Any) -> Any:
+        """``d[i, j]`` as the full matrix would give it (see the class docstring)."""
+        if not isinstance(key, tuple) or len(key) != 2:
+            raise fail("key", key, "a pair [i, j] of cell indices, index arrays or masks")
+        idx = [self._cells(name, k) for name, k in zip(("i", "j"), key, strict=True)]
+        rows = [np.divmod(k, self.width) for k in idx]
+        return self.table[np.abs(rows[0][0] - rows[1][0]), np.abs(rows[0][1] - rows[1][1])]
+
+    def _cells(self, name: str, key: Any) -> Any:
+        arr = np.asarray(key)
+        if arr.dtype == np.bool_:
+            if arr.shape != (self.n_cells,):
+                raise fail(name, arr, f"a mask of shape ({self.n_cells},)")
+            return np.flatnonzero(arr)
+        if arr.dtype.kind not in "iu" or (
+            arr.size and (arr.min() < -self.n_cells or arr.max() >= self.n_cells)
+        ):
+            raise fail(name, key, f"cell indices in [0, {self.n_cells - 1}]")
+        return np.where(arr < 0, arr + self.n_cells, arr).astype(np.int64)
 
 
 class Planner(ABC):
@@ -209,12 +312,61 @@ class DPPlanner(Planner):
         super().__init__(region_shape)
         self.horizon: int = check_int("horizon", horizon, low=1)
         self.kappa: float = check_real("kappa", kappa, high=0.0)
-        self.distances: NDArray[np.float64] = region_distances(self.region_shape)
-        self.transition_cost: NDArray[np.float64] = self.kappa * self.distances
-        self.transition_cost.setflags(write=False)
+        #: ``(H, W)`` distances by cell offset ``(|dr|, |dc|)`` (:func:`distance_table`).
+        self.distance_table: NDArray[np.float64] = distance_table(self.region_shape)
+        self.distance_table.setflags(write=False)
+        #: ``(H, W)`` transition costs by offset: ``c_ij = cost_table[|dr|, |dc|]``, the same
+        #: float as ``kappa * dist(i, j)``. ``O(H W)`` memory, where the matrix of every
+        #: ``c_ij`` took ``O((H W)^2)`` (2 GiB at 70 x 70 cells).
+        self.cost_table: NDArray[np.float64] = self.kappa * self.distance_table
+        self.cost_table.setflags(write=False)
+        self._cell_rows, self._cell_cols = np.divmod(np.arange(self.n_cells), self.region_shape[1])
         self._tables: tuple[Any, ...] | None = None  # the kernel's scan tables, built lazily
         # next_cell's work space (a one-robot DPMemo and its inputs): not thread-safe.
         self._scratch: tuple[Any, ...] | None = None
+
+    @property
+    def distances(self) -> NDArray[np.float64]:
+        """The full ``(H*W, H*W)`` distance matrix (:func:`region_distances`), built on demand.
+
+        For inspection and tests of small regions; refused above
+        :data:`MATRIX_LIMIT_BYTES`. The planner itself reads :attr:`distance_table`.
+        """
+        return region_distances(self.region_shape)
+
+    @property
+    def transition_cost(self) -> NDArray[np.float64]:
+        """The full ``(H*W, H*W)`` matrix of ``c_ij = kappa * dist(i, j)``, built on demand.
+
+        Entry ``[i, j]`` equals :meth:`transition_costs` ``(i, j)`` bit for bit. For
+        inspection and tests of small regions (refused above :data:`MATRIX_LIMIT_BYTES`).
+        """
+        out = self.kappa * self.distances
+        out.setflags(write=False)
+        return out
+
+    def transition_costs(self, source: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+        """``c_ij`` for every ``i`` of ``source`` (rows) and ``j`` of ``target`` (columns).
+
+        Read from :attr:`cost_table` by offset, so it costs ``len(source) * len(target)``
+        floats and never the whole matrix.
+
+        Args:
+            source: Cell indices ``i`` (an integer or a 1-D array, in ``[0, H*W)``).
+            target: Cell indices ``j`` (an integer or a 1-D array, in ``[0, H*W)``).
+
+        Returns:
+            float64 array of shape ``(len(source), len(target))`` (scalars count as 1).
+        """
+        src = np.atleast_1d(np.asarray(source, dtype=np.int64))
+        dst = np.atleast_1d(np.asarray(target, dtype=np.int64))
+        for name, idx in (("source", src), ("target", dst)):
+            if idx.ndim != 1 or (idx.size and (idx.min() < 0 or idx.max() >= self.n_cells)):
+                raise fail(name, idx, f"cell indices in [0, {self.n_cells - 1}]")
+        rows, cols = self._cell_rows, self._cell_cols
+        drow = np.abs(rows[src][:, None] - rows[dst][None, :])
+        dcol = np.abs(cols[src][:, None] - cols[dst][None, :])
+        return self.cost_table[drow, dcol]
 
     def values(self, unvisited: ArrayLike, local_cost: ArrayLike) -> NDArray[np.float64]:
         """Value functions ``V_0 .. V_h`` of every cell, as an ``(h + 1, H*W)`` array.
@@ -227,8 +379,18 @@ class DPPlanner(Planner):
             ``V[k, i] = V_k(i)``, float64.
         """
         _, mask, cost = self._check_inputs(0, unvisited, local_cost)
-        gain = self._gain_matrix(mask, cost)
-        return self._values(gain, self.horizon)
+        n = self.n_cells
+        values = np.zeros((self.horizon + 1, n))
+        everything = np.arange(n)
+        step = max(1, _BLOCK_ELEMENTS // n)
+        for k in range(1, self.horizon + 1):
+            for lo in range(0, n, step):  # rows in blocks: bounded temporaries, same floats
+                rows = everything[lo : lo + step]
+                gain = self._gain_rows(rows, mask, cost)
+                best = np.max(gain + values[k - 1][None, :], axis=1)
+                has_move = np.isfinite(gain).any(axis=1)  # at least one admissible j
+                values[k, lo : lo + step] = np.where(has_move, best, 0.0)
+        return values
 
     def next_cell(self, current: int, unvisited: ArrayLike, local_cost: ArrayLike) -> int | None:
         """Return the maximising ``j`` of ``V_h(current)``, or ``None`` if none is admissible.
@@ -255,9 +417,9 @@ class DPPlanner(Planner):
         np.logical_not(mask, out=visited[0])
         costs[0] = cost
         cells[0] = cur
-        order, ts, cmax = self._tables or self._scan_tables()
+        offsets, ts, cmax, width = self._tables or self._scan_tables()
         _dp_batch(
-            order, ts, cmax, visited, costs, cells, robot, memo.values, memo.bound,
+            offsets, ts, cmax, width, visited, costs, cells, robot, memo.values, memo.bound,
             memo.bound_cell, memo.links, memo.previous, memo.valid, False, False, out,
             memo.counters,
         )  # fmt: skip
@@ -321,9 +483,9 @@ class DPPlanner(Planner):
                     cells[r] = nxt
                     visited[r, nxt] = True
             return out
-        order, ts, cmax = self._tables or self._scan_tables()
+        offsets, ts, cmax, width = self._tables or self._scan_tables()
         _dp_batch(
-            order, ts, cmax, visited, local_cost, cells, rob, memo.values, memo.bound,
+            offsets, ts, cmax, width, visited, local_cost, cells, rob, memo.values, memo.bound,
             memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move, out,
             memo.counters,
         )  # fmt: skip
@@ -342,21 +504,31 @@ class DPPlanner(Planner):
         return scale * (self.horizon + 1) < 1e250
 
     def _scan_tables(self) -> tuple[Any, ...]:
-        """The kernel's tables: cells by distance from each cell, their ``c_ij``, ``max |c|``.
+        """The kernel's tables: cell offsets by distance, their ``c``, ``max |c|``, ``W``.
 
-        Row ``i`` of the order starts with ``i`` itself (the only cell at distance 0), then
-        the others by distance, ties by index; ``sorted_cost[i, t]`` is ``c_ij`` of the
-        ``t``-th, the same float as ``transition_cost[i, j]``.
+        ``offsets`` is ``(2, n_off)``: every offset ``(dr, dc)`` with ``|dr| < H`` and
+        ``|dc| < W``, by distance, ties by ``(dr, dc)``; ``sorted_cost[t]`` is the ``c_ij``
+        of the ``t``-th (the same float as :meth:`transition_costs`). From cell ``i`` the
+        kernel scans ``i + offsets[:, t]``, skipping offsets that leave the region: that is
+        the order of the other cells by distance from ``i``, ties by index (a cell's index
+        grows with ``(dr, dc)`` in lexicographic order), as a stable sort of the row of
+        the full distance matrix gives it, in ``O(H W)`` memory instead of two
+        ``(H W)^2`` tables (12 GiB at 100 x 100 cells). Offset 0 is ``(0, 0)``.
         """
         if self._tables is None:
-            order = np.argsort(self.distances, axis=1, kind="stable").astype(
-                _index_dtype(self.n_cells)
+            height, width = self.region_shape
+            drow, dcol = np.meshgrid(
+                np.arange(1 - height, height), np.arange(1 - width, width), indexing="ij"
             )
-            sorted_cost = np.ascontiguousarray(
-                np.take_along_axis(self.transition_cost, order, axis=1)
+            drow, dcol = drow.ravel(), dcol.ravel()
+            dist = self.distance_table[np.abs(drow), np.abs(dcol)]
+            by = np.lexsort((dcol, drow, dist))  # distance first, then dr, then dc
+            offsets = np.ascontiguousarray(
+                np.stack([drow[by], dcol[by]]).astype(_index_dtype(self.n_cells))
             )
-            cmax = float(np.abs(self.transition_cost).max(initial=0.0))
-            self._tables = (order, sorted_cost, cmax)
+            sorted_cost = np.ascontiguousarray(self.cost_table[np.abs(drow[by]), np.abs(dcol[by])])
+            cmax = float(np.abs(self.cost_table).max(initial=0.0))
+            self._tables = (offsets, sorted_cost, cmax, width)
         return self._tables
 
     def _reference_choice(
@@ -390,20 +562,22 @@ class DPPlanner(Planner):
         path: list[int] = []
         if idx.size == 0:
             return path
-        sub = self._sub_gain(idx, cost)
         row = top
         for remaining in range(self.horizon - 1, -1, -1):
             nxt = _argmax_or_none(row + values[remaining])
             if nxt is None:
                 break
             path.append(int(idx[nxt]))
-            row = sub[nxt]
+            row = self._sub_gain(idx, cost, nxt, nxt + 1)[0]
         return path
 
-    def _sub_gain(self, idx: NDArray[np.int64], cost: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``c_ij + l_j`` for ``i, j`` in ``A`` (``-inf`` on the diagonal: ``j != i``)."""
-        sub = self.transition_cost[np.ix_(idx, idx)] + cost[idx][None, :]
-        np.fill_diagonal(sub, -np.inf)
+    def _sub_gain(
+        self, idx: NDArray[np.int64], cost: NDArray[np.float64], lo: int = 0, hi: int | None = None
+    ) -> NDArray[np.float64]:
+        """``c_ij + l_j``, ``i`` in ``idx[lo:hi]``, ``j`` in ``idx`` (``-inf`` at ``j = i``)."""
+        rows = idx[lo:hi]
+        sub = self.transition_costs(rows, idx) + cost[idx][None, :]
+        sub[np.arange(rows.size), np.arange(lo, lo + rows.size)] = -np.inf
         return sub
 
     def _restricted(
@@ -418,33 +592,31 @@ class DPPlanner(Planner):
         (``-inf`` for ``current`` itself) and ``V_0 .. V_(h-1)`` on ``A``.
         """
         idx = np.flatnonzero(mask)
-        top = self.transition_cost[cur, idx] + cost[idx]
+        m = idx.size
+        top = self.transition_costs(cur, idx)[0] + cost[idx]
         top[idx == cur] = -np.inf
-        values = np.zeros((self.horizon, idx.size))
-        if idx.size >= 2:  # otherwise no state of A has a move: every V_k is 0
-            sub = self._sub_gain(idx, cost)
+        values = np.zeros((self.horizon, m))
+        if m >= 2:  # otherwise no state of A has a move: every V_k is 0
+            # |A| x |A| gains in blocks of rows (one block, kept across levels, when small):
+            # each row's maximum is over the same floats, so the values are the same.
+            step = max(1, _BLOCK_ELEMENTS // m)
+            whole = self._sub_gain(idx, cost) if m <= step else None
             for k in range(1, self.horizon):
-                values[k] = np.max(sub + values[k - 1][None, :], axis=1)
+                for lo in range(0, m, step):
+                    sub = whole if whole is not None else self._sub_gain(idx, cost, lo, lo + step)
+                    values[k, lo : lo + step] = np.max(sub + values[k - 1][None, :], axis=1)
         return idx, top, values
 
-    def _gain_matrix(
-        self, mask: NDArray[np.bool_], cost: NDArray[np.float64]
+    def _gain_rows(
+        self, rows: NDArray[np.int64], mask: NDArray[np.bool_], cost: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """``G[i, j] = c_ij + l_j`` where ``j`` is admissible from ``i``, ``-inf`` elsewhere."""
-        admissible = np.broadcast_to(mask[None, :], (self.n_cells, self.n_cells)).copy()
-        np.fill_diagonal(admissible, False)
-        return np.where(admissible, self.transition_cost + cost[None, :], -np.inf)
-
-    @staticmethod
-    def _values(gain: NDArray[np.float64], levels: int) -> NDArray[np.float64]:
-        """``V_0 .. V_levels`` for the gain matrix, as an ``(levels + 1, n)`` array."""
-        n = gain.shape[0]
-        values = np.zeros((levels + 1, n))
-        has_move = np.isfinite(gain).any(axis=1)  # states with at least one admissible j
-        for k in range(1, levels + 1):
-            best = np.max(gain + values[k - 1][None, :], axis=1)
-            values[k] = np.where(has_move, best, 0.0)
-        return values
+        """``G[i, j] = c_ij + l_j`` for ``i`` in ``rows``, ``-inf`` where ``j`` is inadmissible."""
+        admissible = np.broadcast_to(mask[None, :], (rows.size, self.n_cells)).copy()
+        admissible[np.arange(rows.size), rows] = False
+        everything = np.arange(self.n_cells)
+        return np.where(
+            admissible, self.transition_costs(rows, everything) + cost[None, :], -np.inf
+        )
 
 
 class GreedyPlanner(DPPlanner):
@@ -518,8 +690,8 @@ def _index_dtype(n_cells: int) -> type:
 
 
 def _dp_batch(
-    order, sorted_cost, cmax, visited, local_cost, cells, robots, values, bound, bound_cell,
-    links, previous, valid, reuse, move, out, counters,
+    offsets, sorted_cost, cmax, width, visited, local_cost, cells, robots, values, bound,
+    bound_cell, links, previous, valid, reuse, move, out, counters,
 ):  # fmt: skip
     """The kernel of the module docstring for every robot of ``robots``; maybe move them.
 
@@ -533,9 +705,14 @@ def _dp_batch(
     tables from its previous call are updated instead of rebuilt when its ``A`` only
     shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
     again. Everything is written out in one function, without calls or array views in the
-    loops (numba would reference-count every array passed).
+    loops (numba would reference-count every array passed). The cells are scanned by
+    distance through ``offsets`` (``(2, n_off)`` offsets ``(dr, dc)`` by distance, ties by
+    ``(dr, dc)``, with their costs ``sorted_cost``; see :meth:`DPPlanner._scan_tables`);
+    offsets that leave the ``width``-wide region are skipped and not counted as scanned.
     """
     n = visited.shape[1]
+    height = n // width
+    n_off = sorted_cost.shape[0]
     horizon = values.shape[1]
     mask = np.empty(n, dtype=np.bool_)
     queued = np.zeros(n, dtype=np.bool_)
@@ -618,22 +795,33 @@ def _dp_batch(
                 best = -np.inf
                 arg = -1
                 evaluated = 0
-                t = 1  # position 0 is i itself (distance 0)
-                while t < n:
-                    c = sorted_cost[i, t]
+                scanned = 0
+                ri = i // width
+                ci = i - ri * width
+                t = 1  # offset 0 is i itself (distance 0)
+                while t < n_off:
+                    # The costs only fall along the offsets: a break on an offset outside
+                    # the region is the break on the next cell inside it.
+                    c = sorted_cost[t]
                     if c + limit < best:
                         break
-                    j = order[i, t]
+                    rr = ri + offsets[0, t]
+                    cc = ci + offsets[1, t]
+                    if rr < 0 or rr >= height or cc < 0 or cc >= width:
+                        t += 1
+                        continue
+                    j = rr * width + cc
                     if mask[j]:
                         evaluated += 1
                         x = (c + local_cost[r, j]) + values[r, k - 1, j]
                         if x > best:
                             best = x
                             arg = j
+                    scanned += 1
                     t += 1
                 counters[2] += 1
                 counters[3] += evaluated
-                counters[4] += t - 1
+                counters[4] += scanned
                 old = values[r, k, i]
                 values[r, k, i] = best
                 a = links[r, _ARG, k, i]
@@ -665,17 +853,24 @@ def _dp_batch(
         # The choice: the reference's tolerant arg-max of (c_cur,j + l_j) + V_(h-1)(j), over
         # the cells by distance from cur until none can reach the tie threshold.
         cur = cells[r]
+        cr = cur // width
+        cc0 = cur - cr * width
         last = horizon - 1
         limit = bound[r, last] + margin
         best = -np.inf
         threshold = -np.inf
         n_seen = 0
         t = 1
-        while t < n and m > 0:
-            c = sorted_cost[cur, t]
+        while t < n_off and m > 0:
+            c = sorted_cost[t]
             if c + limit < threshold:
                 break
-            j = order[cur, t]
+            rr = cr + offsets[0, t]
+            cc = cc0 + offsets[1, t]
+            if rr < 0 or rr >= height or cc < 0 or cc >= width:
+                t += 1
+                continue
+            j = rr * width + cc
             if mask[j]:
                 x = (c + local_cost[r, j]) + values[r, last, j]
                 if x >= threshold:
@@ -690,8 +885,8 @@ def _dp_batch(
             choice = n
             for w in range(n_seen):
                 t = work[w]
-                j = order[cur, t]
-                x = (sorted_cost[cur, t] + local_cost[r, j]) + values[r, last, j]
+                j = (cr + offsets[0, t]) * width + (cc0 + offsets[1, t])
+                x = (sorted_cost[t] + local_cost[r, j]) + values[r, last, j]
                 if j < choice and x >= threshold:
                     choice = j
         out[q] = choice

@@ -26,9 +26,9 @@ from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLay
 from regret_search_env.planners import (
     HAVE_KERNEL,
     DPPlanner,
+    RegionDistances,
     _dp_batch,
     make_planner,
-    region_distances,
 )
 from regret_search_env.station import (
     BRUTE_FORCE_MAX,
@@ -322,7 +322,8 @@ class RegretSearchEnv(ParallelEnv):
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )
         self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
-        self._dist = region_distances(cfg.region_shape)
+        # Distances by cell offset: O(H W) memory (a full matrix took 8 GiB at 100 x 100).
+        self._dist = RegionDistances(cfg.region_shape)
         self._human_costs = cfg.schedule.values(n)  # c_H(1..R), now (fatigue moves it)
         #: The human's fatigue (``None`` without a fatigue model), float32-exact.
         self._fatigue: float | None = None if cfg.fatigue is None else cfg.fatigue.start()
@@ -748,7 +749,7 @@ class RegretSearchEnv(ParallelEnv):
         self._n = cfg.n_robots
         self._c_wrong = float(cfg.c_wrong)
         self._kappa = float(cfg.kappa)
-        self._dist_list = self._dist.tolist()
+        self._distance = self._dist.distance
         self._use_kernel = HAVE_KERNEL and isinstance(self.planner, DPPlanner)
         self._memo = self.planner.memo(cfg.n_robots) if self._use_kernel else None
         model = self.station_model
@@ -839,9 +840,8 @@ class RegretSearchEnv(ParallelEnv):
             if planner._kernel_applies(self._local_cost):  # what next_cells checks
                 memo = self._memo
                 memo.safe = True
-                order, ts, cmax = planner._scan_tables()
                 self._plan_args = (
-                    (order, ts, cmax, self._visited, self._local_cost, self._cell),
+                    (*planner._scan_tables(), self._visited, self._local_cost, self._cell),
                     (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
                     (memo.valid, True, True),
                 )
@@ -931,7 +931,7 @@ class RegretSearchEnv(ParallelEnv):
         moves: list[tuple[int, int, int, float]] = []
         if robots:
             nexts = self._plan_fast(robots, cells)  # also moves them (cells, visited)
-            kappa, dist, paths = self._kappa, self._dist_list, self._paths
+            kappa, distance, paths = self._kappa, self._distance, self._paths
             travel = human["travel"]
             for r, nxt in zip(robots, nexts, strict=True):
                 if nxt < 0:
@@ -939,7 +939,7 @@ class RegretSearchEnv(ParallelEnv):
                     rewards[r] += 0.0
                     continue
                 cur = cells[r]
-                cost = kappa * dist[cur][nxt]
+                cost = kappa * distance(cur, nxt)
                 paths[r].append(nxt)
                 status[r] = _PENDING
                 travel += cost
