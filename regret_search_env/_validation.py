@@ -15,6 +15,12 @@ from typing import Any
 
 import numpy as np
 
+#: Largest magnitude accepted for a cost or a cost scale (``c_wrong``, ``kappa``, the human's
+#: costs ``c_H(n)``, ``c_range``): generous (the paper's costs are below 100), and far
+#: enough from the float64 range (1.8e308) that sums over any episode, a DP look-ahead or
+#: a station's line stay finite. Finite extremes such as -1e308 overflowed to -inf.
+COST_LIMIT = 1e12
+
 
 def fail(name: str, value: Any, allowed: str) -> ValueError:
     """Build the library's standard ``ValueError`` for a bad argument (raise it yourself)."""

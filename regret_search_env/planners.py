@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import (
+    COST_LIMIT,
     check_choice,
     check_int,
     check_real,
@@ -70,6 +71,7 @@ __all__ = [
     "COUNTER_NAMES",
     "HAVE_KERNEL",
     "MATRIX_LIMIT_BYTES",
+    "MAX_HORIZON",
     "PLANNER_NAMES",
     "TIE_RTOL",
     "DPMemo",
@@ -85,6 +87,13 @@ __all__ = [
 
 #: Names accepted by :func:`make_planner`.
 PLANNER_NAMES: tuple[str, ...] = ("dp", "greedy", "lawnmower")
+
+#: Longest DP horizon accepted. The look-ahead may revisit cells (see :class:`DPPlanner`), so
+#: a horizon beyond the region's cells is *not* equivalent to ``h = H W`` (measured: about
+#: one choice in ten differs between ``h = H W`` and ``h = 4 H W + 7`` on small regions), and
+#: the planner's time and tables grow linearly with ``h`` (``h = 1e9`` asked for terabytes).
+#: The paper's horizons are 10 and 50 (docs/model.md section 7).
+MAX_HORIZON = 1000
 
 #: Relative tolerance under which two move values count as tied (see :class:`DPPlanner`).
 TIE_RTOL = 1e-9
@@ -303,15 +312,15 @@ class DPPlanner(Planner):
 
     Args:
         region_shape: ``(H, W)``, each ``>= 1``.
-        horizon: Planning horizon ``h``, an integer ``>= 1``.
-        kappa: Transition cost per unit distance, finite and ``<= 0``.
+        horizon: Planning horizon ``h``, an integer in ``[1, MAX_HORIZON]``.
+        kappa: Transition cost per unit distance, in ``[-COST_LIMIT, 0]`` (``COST_LIMIT = 1e12``).
     """
 
     def __init__(self, region_shape: Sequence[int], horizon: int, kappa: float) -> None:
         """Validate the parameters and precompute the transition costs ``c_ij``."""
         super().__init__(region_shape)
-        self.horizon: int = check_int("horizon", horizon, low=1)
-        self.kappa: float = check_real("kappa", kappa, high=0.0)
+        self.horizon: int = check_int("horizon", horizon, low=1, high=MAX_HORIZON)
+        self.kappa: float = check_real("kappa", kappa, low=-COST_LIMIT, high=0.0)
         #: ``(H, W)`` distances by cell offset ``(|dr|, |dc|)`` (:func:`distance_table`).
         self.distance_table: NDArray[np.float64] = distance_table(self.region_shape)
         self.distance_table.setflags(write=False)
@@ -627,7 +636,7 @@ class GreedyPlanner(DPPlanner):
 
     Args:
         region_shape: ``(H, W)``, each ``>= 1``.
-        kappa: Transition cost per unit distance, finite and ``<= 0``.
+        kappa: Transition cost per unit distance, in ``[-COST_LIMIT, 0]``.
     """
 
     def __init__(self, region_shape: Sequence[int], kappa: float) -> None:
@@ -995,8 +1004,8 @@ def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: fl
     Args:
         name: One of :data:`PLANNER_NAMES`: ``"dp"``, ``"greedy"`` or ``"lawnmower"``.
         region_shape: ``(H, W)``, each ``>= 1``.
-        horizon: Planning horizon, an integer ``>= 1`` (used by ``"dp"``).
-        kappa: Transition cost per unit distance, finite and ``<= 0`` (used by ``"dp"`` and
+        horizon: Planning horizon, an integer in ``[1, MAX_HORIZON]`` (used by ``"dp"``).
+        kappa: Transition cost per unit distance, in ``[-COST_LIMIT, 0]`` (used by ``"dp"`` and
             ``"greedy"``).
 
     Returns:
@@ -1007,8 +1016,8 @@ def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: fl
     """
     check_choice("name", name, PLANNER_NAMES)
     shape = check_region_shape(region_shape)
-    h = check_int("horizon", horizon, low=1)
-    k = check_real("kappa", kappa, high=0.0)
+    h = check_int("horizon", horizon, low=1, high=MAX_HORIZON)
+    k = check_real("kappa", kappa, low=-COST_LIMIT, high=0.0)
     if name == "dp":
         return DPPlanner(shape, h, k)
     if name == "greedy":

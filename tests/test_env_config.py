@@ -111,8 +111,19 @@ INVALID_FIELDS = [
     ({"human_accuracy": -0.2}, "human_accuracy", "-0.2", r"\[0, 1\]"),
     ({"human_accuracy": float("nan")}, "human_accuracy", "nan", r"\[0, 1\]"),
     # non-negative c_w
-    ({"c_wrong": 0.0}, "c_wrong", "0.0", r"\(-inf, 0\)"),
-    ({"c_wrong": 5}, "c_wrong", "5", r"\(-inf, 0\)"),
+    ({"c_wrong": 0.0}, "c_wrong", "0.0", r"\[-1e\+12, 0\)"),
+    ({"c_wrong": 5}, "c_wrong", "5", r"\[-1e\+12, 0\)"),
+    # finite extremes that overflowed to -inf (issue 4): refused with their range
+    ({"c_wrong": -1e308}, "c_wrong", "-1e+308", r"\[-1e\+12, 0\)"),
+    ({"kappa": -1e308}, "kappa", "-1e+308", r"\[-1e\+12, 0\]"),
+    ({"human_cost": -1e308}, "human_cost", "-1e+308", r">= -1e\+11 with n_robots = 10"),
+    ({"human_cost": [-1.0] + [-1e13 * i for i in range(1, 10)]}, "human_cost", "-1", r">= -1e\+12"),
+    ({"c_range": 1e300}, "c_range", "1e+300", r"\(0, 1e\+12\]"),
+    # sizes whose memory has no bound (issue 3)
+    ({"horizon": 10**9}, "horizon", "1000000000", r"\[1, 1000\]"),
+    ({"n_robots": 10**9}, "n_robots", "1000000000", r"under 4 GiB.* need about [0-9.e+]+ GiB"),
+    ({"region_shape": (3000, 3000), "n_robots": 1}, "region_shape", "(3000, 3000)", r"4 GiB"),
+    ({"n_robots": 300, "region_shape": (100, 100), "horizon": 100}, "horizon", "100", "GiB"),
     ({"c_wrong": float("-inf")}, "c_wrong", "-inf", r"finite"),
     # non-decreasing c_H
     ({"human_cost": 0.0}, "human_cost", "0.0", r"\(-inf, 0\)"),
@@ -123,7 +134,7 @@ INVALID_FIELDS = [
     ({"human_cost": [2.0, 1.0, 0.5]}, "human_cost", "array([2. ", r"<= 0"),
     ({"human_cost": lambda n: -np.ones(n.shape)}, "human_cost", "-1.0", r"strictly decr"),
     ({"human_cost": "steep"}, "human_cost", "'steep'", r"slope"),
-    ({"c_range": 0.0}, "c_range", "0.0", r"\(0, inf\)"),
+    ({"c_range": 0.0}, "c_range", "0.0", r"\(0, 1e\+12\]"),
     # K larger than the cells
     ({"n_objects": 1001}, "n_objects", "1001", r"\[0, 1000\]"),
     ({"n_objects": -1}, "n_objects", "-1", r"\[0, 1000\]"),
@@ -136,11 +147,11 @@ INVALID_FIELDS = [
     ({"region_shape": (3, -1)}, "region_shape", "-1", r"\[1, inf\]"),
     ({"region_shape": (3,)}, "region_shape", "(3,)", r"pair of integers >= 1"),
     ({"service_rate": 0}, "service_rate", "0", r"\[1, inf\]"),
-    ({"horizon": 0}, "horizon", "0", r"\[1, inf\]"),
+    ({"horizon": 0}, "horizon", "0", r"\[1, 1000\]"),
     ({"max_steps": 0}, "max_steps", "0", r"\[1, inf\]"),
     ({"max_steps": -5}, "max_steps", "-5", r"\[1, inf\]"),
     # positive kappa
-    ({"kappa": 0.5}, "kappa", "0.5", r"\(-inf, 0\]"),
+    ({"kappa": 0.5}, "kappa", "0.5", r"\[-1e\+12, 0\]"),
     # start cell outside the region
     ({"start_cell": (10, 0)}, "start_cell", "(10, 0)", r"inside the region 10 x 10"),
     ({"start_cell": (0, 10)}, "start_cell", "(0, 10)", r"inside the region 10 x 10"),

@@ -17,14 +17,28 @@ from typing import Any
 
 import numpy as np
 
-from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env._validation import COST_LIMIT, check_choice, check_int, check_real, fail
 from regret_search_env.decision.schedules import (
     HumanCostSchedule,
     LinearHumanCost,
     as_human_cost,
 )
 from regret_search_env.human import FatigueModel
+from regret_search_env.planners import MAX_HORIZON
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
+
+#: Largest memory a configuration may need, estimated by :func:`estimate_memory` before
+#: anything is allocated (a configuration above it is refused, naming the field that
+#: weighs most and the estimate): 1,000 x 1,000 regions on screen or 10**9 robots died in
+#: ``std::bad_alloc`` or hung instead.
+MEMORY_LIMIT_BYTES = 4 * 2**30
+
+#: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
+#: with ``tracemalloc``: about 3.4 KiB).
+BYTES_PER_ROBOT = 4096
+#: Estimated bytes per cell of the domain (the world, its draw's temporaries, the beliefs
+#: and the fast path's per-cell lists, the planner's offsets; measured: about 640 B).
+BYTES_PER_CELL = 768
 
 
 @dataclass(frozen=True)
@@ -32,7 +46,10 @@ class ScenarioConfig:
     """Everything that defines a search task (SPEC sections 1, 3, 6-8).
 
     Attributes:
-        n_robots: Number of robots ``R``, ``>= 1``.
+        n_robots: Number of robots ``R``, ``>= 1``. Every size (``n_robots``,
+            ``region_shape``, ``layout``, ``horizon``, ``max_steps``) is also bounded by
+            memory: a configuration whose :func:`estimate_memory` exceeds
+            :data:`MEMORY_LIMIT_BYTES` (4 GiB) is refused, naming the field and the estimate.
         region_shape: ``(H, W)`` cells of each robot's region, each ``>= 1``.
         layout: ``(rows, cols)`` of the regions on screen; ``rows * cols >= n_robots``.
             ``None``: 2 x 5 for ten robots, else a near-square grid.
@@ -40,17 +57,19 @@ class ScenarioConfig:
             the cells with a non-zero prior, checked when a world is drawn).
         prior_range: ``(low, high)`` of the i.i.d. uniform cell priors, ``0 <= low <= high <= 1``.
         sensor: ``(a, d)`` for every robot, or one ``(a, d)`` per robot; each in ``[0, 1]``.
-        c_wrong: Cost ``c_w`` of a wrong detection, ``< 0``.
+        c_wrong: Cost ``c_w`` of a wrong detection, in ``[-1e12, 0)`` (``COST_LIMIT``).
         human_cost: ``c_H(n)``: a negative slope or a strictly decreasing schedule with at
-            least ``n_robots`` entries. With a ``fatigue`` model it is the schedule at the
+            least ``n_robots`` entries; ``c_H(1..R)`` (with fatigue also the exhausted
+            human's) must stay ``>= -1e12``. With a ``fatigue`` model it is the schedule at the
             start of an episode, ``c_H(n) = fatigue.slope(fatigue.initial) n``: ``None``
             derives it, anything else must be that linear schedule.
-        c_range: Normaliser of the regret model, ``> 0``; ``None`` means ``|c_wrong|``.
+        c_range: Normaliser of the regret model, in ``(0, 1e12]``; ``None`` means ``|c_wrong|``.
         service_rate: Robots ``k`` the human serves per step, ``>= 1``.
         human_accuracy: Probability that the human's check is correct, in ``[0, 1]``.
         planner: ``"dp"``, ``"greedy"`` or ``"lawnmower"``.
-        horizon: DP horizon ``h``, ``>= 1``.
-        kappa: Transition cost per unit distance, ``<= 0``.
+        horizon: DP horizon ``h``, in ``[1, 1000]`` (``MAX_HORIZON``: the look-ahead may
+            revisit cells, so a longer one is not equivalent to ``h = H W``).
+        kappa: Transition cost per unit distance, in ``[-1e12, 0]``.
         start_cell: ``(row, col)`` of every robot's start cell inside its region.
         max_steps: Truncation, ``>= 1``; ``None`` means 20 x the cells of one region.
         fatigue: ``None`` (a human whose costs never change, the paper's model) or a
@@ -102,6 +121,8 @@ class ScenarioConfig:
             if layout[0] * layout[1] < r:
                 raise fail("layout", self.layout, f"rows * cols >= n_robots = {r}")
         set_(self, "layout", layout)
+        # Before anything of the robots' size is allocated (the human-cost schedule below).
+        check_memory(r, (h, w), layout, None, None)
         set_(self, "n_objects", check_int("n_objects", self.n_objects, low=0, high=r * h * w))
         lo, hi = _pair_of_reals("prior_range", self.prior_range, 0.0, 1.0)
         if lo > hi:
@@ -116,7 +137,11 @@ class ScenarioConfig:
             )
         set_(self, "prior_range", (lo, hi))
         set_(self, "sensor", _check_sensor(self.sensor, r))
-        set_(self, "c_wrong", check_real("c_wrong", self.c_wrong, high=0.0, high_open=True))
+        set_(
+            self,
+            "c_wrong",
+            check_real("c_wrong", self.c_wrong, low=-COST_LIMIT, high=0.0, high_open=True),
+        )
         schedule = _human_cost_schedule(self.human_cost, self.fatigue)
         if schedule.max_position is not None and schedule.max_position < r:
             # Name the field (the schedule's own message only speaks of "line positions").
@@ -125,10 +150,37 @@ class ScenarioConfig:
                 self.human_cost,
                 f"a strictly decreasing schedule with at least n_robots = {r} entries",
             )
-        schedule.values(r)  # refuses a non-decreasing schedule
+        slope = getattr(schedule, "slope", None)
+        if slope is not None and not slope * r >= -COST_LIMIT:  # before numpy overflows
+            raise fail(
+                "human_cost",
+                self.human_cost,
+                f"a slope whose costs c_H(1..n_robots) stay >= {-COST_LIMIT:g}, "
+                f"so >= {-COST_LIMIT / r:g} with n_robots = {r}",
+            )
+        costs = schedule.values(r)  # refuses a non-decreasing schedule
+        if costs[-1] < -COST_LIMIT:
+            raise fail(
+                "human_cost",
+                self.human_cost,
+                f"costs c_H(1..n_robots) >= {-COST_LIMIT:g} (c_H({r}) = {costs[-1]:g})",
+            )
+        if self.fatigue is not None:
+            tired = self.fatigue.slope(1.0) * r  # a Python float: no overflow warning
+            if not tired >= -COST_LIMIT:
+                raise fail(
+                    "fatigue.tired_slope",
+                    self.fatigue.tired_slope,
+                    f"a slope whose costs c_H(1..n_robots) stay >= {-COST_LIMIT:g} "
+                    f"(c_H({r}) of the exhausted human = {tired:g})",
+                )
         set_(self, "human_cost", schedule)
         if self.c_range is not None:
-            set_(self, "c_range", check_real("c_range", self.c_range, low=0.0, low_open=True))
+            set_(
+                self,
+                "c_range",
+                check_real("c_range", self.c_range, low=0.0, low_open=True, high=COST_LIMIT),
+            )
         set_(self, "service_rate", check_int("service_rate", self.service_rate, low=1))
         set_(
             self,
@@ -136,14 +188,15 @@ class ScenarioConfig:
             check_real("human_accuracy", self.human_accuracy, low=0.0, high=1.0),
         )
         check_choice("planner", self.planner, tuple(PLANNERS))
-        set_(self, "horizon", check_int("horizon", self.horizon, low=1))
-        set_(self, "kappa", check_real("kappa", self.kappa, high=0.0))
+        set_(self, "horizon", check_int("horizon", self.horizon, low=1, high=MAX_HORIZON))
+        set_(self, "kappa", check_real("kappa", self.kappa, low=-COST_LIMIT, high=0.0))
         sr, sc = _pair_of_ints("start_cell", self.start_cell, low=0)
         if sr >= h or sc >= w:
             raise fail("start_cell", self.start_cell, f"(row, col) inside the region {h} x {w}")
         set_(self, "start_cell", (sr, sc))
         steps = 20 * h * w if self.max_steps is None else self.max_steps
         set_(self, "max_steps", check_int("max_steps", steps, low=1))
+        check_memory(r, (h, w), layout, self.horizon, self.max_steps)
 
     # -- derived quantities ----------------------------------------------------------------
     @property
@@ -208,6 +261,96 @@ class ScenarioConfig:
                 value = dataclasses.asdict(value)
             out[f.name] = value
         return out
+
+
+def estimate_memory(
+    n_robots: int,
+    region_shape: tuple[int, int],
+    layout: tuple[int, int] = (1, 1),
+    horizon: int = 1,
+    max_steps: int = 1,
+    render: bool = False,
+) -> dict[str, int]:
+    """Estimated peak bytes of an environment of this size, by part (validated sizes).
+
+    Parts: ``robots`` (:data:`BYTES_PER_ROBOT` each), ``cells`` (:data:`BYTES_PER_CELL`
+    for each of the ``R H W`` cells), ``planner`` (the DP kernel's per-robot tables,
+    ``R h H W`` values, links and flags), ``history`` (the events of the longest possible
+    episode: it ends by ``max_steps`` and, as a step without any finalised cell leaves every
+    robot moving, by ``2 R H W + 1`` steps) and, with ``render``, ``frame`` (the RGBA canvas
+    and RGB frame of ``render()`` for the ``layout``). An upper estimate, within a small
+    factor of what ``tracemalloc`` measures, so that a refusal never comes as a surprise.
+
+    Args:
+        n_robots: ``R``.
+        region_shape: ``(H, W)``.
+        layout: ``(rows, cols)`` of the regions on screen.
+        horizon: The DP horizon ``h``.
+        max_steps: The truncation.
+        render: Count the frame of an ``"rgb_array"`` or ``"human"`` render mode.
+
+    Returns:
+        ``{part: bytes}``; their sum is compared with :data:`MEMORY_LIMIT_BYTES`.
+    """
+    cells_per_region = region_shape[0] * region_shape[1]
+    cells = n_robots * cells_per_region
+    index_bytes = 2 if cells_per_region < 2**15 else 4
+    rows, cols = layout
+    size = 2.3 if rows * cols > 1 else 4.3
+    dpi = 90  # rendering.render_rgb's
+    pixels = int(dpi * (size * cols + 3.0)) * int(dpi * max((size + 0.05) * rows + 0.6, 5.0))
+    steps = min(max_steps, 2 * cells + 1)
+    parts = {
+        "robots": n_robots * BYTES_PER_ROBOT,
+        "cells": cells * BYTES_PER_CELL,
+        "planner": cells * (horizon * (8 + 4 * index_bytes) + 1),
+        "history": steps * (600 + 40 * n_robots) + cells * 300,
+    }
+    if render:
+        parts["frame"] = pixels * 7
+    return parts
+
+
+def check_memory(
+    n_robots: int, region_shape: tuple[int, int], layout: tuple[int, int],
+    horizon: int | None, max_steps: int | None, render: bool = False, layout_given: bool = True,
+) -> None:  # fmt: skip
+    """Refuse a configuration whose :func:`estimate_memory` exceeds the limit.
+
+    The message names the field of the heaviest part (``layout`` for the frame, or
+    ``n_robots`` when the layout was derived from it (``layout_given`` False), ``horizon``
+    for the planner, ``max_steps`` for the history, else ``n_robots`` or ``region_shape``,
+    whichever is larger) and gives the estimate and the sizes. ``horizon`` and
+    ``max_steps`` may be ``None`` (not validated yet): they then count as 1.
+
+    Raises:
+        ValueError: If the estimate exceeds :data:`MEMORY_LIMIT_BYTES`.
+    """
+    parts = estimate_memory(n_robots, region_shape, layout, horizon or 1, max_steps or 1, render)
+    total = sum(parts.values())
+    if total <= MEMORY_LIMIT_BYTES:
+        return
+    heaviest = max(parts, key=lambda k: parts[k])
+    cells = region_shape[0] * region_shape[1]
+    name, value = {
+        "frame": ("layout", layout) if layout_given else ("n_robots", n_robots),
+        "planner": ("horizon", horizon),
+        "history": ("max_steps", max_steps),
+    }.get(heaviest, ("region_shape", region_shape) if cells >= n_robots else ("n_robots", n_robots))
+    detail = ", ".join(f"{k} {v / 2**30:.3g}" for k, v in parts.items() if v >= 2**20)
+    sizes = f"n_robots = {n_robots}, region_shape = {tuple(region_shape)}"
+    if render:
+        sizes += f", layout = {tuple(layout)}"
+    if horizon is not None:
+        sizes += f", horizon = {horizon}"
+    if max_steps is not None:
+        sizes += f", max_steps = {max_steps}"
+    raise fail(
+        name,
+        value,
+        f"a size whose estimated memory stays under {MEMORY_LIMIT_BYTES / 2**30:g} GiB: "
+        f"{sizes} need about {total / 2**30:.3g} GiB ({detail} GiB)",
+    )
 
 
 def describe_schedule(schedule: HumanCostSchedule) -> Any:

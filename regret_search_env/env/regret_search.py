@@ -12,16 +12,17 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any, ClassVar
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
 
-from regret_search_env._validation import check_choice, fail
+from regret_search_env._validation import check_choice, check_int, fail
 from regret_search_env.beliefs import detection_accuracy, posterior_correct, posterior_present
 from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
 from regret_search_env.decision.presets import DEFAULT_PRESET
-from regret_search_env.env.config import ScenarioConfig
+from regret_search_env.env.config import ScenarioConfig, check_memory
 from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLayout
 from regret_search_env.planners import (
     HAVE_KERNEL,
@@ -40,6 +41,19 @@ from regret_search_env.station import (
     order_from_matrix,
 )
 from regret_search_env.world import World
+
+#: Largest seed :meth:`RegretSearchEnv.reset` accepts: seeds are integers in
+#: ``[0, 2**63 - 1]`` (they fit an int64 in result files and arrays).
+MAX_SEED = 2**63 - 1
+
+
+class ResetNeededError(gymnasium.error.ResetNeeded, RuntimeError):
+    """An inspection method (``state()``, ``line``, ``robot_cell()``, ...) ran before ``reset()``.
+
+    Raised with the message ``call reset() before <method>``. It is Gymnasium's
+    :class:`gymnasium.error.ResetNeeded` and a :class:`RuntimeError` (what ``step()``,
+    ``render()`` and ``metrics()`` raised before reset), so either ``except`` catches it.
+    """
 
 
 class RobotStatus(IntEnum):
@@ -299,6 +313,12 @@ class RegretSearchEnv(ParallelEnv):
             )
         if render_mode is not None:
             check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        if render_mode in ("rgb_array", "human"):  # the frame too, before any is drawn
+            cfg = self.config
+            check_memory(
+                cfg.n_robots, cfg.region_shape, cfg.layout, cfg.horizon, cfg.max_steps,
+                render=True, layout_given="layout" not in getattr(cfg, "_derived", ()),
+            )  # fmt: skip
         self.render_mode = render_mode
         if world is not None:
             _check_world(world, self.config)
@@ -348,7 +368,20 @@ class RegretSearchEnv(ParallelEnv):
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, NDArray[np.float32]], dict[str, dict[str, Any]]]:
-        """Start an episode: draw (or take) the world and observe every start cell."""
+        """Start an episode: draw (or take) the world and observe every start cell.
+
+        Args:
+            seed: ``None`` (continue the generator) or an integer in ``[0, MAX_SEED]``.
+            options: ``None`` or a dict (no option is read).
+
+        Raises:
+            ValueError: If ``seed`` or ``options`` is invalid (the message names it).
+        """
+        if seed is not None:
+            check_int("seed", seed, low=0, high=MAX_SEED)
+            seed = int(seed)
+        if options is not None and not isinstance(options, dict):
+            raise fail("options", options, "None or a dict")
         cfg = self.config
         if self._fixed_world is not None:
             self.world = self._fixed_world
@@ -538,8 +571,7 @@ class RegretSearchEnv(ParallelEnv):
 
         if self.render_mode is None:
             return None
-        if self.world is None:
-            raise RuntimeError("render() called before reset()")
+        self._require_reset("render()")
         if self.render_mode == "ansi":
             return rendering.render_ansi(self)
         frame = rendering.render_rgb(self)
@@ -557,7 +589,12 @@ class RegretSearchEnv(ParallelEnv):
             self._renderer = None
 
     def state(self) -> NDArray[np.float32]:
-        """Global state: every robot's observation, concatenated."""
+        """Global state: every robot's observation, concatenated.
+
+        Raises:
+            ResetNeededError: Before the first :meth:`reset` (so do the other inspection methods).
+        """
+        self._require_reset("state()")
         obs = self._observations()
         return np.concatenate([obs[a] for a in self.possible_agents])
 
@@ -565,6 +602,7 @@ class RegretSearchEnv(ParallelEnv):
     @property
     def line(self) -> list[int]:
         """Robots waiting in the station's line now (position 1 first)."""
+        self._require_reset("line")
         return list(self._line)
 
     @property
@@ -580,27 +618,33 @@ class RegretSearchEnv(ParallelEnv):
     @property
     def step_count(self) -> int:
         """Steps taken in this episode."""
+        self._require_reset("step_count")
         return self._t
 
     def robot_status(self, robot: int) -> RobotStatus:
         """What ``robot`` is doing at the start of the next step."""
+        robot = self._robot(robot, "robot_status()")
         return RobotStatus(int(self._status[robot]))
 
     def robot_cell(self, robot: int) -> tuple[int, int]:
         """``(row, col)`` of ``robot`` inside its region."""
+        robot = self._robot(robot, "robot_cell()")
         return divmod(int(self._cell[robot]), self.config.region_shape[1])
 
     def robot_path(self, robot: int) -> list[tuple[int, int]]:
         """The cells ``robot`` has visited, in order, as ``(row, col)``."""
+        robot = self._robot(robot, "robot_path()")
         width = self.config.region_shape[1]
         return [divmod(c, width) for c in self._paths[robot]]
 
     def pending_p(self, robot: int) -> float:
         """``p_r`` of ``robot``'s current detection."""
+        robot = self._robot(robot, "pending_p()")
         return float(self._p_correct_map[robot, self._cell[robot]])
 
     def planned_path(self, robot: int) -> list[tuple[int, int]]:
         """The planner's path for ``robot`` from its cell to the horizon's end, ``(row, col)``."""
+        robot = self._robot(robot, "planned_path()")
         unvisited = ~self._visited[robot]
         path = self.planner.plan(int(self._cell[robot]), unvisited, self._local_cost[robot])
         width = self.config.region_shape[1]
@@ -608,18 +652,22 @@ class RegretSearchEnv(ParallelEnv):
 
     def belief_map(self, robot: int) -> NDArray[np.float64]:
         """``(H, W)`` belief that each cell holds an object: prior, posterior, or 0/1."""
+        robot = self._robot(robot, "belief_map()")
         return self._belief[robot].reshape(self.config.region_shape).copy()
 
     def expected_cost_map(self, robot: int) -> NDArray[np.float64]:
         """``(H, W)`` expected local cost ``(1 - pbar) c_w`` the planner uses."""
+        robot = self._robot(robot, "expected_cost_map()")
         return self._local_cost[robot].reshape(self.config.region_shape).copy()
 
     def finalised_map(self, robot: int) -> NDArray[np.bool_]:
         """``(H, W)`` cells of ``robot``'s region whose detection is final."""
+        robot = self._robot(robot, "finalised_map()")
         return self._final[robot].reshape(self.config.region_shape).copy()
 
     def declared_map(self, robot: int) -> NDArray[np.bool_]:
         """``(H, W)`` cells of ``robot``'s region declared "present"."""
+        robot = self._robot(robot, "declared_map()")
         return self._declared[robot].reshape(self.config.region_shape).copy()
 
     def metrics(self) -> dict[str, float]:
@@ -634,8 +682,7 @@ class RegretSearchEnv(ParallelEnv):
         ``cost_human``, ``cost_travel``; with a fatigue model also ``fatigue_final`` (the
         human's fatigue now) and ``fatigue_mean`` (its mean over the steps so far).
         """
-        if self.world is None:
-            raise RuntimeError("metrics() called before reset()")
+        self._require_reset("metrics()")
         k = max(int(np.count_nonzero(self._objects)), 1)
         found = int(np.count_nonzero(self._declared & self._objects))
         steps = max(self._t, 1)
@@ -660,6 +707,16 @@ class RegretSearchEnv(ParallelEnv):
             out["fatigue_final"] = float(self._fatigue)
             out["fatigue_mean"] = self._fatigue_sum / steps if self._t else float(self._fatigue)
         return out
+
+    def _require_reset(self, what: str) -> None:
+        """Raise :class:`ResetNeededError` if no episode was started yet."""
+        if self.world is None:
+            raise ResetNeededError(f"call reset() before {what}")
+
+    def _robot(self, robot: Any, what: str) -> int:
+        """``robot`` as a robot index in ``[0, R)`` (after :meth:`reset`), or a named error."""
+        self._require_reset(what)
+        return check_int("robot", robot, low=0, high=self.config.n_robots - 1)
 
     # -- mechanics --------------------------------------------------------------------------
     def _order(self, candidates: list[int]) -> LineOrder:
@@ -1161,4 +1218,12 @@ def _check_world(world: World, cfg: ScenarioConfig) -> None:
         )
 
 
-__all__ = ["OBSERVATION_FIELDS", "EventLog", "RegretSearchEnv", "RobotStatus", "StepEvents"]
+__all__ = [
+    "MAX_SEED",
+    "OBSERVATION_FIELDS",
+    "EventLog",
+    "RegretSearchEnv",
+    "ResetNeededError",
+    "RobotStatus",
+    "StepEvents",
+]
