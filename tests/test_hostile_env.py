@@ -196,3 +196,44 @@ def test_extremes_inside_the_ranges_run_without_inf_nan_or_warning(overrides, st
 def test_a_fatigue_slope_that_would_overflow_is_refused():
     with pytest.raises(ValueError, match=r"^fatigue.tired_slope = -1e\+308 .*>= -1e\+12"):
         ScenarioConfig.from_scenario(human_cost=None, fatigue=FatigueModel(-1.5, -1e308, 0.1))
+
+
+def test_a_linear_schedule_that_would_overflow_is_refused_by_name():
+    """c_H(n) = -1e308 n overflowed to -inf with a RuntimeWarning."""
+    from regret_search_env.decision.schedules import LinearHumanCost
+
+    schedule = LinearHumanCost(-1e308)
+    with pytest.raises(ValueError, match=r"^human_cost slope = -1e\+308 .*c_H\(10\)"):
+        schedule.values(10)
+    with pytest.raises(ValueError, match=r"^human_cost slope = -1e\+308 .*c_H\(3\)"):
+        schedule(np.array([1, 3]))
+    assert schedule.values(1)[0] == -1e308  # c_H(1) itself is finite
+
+
+@pytest.mark.parametrize("c_range", [None, 5e-324, 1e-300, 1.0, 1e300, 1e308])
+def test_decision_models_stay_finite_at_finite_extremes(c_range):
+    """The station's net advantage e(n) is finite for every finite cost, however large."""
+    from regret_search_env.decision import ExpectedValueModel, RegretModel
+
+    p = np.array([0.0, 1e-300, 0.3, 1.0 - 1e-16, 1.0])
+    extremes = [-1e308, -1e300, -1e12, -1.0, -1e-300, -5e-324]
+    for model in (RegretModel.preset("calibrated"), RegretModel.preset("yg"), ExpectedValueModel()):
+        for c_h in extremes:
+            for c_w in extremes:
+                e = model.net_advantage(p, c_h, c_w, c_range)
+                assert np.isfinite(e).all(), (model, c_h, c_w, c_range, e)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"kappa": -1e12, "c_wrong": -1e12, "human_cost": -1e11, "horizon": 1000},
+        {"c_wrong": -1e-300, "human_cost": -1e-300, "kappa": -1e-300, "c_range": 1e12},
+    ],
+)
+def test_the_reference_path_is_clean_at_the_extremes_too(overrides):
+    """reference=True (numpy DP, numpy station) at the edges of the ranges: same episode."""
+    cfg = ScenarioConfig.from_scenario(**{**SMALL, **overrides})
+    fast = play(RegretSearchEnv(cfg))
+    ref = play(RegretSearchEnv(cfg, reference=True))
+    assert fast.metrics() == ref.metrics()

@@ -9,6 +9,7 @@ callable.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -57,12 +58,25 @@ class LinearHumanCost(HumanCostSchedule):
         )
 
     def __call__(self, n: ArrayLike) -> NDArray[np.float64]:
-        """Return ``slope * n``."""
-        return self.slope * _positions(n)
+        """Return ``slope * n`` (a named ``ValueError`` where it would overflow to ``-inf``)."""
+        pos = _positions(n)
+        if pos.size:
+            self._check_finite(float(pos.max()))
+        return self.slope * pos
 
     def values(self, n_positions: int) -> NDArray[np.float64]:
         """Return ``[c_H(1), ..., c_H(n_positions)]`` (decreasing by construction)."""
+        self._check_finite(float(n_positions))
         return self.slope * np.arange(1, n_positions + 1, dtype=np.float64)
+
+    def _check_finite(self, n: float) -> None:
+        """Refuse positions up to ``n`` whose cost ``slope * n`` overflows (-1e308 did)."""
+        if not math.isfinite(self.slope * n):  # Python floats: no overflow warning
+            raise fail(
+                "human_cost slope",
+                self.slope,
+                f"a slope whose c_H({n:g}) = slope * {n:g} is finite (>= {-1.7e308 / n:g})",
+            )
 
 
 @dataclass(frozen=True, init=False)
