@@ -334,6 +334,28 @@ class DPPlanner(Planner):
         # next_cell's work space (a one-robot DPMemo and its inputs): not thread-safe.
         self._scratch: tuple[Any, ...] | None = None
 
+    def _check_inputs(
+        self, current: Any, unvisited: Any, local_cost: Any
+    ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
+        """:meth:`Planner._check_inputs`, and costs whose ``h``-step sums cannot overflow.
+
+        A value ``V_h`` sums ``h`` moves of ``c_ij + l_j``: costs with
+        ``(h + 1) (max |l_j| + max |c_ij|)`` above ``1e306`` would overflow to ``-inf``
+        (with a RuntimeWarning) and are refused, naming ``local_cost``.
+        """
+        cur, mask, cost = super()._check_inputs(current, unvisited, local_cost)
+        lmax = float(np.abs(cost).max(initial=0.0))
+        cmax = abs(self.kappa) * float(self.distance_table.max(initial=0.0))
+        if (self.horizon + 1) * (lmax + cmax) > 1e306:
+            raise fail(
+                "local_cost",
+                cost,
+                f"costs with (horizon + 1) * (max |l_j| + max |c_ij|) <= 1e306, so that no "
+                f"{self.horizon}-step sum overflows (max |l_j| = {lmax:g}, "
+                f"max |c_ij| = {cmax:g})",
+            )
+        return cur, mask, cost
+
     @property
     def distances(self) -> NDArray[np.float64]:
         """The full ``(H*W, H*W)`` distance matrix (:func:`region_distances`), built on demand.

@@ -237,3 +237,20 @@ def test_the_reference_path_is_clean_at_the_extremes_too(overrides):
     fast = play(RegretSearchEnv(cfg))
     ref = play(RegretSearchEnv(cfg, reference=True))
     assert fast.metrics() == ref.metrics()
+
+
+def test_planner_costs_whose_sums_would_overflow_are_refused():
+    """A 1000-step look-ahead over costs of -1e307 overflowed with a RuntimeWarning."""
+    from regret_search_env.planners import DPPlanner
+
+    planner = DPPlanner((3, 3), 1000, -1e12)
+    unvisited = np.ones(9, dtype=bool)
+    for call in (
+        lambda cost: planner.next_cell(0, unvisited, cost),
+        lambda cost: planner.reference_next_cell(0, unvisited, cost),
+        lambda cost: planner.plan(0, unvisited, cost),
+        lambda cost: planner.values(unvisited, cost),
+    ):
+        with pytest.raises(ValueError, match=r"^local_cost = .*<= 1e306"):
+            call(np.full(9, -1e307))
+        call(np.full(9, -1e300))  # 1001 * 1e300 is still finite: planned, no warning
