@@ -21,6 +21,12 @@ import numpy as np
 #: a station's line stay finite. Finite extremes such as -1e308 overflowed to -inf.
 COST_LIMIT = 1e12
 
+#: Largest memory a configuration (:func:`regret_search_env.env.config.estimate_memory`) or
+#: a world's draw may need, estimated before anything is allocated: above it the size is
+#: refused, naming the field and the estimate (1,000 x 1,000 regions on screen or 10**9
+#: robots died in ``std::bad_alloc`` or hung instead).
+MEMORY_LIMIT_BYTES = 4 * 2**30
+
 
 def fail(name: str, value: Any, allowed: str) -> ValueError:
     """Build the library's standard ``ValueError`` for a bad argument (raise it yourself)."""

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import (
+    MEMORY_LIMIT_BYTES,
     check_int,
     check_probabilities,
     check_real,
@@ -194,6 +195,14 @@ class World:
         height, width = check_region_shape(region_shape)
         shape = (n_r, height, width)
         n_cells = n_r * height * width
+        if n_cells * _DRAW_BYTES_PER_CELL > MEMORY_LIMIT_BYTES:
+            raise fail(
+                "region_shape" if height * width >= n_r else "n_robots",
+                (height, width) if height * width >= n_r else n_r,
+                f"a world under {MEMORY_LIMIT_BYTES / 2**30:g} GiB to draw: {n_r} robots x "
+                f"{height} x {width} cells need about "
+                f"{n_cells * _DRAW_BYTES_PER_CELL / 2**30:.3g} GiB",
+            )
         k = check_int("n_objects", n_objects, low=0, high=n_cells)
         low, high = _check_prior_range(prior_range)
         if high == 0.0 and k > 0:
@@ -225,6 +234,11 @@ class World:
             observations=observations,
             human_observations=human_observations,
         )
+
+
+#: Bytes per cell that drawing a world takes at its peak (four float64 draws, the keys, their
+#: argsort, the boolean arrays and the world's copies), an upper estimate.
+_DRAW_BYTES_PER_CELL = 96
 
 
 def _draw_objects(

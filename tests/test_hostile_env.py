@@ -254,3 +254,22 @@ def test_planner_costs_whose_sums_would_overflow_are_refused():
         with pytest.raises(ValueError, match=r"^local_cost = .*<= 1e306"):
             call(np.full(9, -1e307))
         call(np.full(9, -1e300))  # 1001 * 1e300 is still finite: planned, no warning
+
+
+@pytest.mark.parametrize(
+    ("n_robots", "region_shape", "field"),
+    [(10**9, (10, 10), "n_robots"), (1, (10**5, 10**5), "region_shape")],
+)
+def test_a_world_too_large_to_draw_is_refused_before_drawing(n_robots, region_shape, field):
+    """World.generate on its own (no config in front of it) also checks the memory first."""
+    from regret_search_env.world import World
+
+    with pytest.raises(ValueError, match=rf"^{field} = .*under 4 GiB to draw.* GiB"):
+        World.generate(
+            np.random.default_rng(0),
+            n_robots=n_robots,
+            region_shape=region_shape,
+            n_objects=1,
+            prior_range=(0.1, 0.2),
+            sensors=np.full((min(n_robots, 2), 2), 0.7),
+        )

@@ -17,7 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from regret_search_env._validation import COST_LIMIT, check_choice, check_int, check_real, fail
+from regret_search_env._validation import (
+    COST_LIMIT,
+    MEMORY_LIMIT_BYTES,
+    check_choice,
+    check_int,
+    check_real,
+    fail,
+)
 from regret_search_env.decision.schedules import (
     HumanCostSchedule,
     LinearHumanCost,
@@ -26,12 +33,6 @@ from regret_search_env.decision.schedules import (
 from regret_search_env.human import FatigueModel
 from regret_search_env.planners import MAX_HORIZON
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
-
-#: Largest memory a configuration may need, estimated by :func:`estimate_memory` before
-#: anything is allocated (a configuration above it is refused, naming the field that
-#: weighs most and the estimate): 1,000 x 1,000 regions on screen or 10**9 robots died in
-#: ``std::bad_alloc`` or hung instead.
-MEMORY_LIMIT_BYTES = 4 * 2**30
 
 #: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
 #: with ``tracemalloc``: about 3.4 KiB).
