@@ -107,7 +107,7 @@ def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0
         if env._memo is not None
         else 0
     )
-    tables = sum(a.nbytes for a in env.planner._scan_tables()[:2])
+    tables = sum(a.nbytes for a in env.planner._scan_tables() if isinstance(a, np.ndarray))
     step_s = stepping / done
     cfg = env.config
     estimate = estimate_memory(n_robots, region, cfg.layout, cfg.horizon, cfg.max_steps)

@@ -46,6 +46,7 @@ whole environment with and without it.
 
 from __future__ import annotations
 
+import types
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any
@@ -103,6 +104,12 @@ TIE_RTOL = 1e-9
 #: ``transition_cost`` properties of :class:`DPPlanner`) will build: 256 MiB of float64.
 #: The planners never need it; they read the ``(H, W)`` :func:`distance_table`.
 MATRIX_LIMIT_BYTES = 256 * 2**20
+
+#: Largest per-row scan tables the kernel keeps (a cell order and its costs for every row,
+#: ``12 (H W)^2`` bytes: regions up to about 48 x 48 cells). They scan a little faster than
+#: the shared offsets, which bigger regions use (``O(H W)``): see
+#: :meth:`DPPlanner._scan_tables`. Both give the same order and the same floats.
+SCAN_TABLE_LIMIT_BYTES = 64 * 2**20
 
 #: Rows of an ``|A| x |A|`` block the numpy reference DP evaluates at once: its temporaries
 #: stay near ``_BLOCK_ELEMENTS`` floats (32 MiB) whatever the region's size.
@@ -448,11 +455,11 @@ class DPPlanner(Planner):
         np.logical_not(mask, out=visited[0])
         costs[0] = cost
         cells[0] = cur
-        offsets, ts, cmax, width = self._tables or self._scan_tables()
-        _dp_batch(
-            offsets, ts, cmax, width, visited, costs, cells, robot, memo.values, memo.bound,
-            memo.bound_cell, memo.links, memo.previous, memo.valid, False, False, out,
-            memo.counters,
+        delta, ts, cmax, real, pad, cbase = self._tables or self._scan_tables()
+        self._batch_kernel()(
+            delta, ts, cmax, real, pad, cbase, visited, costs, cells, robot, memo.values,
+            memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, False, False,
+            out, memo.counters,
         )  # fmt: skip
         nxt = int(out[0])
         return None if nxt < 0 else int(nxt)
@@ -514,11 +521,11 @@ class DPPlanner(Planner):
                     cells[r] = nxt
                     visited[r, nxt] = True
             return out
-        offsets, ts, cmax, width = self._tables or self._scan_tables()
-        _dp_batch(
-            offsets, ts, cmax, width, visited, local_cost, cells, rob, memo.values, memo.bound,
-            memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move, out,
-            memo.counters,
+        delta, ts, cmax, real, pad, cbase = self._tables or self._scan_tables()
+        self._batch_kernel()(
+            delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, rob, memo.values,
+            memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move,
+            out, memo.counters,
         )  # fmt: skip
         return out
 
@@ -535,32 +542,70 @@ class DPPlanner(Planner):
         return scale * (self.horizon + 1) < 1e250
 
     def _scan_tables(self) -> tuple[Any, ...]:
-        """The kernel's tables: cell offsets by distance, their ``c``, ``max |c|``, ``W``.
+        """The kernel's tables: the cells by distance from each cell, their ``c``, ``max |c|``.
 
-        ``offsets`` is ``(2, n_off)``: every offset ``(dr, dc)`` with ``|dr| < H`` and
-        ``|dc| < W``, by distance, ties by ``(dr, dc)``; ``sorted_cost[t]`` is the ``c_ij``
-        of the ``t``-th (the same float as :meth:`transition_costs`). From cell ``i`` the
-        kernel scans ``i + offsets[:, t]``, skipping offsets that leave the region: that is
-        the order of the other cells by distance from ``i``, ties by index (a cell's index
-        grows with ``(dr, dc)`` in lexicographic order), as a stable sort of the row of
-        the full distance matrix gives it, in ``O(H W)`` memory instead of two
-        ``(H W)^2`` tables (12 GiB at 100 x 100 cells). Offset 0 is ``(0, 0)``.
+        The order from cell ``i`` is that of a stable sort of row ``i`` of the full distance
+        matrix (the other cells by distance, ties by index), and the costs are the floats of
+        :meth:`transition_costs`. It is built from every offset ``(dr, dc)`` with
+        ``|dr| < H`` and ``|dc| < W`` sorted by distance, ties by ``(dr, dc)`` (a cell's index
+        grows with ``(dr, dc)`` in lexicographic order), skipping the offsets that leave the
+        region. Offset 0 is ``(0, 0)``, the cell itself. The kernel reads the ``t``-th cell
+        from ``i`` as ``real[pad[i] + delta[t]]`` (``-1``: outside the region, skipped) at
+        the cost ``sorted_cost[cbase[i] + t]``, which serves two layouts:
+
+        * shared offsets, ``O(H W)`` memory: the region sits in a padded grid of
+          ``(3H - 2) x (3W - 2)`` slots (``H - 1`` rows and ``W - 1`` columns on each side),
+          ``real`` maps a slot to its cell (``-1`` in the padding), ``pad[i]`` is cell
+          ``i``'s slot, ``delta[t]`` the ``t``-th offset in slots and ``cbase`` is 0: one
+          table of costs for every row;
+        * per-row tables, when they fit in :data:`SCAN_TABLE_LIMIT_BYTES`: ``real`` holds
+          each row's order (``H W`` cells, none outside), ``pad[i] = cbase[i] = i H W``,
+          ``delta[t] = t``. The former ``(H W)^2`` tables, scanned without skips.
+
+        Returns:
+            ``(delta, sorted_cost, cmax, real, pad, cbase)``.
         """
         if self._tables is None:
             height, width = self.region_shape
+            n = self.n_cells
             drow, dcol = np.meshgrid(
                 np.arange(1 - height, height), np.arange(1 - width, width), indexing="ij"
             )
             drow, dcol = drow.ravel(), dcol.ravel()
             dist = self.distance_table[np.abs(drow), np.abs(dcol)]
             by = np.lexsort((dcol, drow, dist))  # distance first, then dr, then dc
-            offsets = np.ascontiguousarray(
-                np.stack([drow[by], dcol[by]]).astype(_index_dtype(self.n_cells))
-            )
+            slots_per_row = 3 * width - 2
+            delta = np.ascontiguousarray(drow[by] * slots_per_row + dcol[by], dtype=np.int64)
             sorted_cost = np.ascontiguousarray(self.cost_table[np.abs(drow[by]), np.abs(dcol[by])])
             cmax = float(np.abs(self.cost_table).max(initial=0.0))
-            self._tables = (offsets, sorted_cost, cmax, width)
+            real = np.full((3 * height - 2, slots_per_row), -1, dtype=np.int32)
+            real[height - 1 : 2 * height - 1, width - 1 : 2 * width - 1] = np.arange(n).reshape(
+                height, width
+            )
+            real = real.ravel()
+            rows, cols = np.divmod(np.arange(n, dtype=np.int64), width)
+            pad = (rows + height - 1) * slots_per_row + (cols + width - 1)
+            cbase = np.zeros(n, dtype=np.int64)
+            if self._batch_kernel() is _dp_batch:  # per-row tables, from the offsets
+                order = np.empty((n, n), dtype=_index_dtype(n))
+                costs = np.empty((n, n))
+                step = max(1, _BLOCK_ELEMENTS // delta.size)
+                for lo in range(0, n, step):
+                    scan = real[pad[lo : lo + step, None] + delta[None, :]]
+                    inside = scan >= 0  # exactly n cells per row
+                    order[lo : lo + step] = scan[inside].reshape(-1, n)
+                    costs[lo : lo + step] = np.broadcast_to(sorted_cost, scan.shape)[
+                        inside
+                    ].reshape(-1, n)
+                real, sorted_cost = order.ravel(), costs.ravel()
+                pad = cbase = np.arange(n, dtype=np.int64) * n
+                delta = np.arange(n, dtype=np.int64)
+            self._tables = (delta, sorted_cost, cmax, real, pad, cbase)
         return self._tables
+
+    def _batch_kernel(self) -> Any:
+        """The compiled kernel for this planner's scan tables (per-row or shared offsets)."""
+        return _dp_batch if 12 * self.n_cells**2 <= SCAN_TABLE_LIMIT_BYTES else _dp_batch_offsets
 
     def _reference_choice(
         self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
@@ -721,7 +766,8 @@ def _index_dtype(n_cells: int) -> type:
 
 
 def _dp_batch(
-    offsets, sorted_cost, cmax, width, visited, local_cost, cells, robots, values, bound,
+    delta, sorted_cost, cmax, real, pad, cbase, visited, local_cost, cells, robots, values,
+    bound,
     bound_cell, links, previous, valid, reuse, move, out, counters,
 ):  # fmt: skip
     """The kernel of the module docstring for every robot of ``robots``; maybe move them.
@@ -737,13 +783,15 @@ def _dp_batch(
     shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
     again. Everything is written out in one function, without calls or array views in the
     loops (numba would reference-count every array passed). The cells are scanned by
-    distance through ``offsets`` (``(2, n_off)`` offsets ``(dr, dc)`` by distance, ties by
-    ``(dr, dc)``, with their costs ``sorted_cost``; see :meth:`DPPlanner._scan_tables`);
-    offsets that leave the ``width``-wide region are skipped and not counted as scanned.
+    distance: the ``t``-th cell from ``i`` is ``real[pad[i] + delta[t]]`` at the cost
+    ``sorted_cost[cbase[i] + t]`` (see :meth:`DPPlanner._scan_tables`); ``-1`` marks an
+    offset that leaves the region, skipped and not counted as scanned. The module-level
+    constant ``_PER_ROW`` (frozen when numba compiles it) selects the layout: this function
+    is compiled twice, as ``_dp_batch`` (per-row tables, ``delta`` unread, no skips: the
+    former tables' loop) and ``_dp_batch_offsets`` (shared offsets).
     """
     n = visited.shape[1]
-    height = n // width
-    n_off = sorted_cost.shape[0]
+    n_off = delta.shape[0]
     horizon = values.shape[1]
     mask = np.empty(n, dtype=np.bool_)
     queued = np.zeros(n, dtype=np.bool_)
@@ -827,21 +875,22 @@ def _dp_batch(
                 arg = -1
                 evaluated = 0
                 scanned = 0
-                ri = i // width
-                ci = i - ri * width
+                slot = pad[i]
+                base = cbase[i]
                 t = 1  # offset 0 is i itself (distance 0)
                 while t < n_off:
                     # The costs only fall along the offsets: a break on an offset outside
                     # the region is the break on the next cell inside it.
-                    c = sorted_cost[t]
+                    c = sorted_cost[base + t]
                     if c + limit < best:
                         break
-                    rr = ri + offsets[0, t]
-                    cc = ci + offsets[1, t]
-                    if rr < 0 or rr >= height or cc < 0 or cc >= width:
-                        t += 1
-                        continue
-                    j = rr * width + cc
+                    if _PER_ROW:
+                        j = real[slot + t]  # every row holds exactly the region's cells
+                    else:
+                        j = real[slot + delta[t]]
+                        if j < 0:
+                            t += 1
+                            continue
                     if mask[j]:
                         evaluated += 1
                         x = (c + local_cost[r, j]) + values[r, k - 1, j]
@@ -884,8 +933,8 @@ def _dp_batch(
         # The choice: the reference's tolerant arg-max of (c_cur,j + l_j) + V_(h-1)(j), over
         # the cells by distance from cur until none can reach the tie threshold.
         cur = cells[r]
-        cr = cur // width
-        cc0 = cur - cr * width
+        slot = pad[cur]
+        base = cbase[cur]
         last = horizon - 1
         limit = bound[r, last] + margin
         best = -np.inf
@@ -893,15 +942,16 @@ def _dp_batch(
         n_seen = 0
         t = 1
         while t < n_off and m > 0:
-            c = sorted_cost[t]
+            c = sorted_cost[base + t]
             if c + limit < threshold:
                 break
-            rr = cr + offsets[0, t]
-            cc = cc0 + offsets[1, t]
-            if rr < 0 or rr >= height or cc < 0 or cc >= width:
-                t += 1
-                continue
-            j = rr * width + cc
+            if _PER_ROW:
+                j = real[slot + t]
+            else:
+                j = real[slot + delta[t]]
+                if j < 0:
+                    t += 1
+                    continue
             if mask[j]:
                 x = (c + local_cost[r, j]) + values[r, last, j]
                 if x >= threshold:
@@ -916,8 +966,8 @@ def _dp_batch(
             choice = n
             for w in range(n_seen):
                 t = work[w]
-                j = (cr + offsets[0, t]) * width + (cc0 + offsets[1, t])
-                x = (sorted_cost[t] + local_cost[r, j]) + values[r, last, j]
+                j = real[slot + delta[t]]
+                x = (sorted_cost[base + t] + local_cost[r, j]) + values[r, last, j]
                 if j < choice and x >= threshold:
                     choice = j
         out[q] = choice
@@ -957,10 +1007,28 @@ def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
     bound_cell[r, k] = gcell
 
 
+#: The scan layout :func:`_dp_batch` is compiled for (see its docstring).
+_PER_ROW = True
+
+
+def _layout_variant(per_row: bool) -> Any:
+    """A copy of :func:`_dp_batch` that reads ``_PER_ROW = per_row`` (the kernel's layout)."""
+    name = "_dp_batch" if per_row else "_dp_batch_offsets"
+    scope = dict(globals())
+    scope["_PER_ROW"] = per_row
+    fn = types.FunctionType(_dp_batch.__code__, scope, name)
+    fn.__qualname__ = name  # numba's cache keys on it: one cache entry per layout
+    fn.__doc__ = _dp_batch.__doc__
+    return fn
+
+
 if _numba is not None:
     _unlink = _numba.njit(cache=True, nogil=True, inline="always")(_unlink)
     _refresh_bound = _numba.njit(cache=True, nogil=True, inline="always")(_refresh_bound)
-    _dp_batch = _numba.njit(cache=True, nogil=True)(_dp_batch)
+    _dp_batch_offsets = _numba.njit(cache=True, nogil=True)(_layout_variant(False))
+    _dp_batch = _numba.njit(cache=True, nogil=True)(_layout_variant(True))
+else:  # pragma: no cover - numba is a core dependency
+    _dp_batch_offsets = _layout_variant(False)
 
 #: Whether the compiled DP kernel is available (numba installed).
 HAVE_KERNEL: bool = _numba is not None

@@ -63,22 +63,51 @@ def test_transition_costs_equal_kappa_times_the_matrix(shape, kappa):
 
 
 @pytest.mark.parametrize("shape", SHAPES)
-def test_kernel_scans_cells_in_the_order_of_the_matrix_rows(shape):
-    """Offsets by distance, skipped outside the region = a stable sort of each matrix row."""
+@pytest.mark.parametrize("per_row", [True, False])
+def test_kernel_scans_cells_in_the_order_of_the_matrix_rows(shape, per_row, monkeypatch):
+    """Both layouts of the scan tables = a stable sort of each row of the matrix, same costs."""
+    if not per_row:
+        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
     planner = DPPlanner(shape, 2, -1.5)
-    offsets, sorted_cost, cmax, width = planner._scan_tables()
-    height = shape[0]
+    delta, sorted_cost, cmax, real, pad, cbase = planner._scan_tables()
     matrix = region_distances(shape)
     cost = planner.transition_cost
+    n = planner.n_cells
     assert cmax == float(np.abs(cost).max(initial=0.0))
-    assert (np.diff(sorted_cost) <= 0.0).all()  # the pruning needs falling costs
-    for i in range(planner.n_cells):
-        ri, ci = divmod(i, width)
-        rr, cc = ri + offsets[0].astype(np.int64), ci + offsets[1].astype(np.int64)
-        inside = (rr >= 0) & (rr < height) & (cc >= 0) & (cc < width)
-        scan = (rr * width + cc)[inside]
-        assert scan.tolist() == np.argsort(matrix[i], kind="stable").tolist()
-        assert (sorted_cost[inside] == cost[i, scan]).all()
+    assert delta.size == (n if per_row else (2 * shape[0] - 1) * (2 * shape[1] - 1))
+    for i in range(n):
+        slots = pad[i] + delta
+        assert slots.min() >= 0 and slots.max() < real.size  # never outside the padding
+        scan = real[slots]
+        inside = scan >= 0
+        c = sorted_cost[cbase[i] : cbase[i] + delta.size]
+        assert (np.diff(c) <= 0.0).all()  # the pruning needs falling costs
+        assert scan[inside].tolist() == np.argsort(matrix[i], kind="stable").tolist()
+        assert (c[inside] == cost[i, scan[inside]]).all()
+
+
+@pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
+@pytest.mark.parametrize("seed", range(3))
+def test_both_scan_layouts_make_the_same_moves_and_work(seed, monkeypatch):
+    """Per-row tables and shared offsets: same moves, same work counters, on whole walks."""
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(2, 12)), int(rng.integers(2, 12)))
+    n = shape[0] * shape[1]
+    cost = -30.0 * rng.random((1, n))
+    runs = []
+    for limit in (planners.SCAN_TABLE_LIMIT_BYTES, 0):
+        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", limit)
+        planner = DPPlanner(shape, 6, -2.0)
+        memo = planner.memo(1)
+        cells = np.zeros(1, dtype=np.int64)
+        visited = np.zeros((1, n), dtype=bool)
+        visited[0, 0] = True
+        path = []
+        while (nxt := int(planner.next_cells(cells, visited, cost, [0], memo, move=True)[0])) >= 0:
+            path.append(nxt)
+        runs.append((path, memo.work()))
+    assert runs[0] == runs[1]
+    assert len(runs[0][0]) == n - 1
 
 
 def test_region_distances_refuses_a_matrix_over_its_limit():

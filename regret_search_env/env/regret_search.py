@@ -28,7 +28,6 @@ from regret_search_env.planners import (
     HAVE_KERNEL,
     DPPlanner,
     RegionDistances,
-    _dp_batch,
     make_planner,
 )
 from regret_search_env.station import (
@@ -898,6 +897,7 @@ class RegretSearchEnv(ParallelEnv):
                 memo = self._memo
                 memo.safe = True
                 self._plan_args = (
+                    planner._batch_kernel(),
                     (*planner._scan_tables(), self._visited, self._local_cost, self._cell),
                     (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
                     (memo.valid, True, True),
@@ -1083,12 +1083,12 @@ class RegretSearchEnv(ParallelEnv):
         Updates ``_cell`` and ``_visited``; the caller does the rest of :meth:`_move`.
         """
         if self._plan_args is not None:  # the kernel itself, without next_cells' checks
-            head, tables, tail = self._plan_args
+            kernel, head, tables, tail = self._plan_args
             buffer = self._robot_buffer
             for q, r in enumerate(robots):
                 buffer[q] = r
             rob = buffer[: len(robots)]
-            _dp_batch(*head, rob, *tables, *tail, rob, self._memo.counters)  # rob in place
+            kernel(*head, rob, *tables, *tail, rob, self._memo.counters)  # rob in place
             return rob.tolist()
         if self._use_kernel:
             return self.planner.next_cells(
