@@ -421,10 +421,13 @@ class DPPlanner(Planner):
         values = np.zeros((self.horizon + 1, n))
         everything = np.arange(n)
         step = max(1, _BLOCK_ELEMENTS // n)
+        # Rows in blocks: bounded temporaries, the same floats (one block, kept across the
+        # levels, when the whole matrix is small).
+        whole = self._gain_rows(everything, mask, cost) if n <= step else None
         for k in range(1, self.horizon + 1):
-            for lo in range(0, n, step):  # rows in blocks: bounded temporaries, same floats
+            for lo in range(0, n, step):
                 rows = everything[lo : lo + step]
-                gain = self._gain_rows(rows, mask, cost)
+                gain = whole if whole is not None else self._gain_rows(rows, mask, cost)
                 best = np.max(gain + values[k - 1][None, :], axis=1)
                 has_move = np.isfinite(gain).any(axis=1)  # at least one admissible j
                 values[k, lo : lo + step] = np.where(has_move, best, 0.0)
