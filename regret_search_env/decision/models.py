@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import json
 from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -185,9 +185,28 @@ class RegretModel(DecisionModel):
 
     @classmethod
     def from_json(cls, path: str | Path) -> RegretModel:
-        """Read parameters written by :meth:`to_json` (or any file with a ``params`` dict)."""
-        data: dict[str, Any] = json.loads(Path(path).read_text())
-        return cls(**data.get("params", data))
+        """Read parameters written by :meth:`to_json` (or any file with a ``params`` dict).
+
+        Raises:
+            ValueError: Naming the path, when the file cannot be read, is not JSON (a
+                truncated file, say) or holds no object of parameters, or names a key that is
+                no parameter; or naming a parameter out of its range.
+        """
+        where = str(path)
+        try:
+            data = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise fail("path", where, f"a readable file ({exc.strerror})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise fail("path", where, "a JSON file written by RegretModel.to_json") from None
+        params = data.get("params", data) if isinstance(data, dict) else None
+        if not isinstance(params, dict):
+            raise fail("path", where, "a JSON object with a 'params' object")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise fail(f"{where!r} params", unknown[0], "one of " + ", ".join(sorted(known)))
+        return cls(**params)
 
     @classmethod
     def from_profile(cls, path: str | Path) -> RegretModel:
