@@ -273,3 +273,14 @@ def test_a_world_too_large_to_draw_is_refused_before_drawing(n_robots, region_sh
             prior_range=(0.1, 0.2),
             sensors=np.full((min(n_robots, 2), 2), 0.7),
         )
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_step_before_reset_or_after_the_end_says_call_reset(reference):
+    env = RegretSearchEnv(ScenarioConfig.from_scenario(**SMALL, max_steps=1), reference=reference)
+    with pytest.raises(ResetNeededError, match=r"call reset\(\) first"):
+        env.step({})
+    env.reset(seed=0)
+    env.step(dict.fromkeys(env.agents, 0))  # max_steps = 1: the episode ends
+    with pytest.raises(ResetNeededError, match="ended"):
+        env.step({})

@@ -49,7 +49,8 @@ MAX_SEED = 2**63 - 1
 class ResetNeededError(gymnasium.error.ResetNeeded, RuntimeError):
     """An inspection method (``state()``, ``line``, ``robot_cell()``, ...) ran before ``reset()``.
 
-    Raised with the message ``call reset() before <method>``. It is Gymnasium's
+    Raised with the message ``call reset() before <method>`` (and by ``step()`` before
+    ``reset()`` or after the episode ended). It is Gymnasium's
     :class:`gymnasium.error.ResetNeeded` and a :class:`RuntimeError` (what ``step()``,
     ``render()`` and ``metrics()`` raised before reset), so either ``except`` catches it.
     """
@@ -474,7 +475,7 @@ class RegretSearchEnv(ParallelEnv):
         """The reference step: the plain implementation the fast path is tested against."""
         start = time.perf_counter()
         if not self.agents:
-            raise RuntimeError(
+            raise ResetNeededError(
                 "step() called after the episode ended (or before reset()): call reset() first"
             )
         acts = self._check_actions(actions)
@@ -915,7 +916,7 @@ class RegretSearchEnv(ParallelEnv):
         """:meth:`_step_reference`, fast (same results)."""
         start = time.perf_counter()
         if not self.agents:
-            raise RuntimeError(
+            raise ResetNeededError(
                 "step() called after the episode ended (or before reset()): call reset() first"
             )
         acts = self._fast_actions(actions)
