@@ -111,6 +111,10 @@ MATRIX_LIMIT_BYTES = 256 * 2**20
 #: :meth:`DPPlanner._scan_tables`. Both give the same order and the same floats.
 SCAN_TABLE_LIMIT_BYTES = 64 * 2**20
 
+#: Offsets of the rows handled at once while the per-row tables are built (about 20 bytes
+#: of temporaries each: 20 MiB at most).
+_SCAN_BUILD_ELEMENTS = 2**20
+
 #: Rows of an ``|A| x |A|`` block the numpy reference DP evaluates at once: its temporaries
 #: stay near ``_BLOCK_ELEMENTS`` floats (32 MiB) whatever the region's size.
 _BLOCK_ELEMENTS = 2**22
@@ -592,7 +596,7 @@ class DPPlanner(Planner):
             if self._batch_kernel() is _dp_batch:  # per-row tables, from the offsets
                 order = np.empty((n, n), dtype=_index_dtype(n))
                 costs = np.empty((n, n))
-                step = max(1, _BLOCK_ELEMENTS // delta.size)
+                step = max(1, _SCAN_BUILD_ELEMENTS // delta.size)
                 for lo in range(0, n, step):
                     scan = real[pad[lo : lo + step, None] + delta[None, :]]
                     inside = scan >= 0  # exactly n cells per row

@@ -31,7 +31,7 @@ from regret_search_env.decision.schedules import (
     as_human_cost,
 )
 from regret_search_env.human import FatigueModel
-from regret_search_env.planners import MAX_HORIZON
+from regret_search_env.planners import MAX_HORIZON, SCAN_TABLE_LIMIT_BYTES
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 
 #: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
@@ -276,10 +276,12 @@ def estimate_memory(
 
     Parts: ``robots`` (:data:`BYTES_PER_ROBOT` each), ``cells`` (:data:`BYTES_PER_CELL`
     for each of the ``R H W`` cells), ``planner`` (the DP kernel's per-robot tables,
-    ``R h H W`` values, links and flags), ``history`` (the events of the longest possible
-    episode: it ends by ``max_steps`` and, as a step without any finalised cell leaves every
-    robot moving, by ``2 R H W + 1`` steps) and, with ``render``, ``frame`` (the RGBA canvas
-    and RGB frame of ``render()`` for the ``layout``). An upper estimate, within a small
+    ``R h H W`` values, links and flags, and the kernel's scan tables: per-row ones up to
+    ``SCAN_TABLE_LIMIT_BYTES``, with their build's temporaries), ``history`` (the events of
+    the longest possible episode: it ends by ``max_steps`` and, as a step without any
+    finalised cell leaves every robot moving, by ``2 R H W + 1`` steps) and, with
+    ``render``, ``frame`` (the RGBA canvas and RGB frame of ``render()`` for the
+    ``layout``). An upper estimate, within a small
     factor of what ``tracemalloc`` measures, so that a refusal never comes as a surprise.
 
     Args:
@@ -301,10 +303,15 @@ def estimate_memory(
     dpi = 90  # rendering.render_rgb's
     pixels = int(dpi * (size * cols + 3.0)) * int(dpi * max((size + 0.05) * rows + 0.6, 5.0))
     steps = min(max_steps, 2 * cells + 1)
+    n_cells = cells_per_region
+    per_row = 12 * n_cells * n_cells
+    scan = 120 * n_cells  # the shared offsets and the padded grid
+    if per_row <= SCAN_TABLE_LIMIT_BYTES:
+        scan += per_row + 20 * min(4 * n_cells * n_cells, 2**20)
     parts = {
         "robots": n_robots * BYTES_PER_ROBOT,
         "cells": cells * BYTES_PER_CELL,
-        "planner": cells * (horizon * (8 + 4 * index_bytes) + 1),
+        "planner": cells * (horizon * (8 + 4 * index_bytes) + 1) + scan,
         "history": steps * (600 + 40 * n_robots) + cells * 300,
     }
     if render:
