@@ -45,7 +45,6 @@ import hashlib
 import io
 import json
 import math
-import os
 import platform
 import tokenize
 import zipfile
@@ -60,6 +59,7 @@ from numpy.typing import NDArray
 from regret_search_env._validation import fail
 from regret_search_env.agents.base import Agent
 from regret_search_env.env.observation import INDEX, OBSERVATION_FIELDS, OBSERVATION_VERSION
+from regret_search_env.files import write_atomic
 
 #: Where the shipped policies live (one directory per scenario: ``ppo_<scenario>``).
 POLICIES_DIR = Path(__file__).resolve().parents[1] / "policies"
@@ -530,20 +530,10 @@ def write_policy(
     # Each file replaces the old one whole (a reader never sees half a file), weights first.
     buf = io.BytesIO()
     np.savez(buf, **arrays)
-    _write_atomic(out / WEIGHTS_FILE, buf.getvalue())
-    _write_atomic(out / METADATA_FILE, (json.dumps(meta, indent=2) + "\n").encode())
+    write_atomic(out / WEIGHTS_FILE, buf.getvalue())
+    write_atomic(out / METADATA_FILE, (json.dumps(meta, indent=2) + "\n").encode())
     read_policy(out)
     return out
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _torch_layers(modules: Sequence[Any], what: str) -> Layers:

@@ -16,7 +16,7 @@ import json
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -193,12 +193,7 @@ class RegretModel(DecisionModel):
                 no parameter; or naming a parameter out of its range.
         """
         where = str(path)
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise fail("path", where, f"a readable file ({exc.strerror})") from None
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            raise fail("path", where, "a JSON file written by RegretModel.to_json") from None
+        data = _read_json("path", path, "a JSON file written by RegretModel.to_json")
         params = data.get("params", data) if isinstance(data, dict) else None
         if not isinstance(params, dict):
             raise fail("path", where, "a JSON object with a 'params' object")
@@ -224,12 +219,7 @@ class RegretModel(DecisionModel):
                 its range.
         """
         where = str(path)
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise fail("profile", where, f"a readable file ({exc.strerror})") from None
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            raise fail("profile", where, "a JSON file written by regret-search elicit") from None
+        data = _read_json("profile", path, "a JSON file written by regret-search elicit")
         if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
             raise fail("profile", where, "a JSON object with a 'params' object")
         if data.get("model", "regret") != "regret":
@@ -268,3 +258,13 @@ def check_cost_scalars(c_w: float, c_range: float | None) -> tuple[float, float]
     cw = check_real("c_w", c_w, high=0.0, high_open=True)
     cr = abs(cw) if c_range is None else check_real("c_range", c_range, low=0.0, low_open=True)
     return cw, cr
+
+
+def _read_json(field: str, path: str | Path, expected: str) -> Any:
+    """The JSON value in ``path``; a ``ValueError`` naming ``field`` if it cannot be read."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise fail(field, str(path), f"a readable file ({exc.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise fail(field, str(path), expected) from None
