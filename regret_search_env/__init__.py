@@ -8,7 +8,13 @@ the ones above it in this list:
 2. :mod:`regret_search_env.beliefs`, :mod:`regret_search_env.world`,
    :mod:`regret_search_env.station`, :mod:`regret_search_env.planners`;
 3. the environment, :mod:`regret_search_env.regret_search_v0`;
-4. :mod:`regret_search_env.agents`.
+4. :mod:`regret_search_env.agents`;
+5. the tools, split by job: :mod:`regret_search_env.experiments` (bench, reproduce,
+   claims, calibration, fatigue), :mod:`regret_search_env.figures`,
+   :mod:`regret_search_env.training` (SB3 and RLlib), :mod:`regret_search_env.elicitation`
+   (a human study), :mod:`regret_search_env.perf`, and :mod:`regret_search_env.cli`, the
+   ``regret-search`` command, on top of them all. Nothing in layers 1-4 imports a tool;
+   none of the tools is imported by ``import regret_search_env``.
 """
 
 __version__ = "0.1.0"

@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-from baselines.bench import BenchSpec, load_runs, run_bench
-from baselines.claims import PAPER_CLAIMS, Interval, check_claims, summarise
-from baselines.cli import main
+from regret_search_env.cli import main
+from regret_search_env.experiments.bench import BenchSpec, load_runs, run_bench
+from regret_search_env.experiments.claims import PAPER_CLAIMS, Interval, check_claims, summarise
 
 TINY = {"max_steps": 12}
 SCHEMA_KEYS = {"scenario", "team", "n_seeds", "metrics"}
@@ -65,7 +65,7 @@ def test_bench_writes_every_output(tmp_path):
 def test_resume_after_a_killed_run(tmp_path):
     out = tmp_path / "bench"
     code = (
-        "from baselines.bench import BenchSpec, run_bench\n"
+        "from regret_search_env.experiments.bench import BenchSpec, run_bench\n"
         "spec = BenchSpec(('low_accuracy_high_cost',), ('regret', 'ev', 'never'), 6, "
         "overrides={'max_steps': 40})\n"
         f"run_bench(spec, {str(out)!r}, jobs=1, progress=False)\n"
@@ -218,7 +218,7 @@ def test_console_script_reports_bad_input_without_a_traceback():
     import subprocess
     import sys
 
-    args = [sys.executable, "-m", "baselines.cli", "run", "--scenario", "fatigued"]
+    args = [sys.executable, "-m", "regret_search_env.cli", "run", "--scenario", "fatigued"]
     proc = subprocess.run(args, capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert proc.stderr.startswith("regret-search: error: scenario = 'fatigued'")

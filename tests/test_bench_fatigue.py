@@ -8,12 +8,17 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from baselines.bench import BenchSpec, load_runs, run_bench
-from baselines.cli import main
-from baselines.fatigue import SERIES, play_recording, summarise_fatigue, window_measures
-from baselines.plots import plot_fatigue_trend
 from regret_search_env.agents import make_team, run_episode
+from regret_search_env.cli import main
 from regret_search_env.decision import DEFAULT_PRESET, RegretModel
+from regret_search_env.experiments.bench import BenchSpec, load_runs, run_bench
+from regret_search_env.experiments.fatigue import (
+    SERIES,
+    play_recording,
+    summarise_fatigue,
+    window_measures,
+)
+from regret_search_env.figures.plots import plot_fatigue_trend
 
 
 @pytest.fixture(scope="module")

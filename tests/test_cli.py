@@ -12,11 +12,12 @@ import re
 import pytest
 from rich.console import Console
 
-from baselines import calibrate
-from baselines.cli import build_parser, cli_entry, int_at_least, main
-from baselines.tables import FitTable, fmt_interval, widest_line, wrap_header
+from regret_search_env.cli import build_parser, cli_entry, main
+from regret_search_env.cli.args import int_at_least
 from regret_search_env.decision import PRESETS, RegretModel
 from regret_search_env.decision.presets import shipped_calibration
+from regret_search_env.experiments import calibrate
+from regret_search_env.tables import FitTable, fmt_interval, widest_line, wrap_header
 
 
 def subparsers(parser: argparse.ArgumentParser, prefix: str = ""):
@@ -366,7 +367,7 @@ def test_run_render_ansi_prints_the_legend_once(monkeypatch, capsys):
 
 @pytest.mark.parametrize("columns", ["0", "7", "-3", "abc"])
 def test_a_silly_columns_value_still_prints_a_readable_table(columns, monkeypatch, capsys):
-    from baselines.tables import MIN_WIDTH, make_console
+    from regret_search_env.tables import MIN_WIDTH, make_console
 
     monkeypatch.setenv("COLUMNS", columns)
     assert make_console().width >= MIN_WIDTH

@@ -1,7 +1,7 @@
-"""Every public function, class and method of the library and the baselines has a docstring.
+"""Every public function, class and method of the library (its tools included) has a docstring.
 
-The modules are found with :func:`pkgutil.walk_packages` under ``regret_search_env`` and
-``baselines``; in each module only the objects *defined there* are checked
+The modules are found with :func:`pkgutil.walk_packages` under ``regret_search_env``; in
+each module only the objects *defined there* are checked
 (``obj.__module__ == module.__name__``), so a re-export is checked once, where it lives.
 Public means a name that does not start with ``_``.
 
@@ -27,7 +27,7 @@ from types import ModuleType
 
 import pytest
 
-PACKAGES = ("regret_search_env", "baselines")
+PACKAGES = ("regret_search_env",)
 #: Top-level modules of the optional extras (``rl``, ``ray``, ``render``).
 OPTIONAL_EXTRAS = frozenset({"torch", "stable_baselines3", "ray", "supersuit", "pygame"})
 
@@ -128,7 +128,7 @@ def missing_docstrings(module: ModuleType) -> list[str]:
 
 def test_packages_are_found():
     assert "regret_search_env.env.regret_search" in MODULES
-    assert "baselines.bench" in MODULES
+    assert "regret_search_env.experiments.bench" in MODULES
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines.cli import main
-from baselines.elicit import (
+from regret_search_env.cli import main
+from regret_search_env.decision import ExpectedValueModel, RegretModel
+from regret_search_env.elicitation.questionnaire import (
     DEFAULT_BLOCKS,
     HINT,
     Block,
@@ -20,7 +21,6 @@ from baselines.elicit import (
     partial_path,
     run_session,
 )
-from regret_search_env.decision import ExpectedValueModel, RegretModel
 
 YG = RegretModel.preset("yg")
 REPO = Path(__file__).resolve().parents[1]
@@ -340,9 +340,9 @@ def test_a_consistent_person_is_not_flagged(tmp_path):
 
 def test_regret_profile_drives_run_and_bench(tmp_path, capsys):
     """--regret-profile gives a team that decides like the measured person."""
-    from baselines.bench import load_runs
-    from baselines.cli import main
+    from regret_search_env.cli import main
     from regret_search_env.decision import RegretModel
+    from regret_search_env.experiments.bench import load_runs
 
     person = RegretModel(1.0, 2.0, 0.3, 0.7, 0.5)
     profile = tmp_path / "person.json"

@@ -19,7 +19,8 @@ from pathlib import Path
 import psutil
 import pytest
 
-from baselines.bench import (
+from regret_search_env.cli import cli_entry
+from regret_search_env.experiments.bench import (
     LOCK_FILE,
     BenchSpec,
     _DirectoryLock,
@@ -27,15 +28,14 @@ from baselines.bench import (
     load_runs,
     run_bench,
 )
-from baselines.claims import (
+from regret_search_env.experiments.claims import (
     MIN_CLAIM_SEEDS,
     Interval,
     check_claims,
     paired_difference,
     summarise,
 )
-from baselines.cli import cli_entry
-from baselines.fatigue import summarise_fatigue
+from regret_search_env.experiments.fatigue import summarise_fatigue
 
 TINY = {"max_steps": 12}
 SCENARIO = "low_accuracy_high_cost"
@@ -73,7 +73,7 @@ def line_count(path: Path) -> int:
 def start_bench(out: Path, seeds: int = 200, jobs: int = 1, **kw) -> subprocess.Popen:
     """A long bench in a subprocess (killed by the test)."""
     code = (
-        "from baselines.bench import BenchSpec, run_bench\n"
+        "from regret_search_env.experiments.bench import BenchSpec, run_bench\n"
         f"spec = BenchSpec(({SCENARIO!r},), ('regret', 'ev', 'never'), {seeds}, **{kw!r})\n"
         f"run_bench(spec, {str(out)!r}, jobs={jobs}, progress=False)\n"
     )
@@ -156,8 +156,8 @@ def test_claim_not_significant_at_small_n_is_not_printed_no(capsys):
     assert all("n = 3" in c["warning"] and str(MIN_CLAIM_SEEDS) in c["warning"] for c in claims)
     from rich.console import Console
 
-    from baselines.claims import claim_warnings
-    from baselines.cli import print_summary
+    from regret_search_env.cli.bench import print_summary
+    from regret_search_env.experiments.claims import claim_warnings
 
     summary = {"rows": [], "claims": claims, "warnings": claim_warnings(claims)}
     print_summary(summary, Path("x"), Console(width=200))
@@ -250,7 +250,7 @@ def test_second_bench_on_a_running_out_is_refused(tmp_path):
     first = start_bench(out)
     try:
         wait_for(lambda: line_count(out / "runs.jsonl") >= 1, what="the first bench's runs")
-        argv = [sys.executable, "-m", "baselines.cli", "bench", "--scenario", SCENARIO]
+        argv = [sys.executable, "-m", "regret_search_env.cli", "bench", "--scenario", SCENARIO]
         argv += ["--teams", "regret,ev,never", "--seeds", "2", "--ordering", "fifo"]
         proc = subprocess.run([*argv, "--out", str(out)], capture_output=True, text=True)
         assert proc.returncode == 2 and proc.stdout == ""
@@ -292,7 +292,16 @@ def test_two_benches_started_together_never_mix_or_run_twice(tmp_path, orderings
     out = tmp_path / "bench"
     procs = []
     for ordering in orderings:
-        argv = [sys.executable, "-m", "baselines.cli", *CLI_BENCH, "--seeds", "3", "--jobs", "1"]
+        argv = [
+            sys.executable,
+            "-m",
+            "regret_search_env.cli",
+            *CLI_BENCH,
+            "--seeds",
+            "3",
+            "--jobs",
+            "1",
+        ]
         argv += ["--ordering", ordering, "--out", str(out)]
         procs.append(subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE))
     errors = [p.communicate()[1].decode() for p in procs]

@@ -94,7 +94,9 @@ def crafted_rllib(directory: Path, marker: Path) -> Path:
 
 def _cli(*argv: str, prelude: str = "") -> subprocess.CompletedProcess:
     """``regret-search ARGV`` in a fresh interpreter (``prelude`` runs first)."""
-    entry = f"from baselines.cli import cli_entry\nraise SystemExit(cli_entry({list(argv)!r}))"
+    entry = (
+        f"from regret_search_env.cli import cli_entry\nraise SystemExit(cli_entry({list(argv)!r}))"
+    )
     code = f"{prelude}\n{entry}"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     env.pop("REGRET_SEARCH_TRACEBACK", None)

@@ -74,7 +74,7 @@ class _ModelAgent:
 
 @pytest.fixture(scope="module")
 def ppo_run(tmp_path_factory):
-    from baselines.train import train
+    from regret_search_env.training.sb3 import train
 
     out = tmp_path_factory.mktemp("ppo")
     model = train(
@@ -112,7 +112,7 @@ def test_ppo_trains_and_saves(ppo_run):
 
 
 def test_dqn_trains_and_saves(tmp_path):
-    from baselines.train import train
+    from regret_search_env.training.sb3 import train
 
     model = train(
         "dqn",
@@ -277,7 +277,7 @@ def test_no_shipped_policy_is_refused_with_the_available_ones():
 
 def test_rllib_one_iteration_checkpoint_loads_as_an_agent(tmp_path):
     pytest.importorskip("ray.rllib")
-    from baselines.train_rllib import train_rllib
+    from regret_search_env.training.rllib import train_rllib
 
     out = train_rllib(
         "high_accuracy_low_cost",
@@ -313,7 +313,7 @@ def test_rllib_one_iteration_checkpoint_loads_as_an_agent(tmp_path):
 
 
 def test_cli_train_and_run_with_a_learned_team(tmp_path, capsys):
-    from baselines.cli import main
+    from regret_search_env.cli import main
 
     out = tmp_path / "cli"
     argv = ["train", "--algo", "ppo", "--scenario", "low_accuracy_high_cost", "--station", "ev"]
@@ -330,7 +330,7 @@ def test_cli_train_and_run_with_a_learned_team(tmp_path, capsys):
 
 
 def test_bench_accepts_learned_teams(tmp_path):
-    from baselines.bench import BenchSpec, run_bench
+    from regret_search_env.experiments.bench import BenchSpec, run_bench
 
     spec = BenchSpec(scenarios=("low_accuracy_high_cost",), teams=("ppo", "never"), n_seeds=2)
     summary = run_bench(spec, tmp_path, jobs=1, progress=False)
@@ -342,7 +342,7 @@ def test_bench_accepts_learned_teams(tmp_path):
 
 
 def test_bench_refuses_to_mix_runs_of_a_policy_retrained_in_place(ppo_run, tmp_path):
-    from baselines.bench import BenchSpec, run_bench
+    from regret_search_env.experiments.bench import BenchSpec, run_bench
 
     out, _ = ppo_run
     policy = tmp_path / "policy"

@@ -8,7 +8,8 @@
   (``order_line`` / ``order_from_matrix``) and on the compiled kernel the environment uses
   (``station._line_kernel``) separately, so that one tie-rule bug written into both cannot
   pass by agreement (docs/model.md section 5).
-* The 95% intervals of ``baselines.claims`` (``Interval.of`` and ``paired_difference``):
+* The 95% intervals of ``regret_search_env.experiments.claims`` (``Interval.of``,
+  ``paired_difference``):
   exact bounds computed by hand, and pairing by seed that an unpaired comparison would
   miss (docs/model.md section 10).
 """
@@ -21,13 +22,13 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from baselines.claims import Interval, paired_difference
 from regret_search_env import regret_search_v0
 from regret_search_env.agents.analytic import ExpectedValueAgent, RegretAgent
 from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.observation import INDEX
 from regret_search_env.env.regret_search import RegretSearchEnv
+from regret_search_env.experiments.claims import Interval, paired_difference
 from regret_search_env.station import (
     HAVE_LINE_KERNEL,
     METHODS,
@@ -239,7 +240,7 @@ def test_paper_keeps_then_orders_by_the_tie_rule():
     assert res.line.tolist() == [0, 1, 3]  # 0.61 last, then 0.13 at 2, 0.37 at 1
 
 
-# -- the intervals of baselines.claims ------------------------------------------------------------
+# -- the intervals of regret_search_env.experiments.claims -------------------------------------
 T975 = {n: float(stats.t.ppf(0.975, n - 1)) for n in range(2, 12)}
 
 

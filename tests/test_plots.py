@@ -1,4 +1,4 @@
-"""Recorders and figures of baselines.plots: documented keys, consistent data, real images."""
+"""Recorders and figures of regret_search_env.figures: documented keys, consistent data, images."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from baselines import plots
+from regret_search_env.figures import plots
 
 TIMELINE_KEYS = {
     "scenario",
@@ -354,7 +354,7 @@ def test_figures_of_empty_records_draw_without_warnings(
 
 
 def test_a_bad_record_path_fails_before_any_rendering(tmp_path: Path, capsys) -> None:
-    from baselines.cli import cli_entry
+    from regret_search_env.cli import cli_entry
 
     with pytest.raises(ValueError, match="not a directory"):
         plots.check_writable_file(tmp_path)

@@ -99,7 +99,7 @@ def test_the_shipped_policies_are_the_safe_files_only():
 
 def test_convert_policy_makes_the_shipped_policy_from_the_sb3_model(tmp_path):
     pytest.importorskip("stable_baselines3")
-    from baselines.cli import main
+    from regret_search_env.cli import main
 
     scenario = "low_accuracy_high_cost"
     raw = raw_policy(scenario, tmp_path / "raw")
@@ -122,7 +122,7 @@ def test_convert_policy_makes_the_shipped_policy_from_the_sb3_model(tmp_path):
 
 def test_the_ppo_team_runs_without_torch_or_stable_baselines3():
     prelude = "import sys\nfor m in ('torch', 'stable_baselines3', 'ray'): sys.modules[m] = None"
-    code = f"{prelude}\nfrom baselines.cli import cli_entry\nraise SystemExit(cli_entry(["
+    code = f"{prelude}\nfrom regret_search_env.cli import cli_entry\nraise SystemExit(cli_entry(["
     code += "'run', '--team', 'ppo', '--scenario', 'low_accuracy_high_cost']))"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
@@ -134,7 +134,7 @@ def test_a_raw_policy_needs_the_rl_extra_said_in_one_line(tmp_path):
     pytest.importorskip("stable_baselines3")
     raw = raw_policy("high_accuracy_low_cost", tmp_path / "raw")
     prelude = "import sys\nsys.modules['stable_baselines3'] = None"
-    code = f"{prelude}\nfrom baselines.cli import cli_entry\nraise SystemExit(cli_entry("
+    code = f"{prelude}\nfrom regret_search_env.cli import cli_entry\nraise SystemExit(cli_entry("
     code += f"['run', '--team', 'learned:{raw}', '--trust-policy-file']))"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)

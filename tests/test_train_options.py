@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines.cli import cli_entry
 from regret_search_env.agents.learned import LearnedAgent, read_metadata
+from regret_search_env.cli import cli_entry
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL_PPO = {"n_steps": 32, "batch_size": 64, "n_epochs": 1}
@@ -91,7 +91,7 @@ def test_bad_rllib_options_are_refused_before_ray_starts(capsys, tmp_path):
     for flags, message in cases:
         assert message in _error(capsys, [*rllib, *flags])
     assert not out.exists()
-    from baselines.train_rllib import train_rllib
+    from regret_search_env.training.rllib import train_rllib
 
     for kw, message in [
         ({"gamma": 0.0}, _range("gamma", "0.0", "a finite real number in (0, 1]")),
@@ -117,7 +117,8 @@ def test_train_refuses_an_out_that_is_a_file_or_holds_a_policy(capsys, tmp_path)
 
 
 def _cli(argv, prelude=""):
-    code = f"{prelude}\nfrom baselines.cli import cli_entry\nraise SystemExit(cli_entry({argv!r}))"
+    entry = "from regret_search_env.cli import cli_entry"
+    code = f"{prelude}\n{entry}\nraise SystemExit(cli_entry({argv!r}))"
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
@@ -181,7 +182,7 @@ def test_train_with_the_progress_bar_as_documented(tmp_path):
 
 @pytest.mark.slow
 def test_rounding_up_timesteps_trains_exactly_what_the_rounded_number_trains(tmp_path):
-    from baselines.train import planned_timesteps, train
+    from regret_search_env.training.sb3 import planned_timesteps, train
 
     notes = []
     kw = dict(n_envs=1, checkpoint_freq=0, progress_bar=False, hyper=SMALL_PPO)
@@ -200,7 +201,7 @@ def test_rounding_up_timesteps_trains_exactly_what_the_rounded_number_trains(tmp
 
 @pytest.mark.slow
 def test_overwrite_replaces_what_the_earlier_run_wrote(tmp_path):
-    from baselines.train import train
+    from regret_search_env.training.sb3 import train
 
     out = tmp_path / "ppo"
     kw = dict(n_envs=1, progress_bar=False, hyper=SMALL_PPO)

@@ -2,8 +2,8 @@
 
 ``calibrated`` (the default)
     **Derived by search, not measured: this is not the paper's subject 12**, whose
-    parameters the paper does not publish. ``regret-search calibrate`` (the script
-    :mod:`baselines.calibrate`, kept in the repository) searched a Latin hypercube of 48
+    parameters the paper does not publish. ``regret-search calibrate``
+    (:mod:`regret_search_env.experiments.calibrate`) searched a Latin hypercube of 48
     parameter sets plus 16 local refinements inside the ranges the literature reports
     (``alpha1`` in [0.2, 2], ``alpha2`` in [0.5, 3], ``alpha3`` in [0.01, 1], Prelec's
     ``w`` with ``beta1`` in [0.5, 1.5] and an inverse-S ``beta2`` in [0.35, 0.95]), scoring

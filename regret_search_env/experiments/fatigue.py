@@ -17,12 +17,12 @@ records, at every step of a bench episode,
 
 and summarises them over seeds: per time bin (mean and 95% interval over the seeds still
 running) and per episode quarter (the first against the last, paired by seed), which is
-what :func:`baselines.plots.plot_fatigue_trend` draws.
+what :func:`regret_search_env.figures.plots.plot_fatigue_trend` draws.
 
-Intervals are those of :class:`baselines.claims.Interval` clipped to the range of each
-measure (:data:`MEASURE_RANGES`: shares and the fatigue in ``[0, 1]``, line lengths and
-requests per step ``>= 0``; a difference to the difference of the ranges), so no band shows
-a negative line or a share above one. Each ``(scenario, team, seed)`` counts once.
+Intervals are those of :class:`regret_search_env.experiments.claims.Interval` clipped to the
+range of each measure (:data:`MEASURE_RANGES`: shares and the fatigue in ``[0, 1]``, line
+lengths and requests per step ``>= 0``; a difference to the difference of the ranges), so no
+band shows a negative line or a share above one. Each ``(scenario, team, seed)`` counts once.
 """
 
 from __future__ import annotations
@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from baselines.claims import Interval, difference_range, unique_runs
 from regret_search_env.agents.base import Agent
 from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.env.observation import INDEX
 from regret_search_env.env.regret_search import RegretSearchEnv
+from regret_search_env.experiments.claims import Interval, difference_range, unique_runs
 
 #: The per-step series kept for each run (all lists of the same length, one per step).
 SERIES = ("decisions", "requests", "line", "fatigue", "averse", "seeking")

@@ -37,7 +37,6 @@ from the seeds ``0, 1, ...`` that ``bench`` evaluates on.
 from __future__ import annotations
 
 import inspect
-import json
 import math
 import time
 import warnings
@@ -45,7 +44,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from baselines.train_common import (
+from regret_search_env.training.common import (
     MAX_N_ENVS,
     TRAIN_SEED_OFFSET,
     check_common,
@@ -67,7 +66,6 @@ from stable_baselines3.common.callbacks import CheckpointCallback  # noqa: E402
 from stable_baselines3.common.utils import set_random_seed  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor  # noqa: E402
 
-from baselines.cli import train_command_line  # noqa: E402
 from regret_search_env._validation import check_choice, check_int, fail  # noqa: E402
 from regret_search_env.agents.learned import (  # noqa: E402
     SB3_MODEL_FILE,
@@ -341,48 +339,3 @@ def train(
     layers, output, source = sb3_layers(model, algo)
     write_policy(out, layers, output, meta, source=source)
     return model
-
-
-def cli_main(args: Any, console: Any) -> int:
-    """``regret-search train`` (Stable-Baselines3): train, then say where the policy went."""
-    from baselines.train_common import check_backend_flags
-
-    check_backend_flags(args, "sb3")
-    out = Path(args.out)
-    train(
-        args.algo,
-        args.scenario,
-        args.station,
-        args.timesteps,
-        args.seed,
-        args.out,
-        n_envs=args.n_envs,
-        num_cpus=args.num_cpus,
-        reward=args.reward,
-        ordering=args.ordering,
-        regret_preset=args.regret_preset,
-        checkpoint_freq=args.checkpoint_freq,
-        tensorboard=args.tensorboard,
-        progress_bar=not args.no_progress,
-        command=command_line(args),
-        overwrite=args.overwrite,
-        log=lambda line: console.print(line, markup=False, highlight=False),
-    )
-    meta = json.loads((out / "metadata.json").read_text())
-    console.print(
-        f"{args.algo} trained for {meta['timesteps']:,} robot-steps in "
-        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
-        f"SB3's model.zip to resume from) - use --team learned:{out}",
-        markup=False,
-        highlight=False,
-    )
-    return 0
-
-
-#: Options :func:`command_line` always writes out, defaults or not.
-COMMAND_OPTIONS = ("algo", "scenario", "station", "timesteps", "seed")
-
-
-def command_line(args: Any) -> str:
-    """The ``regret-search train`` command of ``args`` (recorded in the metadata)."""
-    return train_command_line(args, always=COMMAND_OPTIONS)

@@ -44,10 +44,10 @@ from rich.progress import Progress
 from scipy.stats import qmc
 
 import regret_search_env
-from baselines.claims import PAPER_CLAIMS
 from regret_search_env._validation import check_int, fail
 from regret_search_env.agents import ExpectedValueAgent, RegretAgent, run_episode
 from regret_search_env.decision import RegretModel
+from regret_search_env.experiments.claims import PAPER_CLAIMS
 from regret_search_env.regret_search_v0 import parallel_env
 
 #: The search box: parameter -> (low, high), the literature's ranges.

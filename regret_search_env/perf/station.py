@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-from baselines.tables import FitTable
 from regret_search_env.beliefs import posterior_correct
 from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, RegretModel
 from regret_search_env.station import METHODS, net_advantage_matrix, order_from_matrix, order_line
+from regret_search_env.tables import FitTable
 
 #: (sensor a, sensor d, human-cost slope) of the two paper scenarios (SPEC section 8).
 PAPER_LINES = {

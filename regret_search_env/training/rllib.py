@@ -7,9 +7,9 @@ Read it top to bottom; :func:`train_rllib` is the whole recipe:
    package installed);
 2. the environment: the library's ``ParallelEnv`` through RLlib's PettingZoo wrapper
    (``ParallelPettingZooEnv``), registered under a name so that every env runner builds
-   its own copy. As in :mod:`baselines.train`, ``reward="team"`` gives every robot the
-   team's mean cost in the step, ``"own"`` the environment's reward; both scaled by
-   ``1 / |c_w|``;
+   its own copy. As in :mod:`regret_search_env.training.sb3`, ``reward="team"`` gives every
+   robot the team's mean cost in the step, ``"own"`` the environment's reward; both scaled
+   by ``1 / |c_w|`` (:mod:`regret_search_env.training.common`);
 3. one RLModule, ``"shared"``, that every robot maps to (parameter sharing), PPO on
    ``num_env_runners`` env runners (0: sample in the driver);
 4. train until ``timesteps`` robot-steps (whole iterations: RLlib stops at the first
@@ -26,13 +26,12 @@ holds a policy is refused unless ``overwrite``.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from baselines.train_common import (
+from regret_search_env.training.common import (
     MAX_ENV_RUNNERS,
     TRAIN_SEED_OFFSET,
     check_common,
@@ -55,7 +54,6 @@ from ray.rllib.core.rl_module.rl_module import RLModule, RLModuleSpec  # noqa: E
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv  # noqa: E402
 from ray.tune.registry import register_env  # noqa: E402
 
-from baselines.cli import train_command_line  # noqa: E402
 from regret_search_env._validation import check_int, fail  # noqa: E402
 from regret_search_env.agents.learned import (  # noqa: E402
     RLLIB_CHECKPOINT_DIR,
@@ -336,46 +334,3 @@ def check_options(
     check_finite("lr", lr, 0.0, 1.0, low_open=True)
     check_finite("entropy_coeff", entropy_coeff, 0.0, 10.0)
     check_int(opt("checkpoint_every"), checkpoint_every, low=0)
-
-
-def cli_main(args: Any, console: Any) -> int:
-    """``regret-search train --backend rllib``: train, then say where the policy went."""
-    from baselines.train_common import check_backend_flags
-
-    if args.algo != "ppo":
-        raise fail("--algo", args.algo, "ppo (the rllib backend trains ppo only)")
-    check_backend_flags(args, "rllib")
-    out = train_rllib(
-        args.scenario,
-        args.station,
-        args.timesteps,
-        args.seed,
-        args.out,
-        ray_address=args.ray_address,
-        num_env_runners=args.num_env_runners,
-        reward=args.reward,
-        ordering=args.ordering,
-        regret_preset=args.regret_preset,
-        checkpoint_every=args.checkpoint_every,
-        log=lambda line: console.print(line, markup=False, highlight=False),
-        command=command_line(args),
-        overwrite=args.overwrite,
-    )
-    meta = json.loads((out / "metadata.json").read_text())
-    console.print(
-        f"rllib ppo trained for {meta['timesteps']:,} robot-steps in "
-        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; RLlib's "
-        f"{RLLIB_CHECKPOINT_DIR}/ to resume from) - use --team learned:{out}",
-        markup=False,
-        highlight=False,
-    )
-    return 0
-
-
-#: Options :func:`command_line` always writes out, defaults or not.
-COMMAND_OPTIONS = ("backend", "scenario", "station", "timesteps", "seed")
-
-
-def command_line(args: Any) -> str:
-    """The ``regret-search train --backend rllib`` command of ``args``."""
-    return train_command_line(args, always=COMMAND_OPTIONS)

@@ -31,10 +31,11 @@ go to ``DIR``:
 ``summary.json``
     ``{"rows": [{"scenario", "team", "n_seeds", "metrics": {NAME: {"mean", "ci95"}}}],
     "claims": [{"scenario", "claim", "holds", "outcome", "n", "warning", "detail"}],
-    "warnings": [...]}`` (claims and warnings of :mod:`baselines.claims`), and for scenarios
-    with a tiring human (runs.jsonl then also keeps each run's per-step ``series``)
-    ``"fatigue"``: the time-resolved request share, line length and risk attitude of
-    :func:`baselines.fatigue.summarise_fatigue`.
+    "warnings": [...]}`` (claims and warnings of
+    :mod:`~regret_search_env.experiments.claims`), and for scenarios with a tiring human
+    (runs.jsonl then also keeps each run's per-step ``series``) ``"fatigue"``: the
+    time-resolved request share, line length and risk attitude of
+    :func:`regret_search_env.experiments.fatigue.summarise_fatigue`.
 ``table.md``
     One table per scenario in the paper's layout, each entry a mean with its 95% interval.
 
@@ -75,13 +76,18 @@ from rich.progress import (
 )
 
 import regret_search_env
-from baselines import fatigue
-from baselines.claims import MIN_CLAIM_SEEDS, check_claims, claim_warnings, summarise
 from regret_search_env._validation import check_choice, check_int, fail
 from regret_search_env.agents import make_team, run_episode, team_names
 from regret_search_env.decision import DEFAULT_PRESET, RegretModel
 from regret_search_env.env.config import SCENARIOS, ScenarioConfig
 from regret_search_env.env.observation import OBSERVATION_VERSION
+from regret_search_env.experiments import fatigue
+from regret_search_env.experiments.claims import (
+    MIN_CLAIM_SEEDS,
+    check_claims,
+    claim_warnings,
+    summarise,
+)
 from regret_search_env.station import METHODS
 
 #: Columns of ``table.md``: (metric, heading), the paper's four first.
@@ -241,7 +247,7 @@ def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
     series = None
     if env.config.fatigue is None:
         metrics = run_episode(env, agent, seed=task["seed"])
-    else:  # a tiring human: keep the per-step series of baselines.fatigue as well
+    else:  # a tiring human: keep the per-step series of experiments.fatigue as well
         regret = spec.regret_model() or RegretModel.preset(spec.regret_preset or DEFAULT_PRESET)
         metrics, series = fatigue.play_recording(env, agent, task["seed"], regret)
     metrics.update(episode_extras(env))
@@ -398,7 +404,7 @@ def _run_locked(
         "warnings": claim_warnings(claims),
     }
     trends = fatigue.summarise_fatigue(runs)
-    if trends:  # scenarios with a tiring human (see baselines.fatigue)
+    if trends:  # scenarios with a tiring human (see regret_search_env.experiments.fatigue)
         summary["fatigue"] = trends
     with _io_errors(out):
         _write_atomic(out / "summary.json", json.dumps(summary, indent=2))
@@ -416,7 +422,7 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     and ``ev`` teams (or the first two teams benchmarked); the path figure replays seed 0
     of ``path_planning`` for the first team, a third of the way into the episode.
     """
-    from baselines import plots
+    from regret_search_env.figures import plots
 
     kw = {
         "ordering": spec.ordering,
@@ -810,8 +816,9 @@ def _describe_change(out: Path, stored: dict[str, Any], given: dict[str, Any]) -
 def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:
     """One markdown table per scenario, each entry ``mean [lo, hi]``.
 
-    A scenario with fewer than :data:`~baselines.claims.MIN_CLAIM_SEEDS` seeds gets a note
-    under its heading: its intervals rest on very few values.
+    A scenario with fewer than
+    :data:`~regret_search_env.experiments.claims.MIN_CLAIM_SEEDS` seeds gets a note under its
+    heading: its intervals rest on very few values.
     """
     parts = []
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
@@ -846,7 +853,7 @@ def _progress(console: Console, enabled: bool) -> Progress:
 
 
 def small_seeds_note(n: int) -> str:
-    """The note of a table over ``n`` < :data:`~baselines.claims.MIN_CLAIM_SEEDS` seeds."""
+    """The note of a table over fewer than ``MIN_CLAIM_SEEDS`` seeds (``n`` of them)."""
     return (
         f"only {n} seeds (fewer than {MIN_CLAIM_SEEDS}): the intervals rest on very few "
         "values; run more seeds (the same --out resumes) before drawing conclusions"

@@ -133,24 +133,3 @@ def check_progress_bar(progress_bar: Any) -> None:
 def check_finite(name: str, value: Any, low: float, high: float, **kw: bool) -> float:
     """A real option of the Python API (no CLI flag) in an interval."""
     return check_real(name, value, low=low, high=high, **kw)
-
-
-#: The ``train`` flags only one backend reads.
-BACKEND_FLAGS = {
-    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress"),
-    "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
-}
-
-
-def check_backend_flags(args: Any, backend: str) -> None:
-    """Refuse a flag of the other backend given a value (it would be silently ignored)."""
-    from baselines.cli import build_parser
-
-    defaults = vars(build_parser().parse_args(["train", "--out", str(args.out)]))
-    for other, names in BACKEND_FLAGS.items():
-        if other == backend:
-            continue
-        for name in names:
-            if getattr(args, name) != defaults[name]:
-                flag = "--" + name.replace("_", "-")
-                raise fail(flag, getattr(args, name), f"not given with --backend {backend}")

@@ -644,24 +644,3 @@ def _report(
             + f'. The profile is marked "degenerate"; {advice}.'
         )
     term.say("\n".join(lines))
-
-
-def main(args: Any) -> int:
-    """Entry point of ``regret-search elicit`` (``args`` from :mod:`baselines.cli`)."""
-    try:
-        return run_session(
-            args.out,
-            weight=args.weight,
-            steps=args.steps,
-            interval=args.intervals,
-            n_boot=args.n_boot,
-            restart=args.restart,
-            seed=args.seed,
-        )
-    except ValueError as exc:
-        print(f"regret-search: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # --out under a file, in an unwritable place, ...
-        allowed = f"a writable file path ({exc.strerror or exc})"
-        print(f"regret-search: error: {fail('--out', str(args.out), allowed)}", file=sys.stderr)
-        return 2

@@ -20,9 +20,9 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from rich.console import Console
 
-from baselines.tables import FitTable
 from regret_search_env.agents import make_team
 from regret_search_env.env.config import SCENARIOS
+from regret_search_env.tables import FitTable
 
 
 class NullParallelEnv(ParallelEnv):

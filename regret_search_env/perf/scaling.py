@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-from baselines.perf_env import timed_steps
-from baselines.tables import FitTable
+from regret_search_env.perf.env import timed_steps
+from regret_search_env.tables import FitTable
 
 ROBOTS = (10, 100, 1000)
 REGIONS = ((10, 10), (20, 20), (30, 30))

@@ -33,10 +33,10 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-from baselines.tables import FitTable
 from regret_search_env.agents import make_team, run_episode
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.planners import DPPlanner
+from regret_search_env.tables import FitTable
 
 
 def record_calls(scenario: str, seeds: list[int], max_steps: int | None) -> dict[str, Any]:

@@ -13,7 +13,8 @@ redrawn (or restyled) from saved results:
   paper), :func:`plot_path` (expected local cost, visited cells, the path so far and
   the plan to the horizon's end, like the paper's path-planning figure) and
   :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
-  episode with a tiring human, from :func:`baselines.fatigue.summarise_fatigue`).
+  episode with a tiring human, from
+  :func:`regret_search_env.experiments.fatigue.summarise_fatigue`).
 
 :func:`record_gif` renders a whole episode (``render_mode="rgb_array"``) to an animated
 GIF. Everything draws on matplotlib's Agg canvas through :class:`~matplotlib.figure.Figure`
@@ -756,7 +757,7 @@ def plot_fatigue_trend(
     >= 0); the statistics themselves are the trend's.
 
     Args:
-        trend: One scenario of :func:`baselines.fatigue.summarise_fatigue`.
+        trend: One scenario of :func:`regret_search_env.experiments.fatigue.summarise_fatigue`.
         path: Where to write the PNG.
         scenario: Shown in the title.
         min_share: Share of the seeds (of the bin with the most) a bin needs, in [0, 1].

@@ -1,0 +1,122 @@
+"""What every sub-command's parser shares: integer and list types, the help format, errors.
+
+A bad value fails in argparse, which names the flag, in one line ending with where to find
+help (:class:`Parser`); every option's help gets its default appended (:class:`HelpFormatter`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, NoReturn
+
+
+def csv_list(value: str) -> tuple[str, ...]:
+    """An argparse ``type=`` for ``A,B,C``: the non-empty, stripped items."""
+    return tuple(v.strip() for v in value.split(",") if v.strip())
+
+
+def int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type=`` for an integer in ``[low, high]`` (``high=None``: no bound).
+
+    A bad value fails in argparse, which names the flag: ``argument --seed: -1 is out of
+    range: expected an integer >= 0``.
+    """
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{value} is out of range: expected {allowed}")
+        return value
+
+    parse.__name__ = f"int_at_least_{low}"
+    parse.__doc__ = f"Parse {allowed} from a flag's text (an argparse ``type=``)."
+    return parse
+
+
+#: ``type=`` of seeds and other counts from 0.
+non_negative_int = int_at_least(0)
+#: ``type=`` of counts from 1 (seeds to run, worker processes, ...).
+positive_int = int_at_least(1)
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to every option's help that has a default worth showing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        default = action.default
+        if (
+            "%(default)" not in text
+            and "default:" not in text
+            and action.option_strings
+            and not any(default is v for v in (None, False, argparse.SUPPRESS))
+        ):
+            text += " (default: %(default)s)"
+        return text
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line, like every other CLI error."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``regret-search: error: MESSAGE`` (with where to find help) and exit 2."""
+        self.exit(2, f"regret-search: error: {message} (see {self.prog} --help)\n")
+
+
+def names(values: Sequence[str]) -> str:
+    """``"a, b, c"``: allowed values as a help text lists them."""
+    return ", ".join(values)
+
+
+@dataclass(frozen=True)
+class HelpLists:
+    """The allowed values that help texts list, gathered once for every sub-command.
+
+    Attributes:
+        scenarios: The scenario names.
+        teams: The team names.
+        orderings: The station's orderings.
+        presets: The regret presets, with the default named.
+        fmt: Keyword arguments of every ``add_parser`` (the help formatter).
+    """
+
+    scenarios: str
+    teams: str
+    orderings: str
+    presets: str
+    fmt: dict[str, Any] = field(default_factory=lambda: {"formatter_class": HelpFormatter})
+
+    @classmethod
+    def of_library(cls) -> HelpLists:
+        """The lists of the installed library (its scenarios, teams, orderings, presets)."""
+        from regret_search_env.agents.teams import team_names
+        from regret_search_env.decision import DEFAULT_PRESET, PRESETS
+        from regret_search_env.env.config import SCENARIOS
+        from regret_search_env.station import METHODS
+
+        return cls(
+            scenarios=names(SCENARIOS),
+            teams=names(team_names()),
+            orderings=names(METHODS),
+            presets=f"{names(PRESETS)} (default: {DEFAULT_PRESET})",
+        )
+
+
+def profile_model(args: argparse.Namespace) -> Any:
+    """The regret model of ``--regret-profile``, if given (refused with ``--regret-preset``)."""
+    if getattr(args, "regret_profile", None) is None:
+        return None
+    from regret_search_env._validation import fail
+    from regret_search_env.decision import RegretModel
+
+    if args.regret_preset is not None:
+        raise fail(
+            "--regret-profile", str(args.regret_profile), "not together with --regret-preset"
+        )
+    return RegretModel.from_profile(args.regret_profile)

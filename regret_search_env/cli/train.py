@@ -1,0 +1,240 @@
+"""``regret-search train`` and ``convert-policy``: a policy shared by all robots, safely stored.
+
+The trainers live in :mod:`regret_search_env.training` (which never imports the CLI);
+this module maps the flags onto them, checks that no flag of the other backend is given,
+and records the command line in the policy's metadata.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from regret_search_env.cli.args import HelpLists, non_negative_int, positive_int
+
+
+def add_parsers(sub: Any, lists: HelpLists) -> None:
+    """Add ``train`` and ``convert-policy`` to the sub-commands ``sub``."""
+    scenarios = lists.scenarios
+    orderings = lists.orderings
+    presets = lists.presets
+    fmt = lists.fmt
+    tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)", **fmt)
+    tr.add_argument(
+        "--backend", choices=["sb3", "rllib"], default="sb3", help="the training library"
+    )
+    tr.add_argument(
+        "--algo", choices=["ppo", "dqn"], default="ppo", help="the algorithm (dqn: sb3 only)"
+    )
+    tr.add_argument("--scenario", default="high_accuracy_low_cost", help=f"one of {scenarios}")
+    tr.add_argument(
+        "--station", choices=["regret", "ev"], default="regret", help="the station's model"
+    )
+    tr.add_argument(
+        "--timesteps",
+        type=positive_int,
+        default=500_000,
+        help="robot-steps of training, an integer >= 1",
+    )
+    tr.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of training, an integer >= 0"
+    )
+    tr.add_argument("--out", type=Path, required=True, help="directory for the policy (required)")
+    tr.add_argument("--overwrite", action="store_true", help="replace a policy already in --out")
+    tr.add_argument(
+        "--reward",
+        choices=["team", "own"],
+        default="team",
+        help="each robot's reward: the team's or its own",
+    )
+    tr.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
+    tr.add_argument(
+        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
+    )
+    tr.add_argument(
+        "--n-envs", type=positive_int, default=8, help="sb3: env copies, an integer >= 1"
+    )
+    tr.add_argument(
+        "--num-cpus",
+        type=non_negative_int,
+        default=0,
+        help="sb3: processes stepping them, an integer >= 0 (0: in this process)",
+    )
+    tr.add_argument(
+        "--checkpoint-freq",
+        type=non_negative_int,
+        default=100_000,
+        help="sb3: robot-steps between checkpoints, an integer >= 0 (0: none)",
+    )
+    tr.add_argument(
+        "--tensorboard",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="sb3: write TensorBoard logs to DIR (default: none)",
+    )
+    tr.add_argument("--no-progress", action="store_true", help="sb3: no progress bar")
+    tr.add_argument(
+        "--ray-address",
+        default=None,
+        help="rllib: an existing Ray cluster (default: a local one)",
+    )
+    tr.add_argument(
+        "--num-env-runners",
+        type=non_negative_int,
+        default=0,
+        help="rllib: sampling workers, an integer >= 0 (0: the driver samples)",
+    )
+    tr.add_argument(
+        "--checkpoint-every",
+        type=non_negative_int,
+        default=10,
+        help="rllib: iterations between checkpoints, an integer >= 0 (0: none)",
+    )
+
+    conv = sub.add_parser(
+        "convert-policy", help="a raw SB3/RLlib policy into the safe format", **fmt
+    )
+    conv.add_argument("src", type=Path, metavar="SRC", help="the raw policy's directory")
+    conv.add_argument(
+        "--out", type=Path, required=True, metavar="DST", help="directory of the safe policy"
+    )
+    conv.add_argument(
+        "--trust-policy-file",
+        action="store_true",
+        help="load a raw SB3 model.zip / RLlib checkpoint: EXECUTES CODE FROM THE FILE",
+    )
+    conv.add_argument("--overwrite", action="store_true", help="replace a policy in DST")
+
+
+#: The ``train`` flags only one backend reads.
+BACKEND_FLAGS = {
+    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress"),
+    "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
+}
+#: Options the recorded command line always writes out, defaults or not, by backend.
+COMMAND_OPTIONS = {
+    "sb3": ("algo", "scenario", "station", "timesteps", "seed"),
+    "rllib": ("backend", "scenario", "station", "timesteps", "seed"),
+}
+
+
+def train_defaults(out: Path) -> dict[str, Any]:
+    """Every ``train`` option's default (``out`` given, as the parser requires it)."""
+    from regret_search_env.cli.main import build_parser
+
+    return vars(build_parser().parse_args(["train", "--out", str(out)]))
+
+
+def check_backend_flags(args: argparse.Namespace, backend: str) -> None:
+    """Refuse a flag of the other backend given a value (it would be silently ignored)."""
+    from regret_search_env._validation import fail
+
+    defaults = train_defaults(args.out)
+    for other, flags in BACKEND_FLAGS.items():
+        if other == backend:
+            continue
+        for name in flags:
+            if getattr(args, name) != defaults[name]:
+                flag = "--" + name.replace("_", "-")
+                raise fail(flag, getattr(args, name), f"not given with --backend {backend}")
+
+
+def train_command_line(args: argparse.Namespace, always: tuple[str, ...]) -> str:
+    """The ``regret-search train`` command of ``args``: the ``always`` options, non-defaults.
+
+    Recorded in a trained policy's metadata so that it can be reproduced.
+    """
+    import shlex
+
+    defaults = train_defaults(args.out)
+    parts = ["regret-search", "train"]
+    for key, value in vars(args).items():
+        if key in always or (key != "out" and value != defaults.get(key)):
+            flag = "--" + key.replace("_", "-")
+            parts += [flag] if value is True else [flag, str(value)]
+    return shlex.join([*parts, "--out", str(args.out)])
+
+
+def cmd_train(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search train``: check the flags, train, then say where the policy went."""
+    from regret_search_env._validation import fail
+
+    def log(line: str) -> None:
+        console.print(line, markup=False, highlight=False)
+
+    out = Path(args.out)
+    if args.backend == "rllib":
+        if args.algo != "ppo":
+            raise fail("--algo", args.algo, "ppo (the rllib backend trains ppo only)")
+        check_backend_flags(args, "rllib")
+        from regret_search_env.training.rllib import train_rllib
+
+        train_rllib(
+            args.scenario,
+            args.station,
+            args.timesteps,
+            args.seed,
+            args.out,
+            ray_address=args.ray_address,
+            num_env_runners=args.num_env_runners,
+            reward=args.reward,
+            ordering=args.ordering,
+            regret_preset=args.regret_preset,
+            checkpoint_every=args.checkpoint_every,
+            log=log,
+            command=train_command_line(args, COMMAND_OPTIONS["rllib"]),
+            overwrite=args.overwrite,
+        )
+        what, resume = "rllib ppo", "RLlib's checkpoint/"
+    else:
+        check_backend_flags(args, "sb3")
+        from regret_search_env.training.sb3 import train
+
+        train(
+            args.algo,
+            args.scenario,
+            args.station,
+            args.timesteps,
+            args.seed,
+            args.out,
+            n_envs=args.n_envs,
+            num_cpus=args.num_cpus,
+            reward=args.reward,
+            ordering=args.ordering,
+            regret_preset=args.regret_preset,
+            checkpoint_freq=args.checkpoint_freq,
+            tensorboard=args.tensorboard,
+            progress_bar=not args.no_progress,
+            command=train_command_line(args, COMMAND_OPTIONS["sb3"]),
+            overwrite=args.overwrite,
+            log=log,
+        )
+        what, resume = args.algo, "SB3's model.zip"
+    meta = json.loads((out / "metadata.json").read_text())
+    log(
+        f"{what} trained for {meta['timesteps']:,} robot-steps in "
+        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
+        f"{resume} to resume from) - use --team learned:{out}"
+    )
+    return 0
+
+
+def cmd_convert_policy(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search convert-policy``: a raw SB3 model / RLlib checkpoint to the safe format."""
+    from regret_search_env._validation import fail
+    from regret_search_env.agents.learned import export_policy
+
+    if not args.trust_policy_file:
+        raise fail(
+            "--trust-policy-file",
+            False,
+            "given: converting reads SRC with its library, which executes code from the file",
+        )
+    out = export_policy(args.src, args.out, trusted=True, overwrite=args.overwrite)
+    console.print(f"converted: {out} (use --team learned:{out})", markup=False, highlight=False)
+    return 0

@@ -1,0 +1,1 @@
+"""Layer 5, figures: recorders of episodes and the benchmark's figures and animations."""
