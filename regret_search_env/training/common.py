@@ -1,4 +1,9 @@
-"""What both ``regret-search train`` backends share: option checks and the output directory.
+"""What both ``regret-search train`` backends share: the learning signal, seeds, checks, output.
+
+The learning signal is written here once for both trainers: :func:`reward_scale` (rewards
+are divided by ``|c_w|``, the cost of a wrong declaration) and :func:`shape_rewards` (every
+robot gets the team's mean cost in the step, or its own); the training worlds start at
+:data:`TRAIN_SEED_OFFSET`.
 
 Kept free of torch, Stable-Baselines3 and Ray, so that every option is checked (and a
 missing extra reported) before anything heavy is imported or any work is done. Every bad
@@ -13,6 +18,8 @@ import os
 import shutil
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 from regret_search_env.agents.learned import (
@@ -33,6 +40,34 @@ MAX_ENV_RUNNERS = 1024
 MAX_SEED = 2**31 - 1 - TRAIN_SEED_OFFSET - MAX_N_ENVS
 #: What a training run writes into ``--out`` (replaced only with ``--overwrite``).
 OUTPUT_ENTRIES = (METADATA_FILE, WEIGHTS_FILE, SB3_MODEL_FILE, "checkpoints", RLLIB_CHECKPOINT_DIR)
+
+
+def reward_scale(config: Any) -> float:
+    """The factor every training reward is multiplied by: ``1 / |c_w|`` of ``config``.
+
+    It keeps a wrong declaration's cost at -1 whatever the scenario, so that the
+    hyper-parameters suit every scenario; the environment's own rewards are untouched.
+    """
+    return 1.0 / abs(config.c_wrong)
+
+
+def shape_rewards(rewards: Any, n_robots: int, *, team: bool, scale: float) -> np.ndarray:
+    """The training rewards of one step: each robot's own, or its team's mean; then scaled.
+
+    Args:
+        rewards: The environment's rewards, robot-major within each copy of the
+            environment: robots ``0..n_robots-1`` of copy 0, then of copy 1, ... (SuperSuit's
+            slot order; one copy for RLlib). Their dtype is kept.
+        n_robots: Robots per copy.
+        team: Give every robot of a copy the mean of its copy's rewards (the team's cost in
+            the step; summed over an episode it is the team cost divided by ``R``), the usual
+            signal of a cooperative team. ``False``: each robot's own reward.
+        scale: The factor of :func:`reward_scale`.
+    """
+    values = np.asarray(rewards)
+    if team:
+        values = np.repeat(values.reshape(-1, n_robots).mean(axis=1), n_robots)
+    return values * values.dtype.type(scale)
 
 
 def opt(name: str) -> str:

@@ -41,6 +41,8 @@ from regret_search_env.training.common import (
     cpu_count,
     opt,
     require,
+    reward_scale,
+    shape_rewards,
 )
 
 _EXTRA = "pip install 'regret-search-env[rl,ray]'"
@@ -74,14 +76,15 @@ class TeamRewardPettingZooEnv(ParallelPettingZooEnv):
         cfg = dict(env_config)
         self.team = cfg.pop("reward", "team") == "team"
         super().__init__(parallel_env(**cfg))
-        self.scale = 1.0 / abs(self.par_env.config.c_wrong)
+        self.scale = reward_scale(self.par_env.config)
 
     def step(self, action_dict: dict[str, Any]) -> Any:  # noqa: D102
         obs, rewards, terminateds, truncateds, infos = super().step(action_dict)
-        if self.team and rewards:
-            mean = sum(rewards.values()) / len(rewards)
-            rewards = dict.fromkeys(rewards, mean)
-        return obs, {a: r * self.scale for a, r in rewards.items()}, terminateds, truncateds, infos
+        if rewards:  # the robots acting in this step, one copy of the environment
+            values = [float(r) for r in rewards.values()]
+            shaped = shape_rewards(values, len(values), team=self.team, scale=self.scale)
+            rewards = {a: float(r) for a, r in zip(rewards, shaped, strict=True)}
+        return obs, rewards, terminateds, truncateds, infos
 
 
 def train_rllib(

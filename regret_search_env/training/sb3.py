@@ -54,6 +54,8 @@ from regret_search_env.training.common import (
     cpu_count,
     opt,
     require,
+    reward_scale,
+    shape_rewards,
 )
 
 require(("stable_baselines3", "supersuit", "torch"), "regret-search train (Stable-Baselines3)")
@@ -119,9 +121,8 @@ class TeamReward(VecEnvWrapper):
     def step_wait(self) -> Any:  # noqa: D102
         obs, rewards, dones, infos = self.venv.step_wait()
         rewards = np.asarray(rewards, dtype=np.float32)
-        if self.team:
-            rewards = np.repeat(rewards.reshape(-1, self.n_robots).mean(axis=1), self.n_robots)
-        return obs, (rewards * self.scale).astype(np.float32), dones, infos
+        rewards = shape_rewards(rewards, self.n_robots, team=self.team, scale=self.scale)
+        return obs, rewards.astype(np.float32), dones, infos
 
 
 def planned_timesteps(algo: str, timesteps: int, slots: int, params: dict[str, Any]) -> int:
@@ -287,7 +288,7 @@ def train(
         venv = VecMonitor(venv)  # episode statistics (each robot's own cost) for the logs
 
         # 2. The learning signal: the team's cost (or the robot's own), scaled.
-        scale = 1.0 / abs(env.config.c_wrong)
+        scale = reward_scale(env.config)
         venv = TeamReward(venv, n_robots, team=reward == "team", scale=scale)
 
     # 3. The model, and learning with checkpoints and a progress bar.

@@ -1,0 +1,123 @@
+"""The readable scripts of ``baselines/`` run as documented, tiny, each in a fresh process.
+
+They are not part of the installed package: they are run as files (``python baselines/X.py``)
+with the checkout on ``PYTHONPATH``, as a reader of the repository runs them.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from regret_search_env.agents.learned import LearnedAgent, read_metadata
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "baselines"
+
+
+def _run(script: str, *args: str, cwd: Path, warnings_are_errors: bool = True):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    flags = ["-W", "error"] if warnings_are_errors else []
+    return subprocess.run(
+        [sys.executable, *flags, str(SCRIPTS / script), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=300,
+    )
+
+
+def _table_rows(stdout: str) -> dict[str, list[float]]:
+    """``{team: [numbers...]}`` of the table's rows: the lines after its ``team`` header."""
+    rows, inside = {}, False
+    for line in stdout.splitlines():
+        if line.startswith("team "):
+            inside = True
+        elif not line.strip():
+            inside = False
+        elif inside:
+            match = re.match(r"(\S+(?: \(this run\))?)\s+(-?\d.*)$", line)
+            assert match, line
+            rows[match[1]] = [float(x) for x in re.findall(r"-?\d+(?:\.\d+)?", match[2])]
+    return rows
+
+
+def test_scripts_are_not_a_package():
+    """``baselines/`` holds scripts, not an importable package (the wheel leaves it out)."""
+    assert not (SCRIPTS / "__init__.py").exists()
+    assert {p.name for p in SCRIPTS.glob("*.py")} == {"benchmark.py", "ppo_sb3.py", "ppo_rllib.py"}
+    for path in SCRIPTS.glob("*.py"):
+        text = path.read_text()
+        assert text.startswith('"""') and f"python baselines/{path.name}" in text, path.name
+        assert 'if __name__ == "__main__":' in text, path.name
+
+
+def test_benchmark_prints_paired_intervals(tmp_path):
+    out = tmp_path / "bench"
+    proc = _run(
+        "benchmark.py",
+        *("--seeds", "3", "--max-steps", "12", "--jobs", "1", "--out", str(out)),
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    assert "high_accuracy_low_cost: 3 paired seeds" in proc.stdout
+    rows = _table_rows(proc.stdout)
+    assert set(rows) == {"regret", "ev", "always", "never"}
+    assert len(rows["ev"]) == 9  # three metrics, each mean [lo, hi]; the reference: no diff
+    for team in ("regret", "always", "never"):
+        mean, lo, hi = rows[team][:3]
+        assert lo <= mean <= hi
+        d_mean, d_lo, d_hi = rows[team][9:12]
+        assert d_lo <= d_mean <= d_hi
+    # never asking the human costs more than the expected-value team, on every paired seed
+    assert rows["never"][11] < 0
+    assert (out / "runs.jsonl").read_text().count("\n") == 3 * 4  # resumable results kept
+
+
+def test_benchmark_refuses_a_bad_team(tmp_path):
+    proc = _run("benchmark.py", "--teams", "nobody", "--seeds", "2", cwd=tmp_path)
+    assert proc.returncode != 0 and "nobody" in proc.stderr
+
+
+@pytest.mark.slow
+def test_ppo_sb3_trains_saves_and_evaluates(tmp_path):
+    out = tmp_path / "policy"
+    proc = _run(
+        "ppo_sb3.py",
+        *("--timesteps", "256", "--n-envs", "1", "--n-steps", "32", "--eval-seeds", "2"),
+        *("--out", str(out)),
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    rows = _table_rows(proc.stdout)
+    assert set(rows) == {"ppo (this run)", "ev", "regret"}
+    agent = LearnedAgent.load(out)
+    assert agent is not None and read_metadata(out)["backend"] == "sb3"
+    assert read_metadata(out)["reward"] == "team"
+
+
+@pytest.mark.slow
+def test_ppo_rllib_trains_saves_and_evaluates(tmp_path):
+    pytest.importorskip("ray.rllib")
+    out = tmp_path / "policy"
+    proc = _run(
+        "ppo_rllib.py",
+        *("--timesteps", "100", "--train-batch-size", "50", "--eval-seeds", "2"),
+        *("--out", str(out)),
+        cwd=tmp_path,
+        warnings_are_errors=False,  # Ray logs its own deprecation notes
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "iteration 1:" in proc.stdout
+    assert set(_table_rows(proc.stdout)) >= {"ppo (this run)", "ev", "regret"}
+    assert read_metadata(out)["backend"] == "rllib"
+    LearnedAgent.load(out)
