@@ -149,7 +149,9 @@ def net_advantage_matrix(
     cw, cr = check_cost_scalars(c_w, c_range)
     n = probs.size if n_positions is None else n_positions
     ch = as_human_cost(human_cost).values(n)
-    return model._net_advantage(probs[:, None], ch[None, :], np.float64(cw), np.float64(cr))
+    return model.net_advantage_unchecked(
+        probs[:, None], ch[None, :], np.float64(cw), np.float64(cr)
+    )
 
 
 def order_line(

@@ -26,7 +26,7 @@ from regret_search_env.decision.models import (
     DecisionModel,
     ExpectedValueModel,
     RegretModel,
-    _check_costs,
+    check_costs,
 )
 from regret_search_env.decision.presets import DEFAULT_PRESET
 from regret_search_env.env.observation import INDEX, ObservationLayout
@@ -75,13 +75,13 @@ class DecisionModelAgent(_ObservationAgent):
         self.model = model
         # Validated once here (as net_advantage would at every call): p is clipped to [0, 1]
         # and the costs come from the layout, so decide() can call the model's unchecked
-        # _net_advantage on the very arrays net_advantage would pass it (same results).
-        _, _, self._cw, self._cr = _check_costs(0.5, -1.0, self.c_wrong, self.c_range)
+        # net_advantage_unchecked on the very arrays net_advantage would pass it (same results).
+        _, _, self._cw, self._cr = check_costs(0.5, -1.0, self.c_wrong, self.c_range)
 
     def decide(self, obs: NDArray[np.float32]) -> NDArray[np.bool_]:  # noqa: D102
         p = np.clip(obs[:, _P].astype(np.float64), 0.0, 1.0)
         costs = self.layout.human_cost_at(obs)  # c_H(L + 1), at the observed fatigue
-        e = self.model._net_advantage(p, costs, self._cw, self._cr)
+        e = self.model.net_advantage_unchecked(p, costs, self._cw, self._cr)
         return np.asarray(e > 0.0)
 
 

@@ -125,9 +125,9 @@ COMMAND_OPTIONS = {
 
 def train_defaults(out: Path) -> dict[str, Any]:
     """Every ``train`` option's default (``out`` given, as the parser requires it)."""
-    from regret_search_env.cli.main import build_parser
-
-    return vars(build_parser().parse_args(["train", "--out", str(out)]))
+    parser = argparse.ArgumentParser(prog="regret-search")
+    add_parsers(parser.add_subparsers(dest="command"), HelpLists.of_library())
+    return vars(parser.parse_args(["train", "--out", str(out)]))
 
 
 def check_backend_flags(args: argparse.Namespace, backend: str) -> None:

@@ -74,10 +74,12 @@ def regret_q(d: ArrayLike, alpha1: float, alpha2: float, alpha3: float) -> NDArr
     x = np.asarray(d, dtype=np.float64)
     if np.isnan(x).any():
         raise fail("d", x, "real numbers (no NaN)")
-    return _regret_q(x, a1, a2, a3)
+    return regret_q_unchecked(x, a1, a2, a3)
 
 
-def _regret_q(x: NDArray[np.float64], a1: float, a2: float, a3: float) -> NDArray[np.float64]:
+def regret_q_unchecked(
+    x: NDArray[np.float64], a1: float, a2: float, a3: float
+) -> NDArray[np.float64]:
     """Unchecked :func:`regret_q` for the hot paths (parameters already validated)."""
     x = np.maximum(np.minimum(x, D_CAP), -D_CAP)  # np.clip's wrapper costs more
     arg = np.maximum(np.minimum(a2 * x, SINH_ARGUMENT_CAP), -SINH_ARGUMENT_CAP)
@@ -105,10 +107,10 @@ def probability_weight(
         ``w(p)`` as float64 in ``[0, 1]`` with the shape of ``p``; non-decreasing in ``p``.
     """
     b1, b2, g0, g1 = check_w_parameters(beta1, beta2, gamma0, gamma1)
-    return _probability_weight(check_probabilities("p", p), b1, b2, g0, g1)
+    return probability_weight_unchecked(check_probabilities("p", p), b1, b2, g0, g1)
 
 
-def _probability_weight(
+def probability_weight_unchecked(
     p: NDArray[np.float64], b1: float, b2: float, g0: float, g1: float
 ) -> NDArray[np.float64]:
     """Unchecked :func:`probability_weight` (``p`` already in ``[0, 1]``)."""

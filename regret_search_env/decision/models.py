@@ -23,10 +23,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import check_probabilities, check_real, fail
 from regret_search_env.decision.functions import (
-    _probability_weight,
-    _regret_q,
     check_q_parameters,
     check_w_parameters,
+    probability_weight_unchecked,
+    regret_q_unchecked,
 )
 
 
@@ -54,7 +54,7 @@ class DecisionModel(ABC):
         Returns:
             ``e`` broadcast over the arguments (float64); ``e > 0`` means "ask the human".
         """
-        p_arr, ch, cw, cr = _check_costs(p, c_h, c_w, c_range)
+        p_arr, ch, cw, cr = check_costs(p, c_h, c_w, c_range)
         return self._net_advantage(p_arr, ch, cw, cr)
 
     def prefers_human(
@@ -66,6 +66,21 @@ class DecisionModel(ABC):
     ) -> NDArray[np.bool_]:
         """Boolean choice: True where the model asks for the human (``e > 0``; ties are R)."""
         return self.net_advantage(p, c_h, c_w, c_range) > 0.0
+
+    def net_advantage_unchecked(
+        self,
+        p: NDArray[np.float64],
+        c_h: NDArray[np.float64],
+        c_w: NDArray[np.float64],
+        c_range: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """:meth:`net_advantage` without the checks, for the hot paths (station, agents).
+
+        The arguments must be what :func:`check_costs` returns (float64 arrays, valid
+        costs); a subclass defines the model by overriding ``_net_advantage``, which this
+        calls.
+        """
+        return self._net_advantage(p, c_h, c_w, c_range)
 
     @abstractmethod
     def _net_advantage(
@@ -137,11 +152,11 @@ class RegretModel(DecisionModel):
         x = np.asarray(d, dtype=np.float64)
         if np.isnan(x).any():
             raise fail("d", x, "real numbers (no NaN)")
-        return _regret_q(x, self.alpha1, self.alpha2, self.alpha3)
+        return regret_q_unchecked(x, self.alpha1, self.alpha2, self.alpha3)
 
     def w(self, p: ArrayLike) -> NDArray[np.float64]:
         """The probability weight ``w(p)`` with this model's betas and gammas."""
-        return _probability_weight(
+        return probability_weight_unchecked(
             check_probabilities("p", p), self.beta1, self.beta2, self.gamma0, self.gamma1
         )
 
@@ -154,15 +169,15 @@ class RegretModel(DecisionModel):
     # per cell and the regrets once per line position, and combines them as above.
     def _weight(self, p):
         """``w(p)``, unchecked."""
-        return _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+        return probability_weight_unchecked(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
 
     def _regrets(self, c_h, c_w, c_range):
         """``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)``, unchecked."""
         with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
             d_right = c_h / c_range
             d_wrong = (c_h - c_w) / c_range
-        q_right = _regret_q(d_right, self.alpha1, self.alpha2, self.alpha3)
-        q_wrong = _regret_q(d_wrong, self.alpha1, self.alpha2, self.alpha3)
+        q_right = regret_q_unchecked(d_right, self.alpha1, self.alpha2, self.alpha3)
+        q_wrong = regret_q_unchecked(d_wrong, self.alpha1, self.alpha2, self.alpha3)
         return q_right, q_wrong
 
     # -- presets and profiles ----------------------------------------------------------
@@ -224,10 +239,14 @@ class RegretModel(DecisionModel):
         return cls(**{k: params[k] for k in names if k in params})
 
 
-def _check_costs(
+def check_costs(
     p: ArrayLike, c_h: ArrayLike, c_w: ArrayLike, c_range: ArrayLike | None
 ) -> tuple[NDArray[np.float64], ...]:
-    """Validate the arguments of ``net_advantage`` and return them as float64 arrays."""
+    """Validate the arguments of ``net_advantage`` and return them as float64 arrays.
+
+    Raises the library's ``ValueError`` naming the argument (``p``, ``c_h``, ``c_w``,
+    ``c_range``), its value and the allowed range.
+    """
     p_arr = check_probabilities("p", p)
     ch = np.asarray(c_h, dtype=np.float64)
     if ch.size and (not np.isfinite(ch).all() or ch.max() > 0.0):
