@@ -23,7 +23,6 @@ from regret_search_env.cli import cli_entry
 from regret_search_env.experiments.bench import (
     LOCK_FILE,
     BenchSpec,
-    _DirectoryLock,
     config_digest,
     load_runs,
     run_bench,
@@ -36,6 +35,7 @@ from regret_search_env.experiments.claims import (
     summarise,
 )
 from regret_search_env.experiments.fatigue import summarise_fatigue
+from regret_search_env.experiments.store import DirectoryLock
 
 TINY = {"max_steps": 12}
 SCENARIO = "low_accuracy_high_cost"
@@ -280,7 +280,7 @@ def test_lock_is_released_when_a_bench_is_killed(tmp_path):
 
 def test_lock_is_released_when_a_bench_ends(tmp_path):
     run_bench(tiny_spec(n_seeds=1), tmp_path, jobs=1, progress=False)
-    with _DirectoryLock(tmp_path):  # free again; and now held by this process
+    with DirectoryLock(tmp_path):  # free again; and now held by this process
         with pytest.raises(ValueError, match=r"^out = .*another bench, process \d+, holds"):
             run_bench(tiny_spec(n_seeds=1), tmp_path, jobs=1, progress=False)
     run_bench(tiny_spec(n_seeds=2), tmp_path, jobs=1, progress=False)
