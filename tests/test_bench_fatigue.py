@@ -18,7 +18,7 @@ from regret_search_env.experiments.fatigue import (
     summarise_fatigue,
     window_measures,
 )
-from regret_search_env.figures.plots import plot_fatigue_trend
+from regret_search_env.figures import plot_fatigue_trend
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from regret_search_env.figures import plots
+from regret_search_env import figures as plots
+from regret_search_env.figures import fatigue as fatigue_figure
+from regret_search_env.figures import gif, pareto, timeline
 
 TIMELINE_KEYS = {
     "scenario",
@@ -222,18 +224,18 @@ def test_record_gif_subsamples(tmp_path: Path) -> None:
 
 
 def test_frame_steps_keeps_the_ends() -> None:
-    assert plots._frame_steps(5, 80) == set(range(6))
-    picks = plots._frame_steps(1000, 80)
+    assert gif._frame_steps(5, 80) == set(range(6))
+    picks = gif._frame_steps(1000, 80)
     assert {0, 1000} <= picks and len(picks) <= 80
     with pytest.raises(ValueError, match="max_frames"):
-        plots._frame_steps(10, 1)
+        gif._frame_steps(10, 1)
 
 
 # -- readability of the figures ------------------------------------------------------------
 def test_queue_timeline_window_and_refusals(timelines: dict[str, dict], tmp_path: Path) -> None:
-    steps = plots._window_steps(timelines["regret"], start=5, max_steps=10)
+    steps = timeline._window_steps(timelines["regret"], start=5, max_steps=10)
     assert [s["step"] for s in steps] == list(range(5, 15))
-    assert plots._window_steps(timelines["regret"], start=100, max_steps=10) == []
+    assert timeline._window_steps(timelines["regret"], start=100, max_steps=10) == []
     # A window past the episode's end still draws (the overview) and says so.
     _check_png(plots.plot_queue_timeline(timelines, tmp_path / "late.png", start=100))
     for bad in ({"start": 0}, {"max_steps": 0}, {"smooth": -1}):
@@ -244,16 +246,18 @@ def test_queue_timeline_window_and_refusals(timelines: dict[str, dict], tmp_path
 
 
 def test_rolling_mean_is_trailing_and_exact() -> None:
-    assert plots._rolling_mean([], 3).size == 0
-    np.testing.assert_allclose(plots._rolling_mean([2, 4, 6, 8], 2), [2, 3, 5, 7])
-    np.testing.assert_allclose(plots._rolling_mean([1, 2, 3], 10), [1, 1.5, 2])
+    assert timeline._rolling_mean([], 3).size == 0
+    np.testing.assert_allclose(timeline._rolling_mean([2, 4, 6, 8], 2), [2, 3, 5, 7])
+    np.testing.assert_allclose(timeline._rolling_mean([1, 2, 3], 10), [1, 1.5, 2])
 
 
 def test_fatigue_bins_need_enough_seeds() -> None:
-    assert plots._bin_threshold(30, 10, 0.75) == 23  # the share is the stricter
-    assert plots._bin_threshold(30, 25, 0.75) == 25  # the count is the stricter
-    assert plots._bin_threshold(3, 10, 0.75) == 3  # fewer seeds than min_seeds: all of them
-    assert plots._bin_threshold(1, 10, 0.0) == 1
+    assert fatigue_figure._bin_threshold(30, 10, 0.75) == 23  # the share is the stricter
+    assert fatigue_figure._bin_threshold(30, 25, 0.75) == 25  # the count is the stricter
+    assert (
+        fatigue_figure._bin_threshold(3, 10, 0.75) == 3
+    )  # fewer seeds than min_seeds: all of them
+    assert fatigue_figure._bin_threshold(1, 10, 0.0) == 1
 
 
 def test_fatigue_trend_refuses_bad_thresholds(tmp_path: Path) -> None:
@@ -277,7 +281,7 @@ def test_pareto_labels_cover_no_point_and_no_other_label() -> None:
         points.append((float(x), float(y), f"team{i}", "#d62728"))
     ax.set_xlim(0, 25)
     ax.set_ylim(30, 70)
-    plots._place_labels(fig, ax, points)
+    pareto._place_labels(fig, ax, points)
     renderer = fig.canvas.get_renderer()
     labels = [Text.get_window_extent(t, renderer) for t in ax.texts]  # text, not leader
     markers = [line.get_window_extent(renderer) for line in ax.lines]
@@ -328,7 +332,7 @@ def test_shared_palette_keeps_rare_colours() -> None:
     frame[150:160, :64, 0] = gradient
     frame[150:160, :64, 1] = 255 - gradient
     frame[150:160, :64, 2] = 40
-    palette = plots._shared_palette([frame, frame[::-1]])
+    palette = gif._shared_palette([frame, frame[::-1]])
     quant = np.asarray(
         Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE).convert("RGB")
     ).astype(int)
@@ -339,9 +343,9 @@ def test_shared_palette_keeps_rare_colours() -> None:
 
 def test_seeds_through_a_bin_are_those_in_the_next() -> None:
     bins = [{"start": 1, "seeds": 30}, {"start": 11, "seeds": 25}, {"start": 21, "seeds": 4}]
-    assert plots._seeds_through(bins, 10) == [25, 4, 0]
+    assert fatigue_figure._seeds_through(bins, 10) == [25, 4, 0]
     gap = [{"start": 1, "seeds": 30}, {"start": 31, "seeds": 30}]  # not consecutive
-    assert plots._seeds_through(gap, 10) == [0, 0]
+    assert fatigue_figure._seeds_through(gap, 10) == [0, 0]
 
 
 def test_figures_of_empty_records_draw_without_warnings(

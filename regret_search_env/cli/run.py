@@ -64,7 +64,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
 
     regret_model = profile_model(args)
     if args.record is not None:  # a bad path fails now, not after the episode
-        from regret_search_env.figures.plots import check_writable_file
+        from regret_search_env.figures.common import check_writable_file
 
         check_writable_file(args.record, "--record")
     env, agent = make_team(
@@ -95,7 +95,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
             table.add_row(name, f"{value:,.2f}")
         console.print(table)
     if args.record is not None:
-        from regret_search_env.figures.plots import record_gif
+        from regret_search_env.figures.gif import record_gif
 
         path = record_gif(
             args.scenario,

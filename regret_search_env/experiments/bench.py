@@ -441,7 +441,7 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     and ``ev`` teams (or the first two teams benchmarked); the path figure replays seed 0
     of ``path_planning`` for the first team, a third of the way into the episode.
     """
-    from regret_search_env.figures import plots
+    from regret_search_env import figures as plots
 
     kw = {
         "ordering": spec.ordering,

@@ -17,7 +17,7 @@ records, at every step of a bench episode,
 
 and summarises them over seeds: per time bin (mean and 95% interval over the seeds still
 running) and per episode quarter (the first against the last, paired by seed), which is
-what :func:`regret_search_env.figures.plots.plot_fatigue_trend` draws.
+what :func:`regret_search_env.figures.fatigue.plot_fatigue_trend` draws.
 
 Intervals are those of :class:`regret_search_env.experiments.claims.Interval` clipped to the
 range of each measure (:data:`MEASURE_RANGES`: shares and the fatigue in ``[0, 1]``, line

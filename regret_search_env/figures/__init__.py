@@ -1,1 +1,47 @@
-"""Layer 5, figures: recorders of episodes and the benchmark's figures and animations."""
+"""Layer 5, figures: the Pareto front, the station's line, a planned path, fatigue, a GIF.
+
+One module per figure, so that expensive episodes are run once and figures can be redrawn
+(or restyled) from saved results:
+
+* **Recorders** (:mod:`~regret_search_env.figures.recording`) run one episode and keep only
+  what a figure needs, as plain JSON-serialisable dicts and lists (``json.dump`` works on
+  them unchanged): :func:`record_queue_timeline` (the station's ordered line at every step,
+  docs/model.md sections 5-6) and :func:`record_path` (a snapshot of one robot's planning
+  problem, section 7).
+* **Figures** take such dicts (or the benchmark's summary rows) and write a PNG:
+  :func:`plot_pareto` (objects found against human services, section 9; ``pareto``),
+  :func:`plot_queue_timeline` (the line's evolution, like the waiting-line figure of the
+  paper; ``timeline``), :func:`plot_path` (expected local cost, visited cells, the path so
+  far and the plan to the horizon's end, like the paper's path-planning figure; ``path``)
+  and :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
+  episode with a tiring human, from
+  :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``).
+
+:func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
+animated GIF. Everything draws on matplotlib's Agg canvas through
+:class:`~matplotlib.figure.Figure` objects, never ``pyplot``: no display is needed and no
+global figure state is touched, so the functions are safe in tests, scripts and worker
+processes. Colours, markers and the output-path check are shared
+(:mod:`~regret_search_env.figures.common`).
+"""
+
+from regret_search_env.figures.common import SCENARIO_MARKERS, TEAM_COLOURS, check_writable_file
+from regret_search_env.figures.fatigue import plot_fatigue_trend
+from regret_search_env.figures.gif import record_gif
+from regret_search_env.figures.pareto import plot_pareto
+from regret_search_env.figures.path import plot_path
+from regret_search_env.figures.recording import record_path, record_queue_timeline
+from regret_search_env.figures.timeline import plot_queue_timeline
+
+__all__ = [
+    "SCENARIO_MARKERS",
+    "TEAM_COLOURS",
+    "check_writable_file",
+    "plot_fatigue_trend",
+    "plot_pareto",
+    "plot_path",
+    "plot_queue_timeline",
+    "record_gif",
+    "record_path",
+    "record_queue_timeline",
+]
