@@ -116,4 +116,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except ValueError as err:  # a bad option: one line naming it, no traceback
+        raise SystemExit(f"{Path(__file__).name}: error: {err}") from None

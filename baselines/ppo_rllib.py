@@ -28,6 +28,8 @@ more options, checks and a Ray cluster, from :mod:`regret_search_env.training.rl
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -147,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed,
         seconds=time.perf_counter() - start,
         hyper={"train_batch_size": args.train_batch_size, "iterations": iteration},
-        command="python baselines/ppo_rllib.py",
+        command=shlex.join(
+            ["python", "baselines/ppo_rllib.py", *(sys.argv[1:] if argv is None else argv)]
+        ),
     )
     module_dir = checkpoint / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
     layers, output, source = rllib_layers(RLModule.from_checkpoint(module_dir))
@@ -172,4 +176,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except ValueError as err:  # a bad option: one line naming it, no traceback
+        raise SystemExit(f"{Path(__file__).name}: error: {err}") from None

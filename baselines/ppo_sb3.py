@@ -30,6 +30,8 @@ and checks, from :mod:`regret_search_env.training.sb3`):
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -129,7 +131,9 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed,
         seconds=time.perf_counter() - start,
         hyper={**hyper, "n_envs": args.n_envs},
-        command="python baselines/ppo_sb3.py",
+        command=shlex.join(
+            ["python", "baselines/ppo_sb3.py", *(sys.argv[1:] if argv is None else argv)]
+        ),
     )
     layers, output, source = sb3_layers(model, "ppo")
     write_policy(args.out, layers, output, meta, source=source)
@@ -154,4 +158,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except ValueError as err:  # a bad option: one line naming it, no traceback
+        raise SystemExit(f"{Path(__file__).name}: error: {err}") from None

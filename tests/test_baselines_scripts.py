@@ -83,7 +83,9 @@ def test_benchmark_prints_paired_intervals(tmp_path):
 
 def test_benchmark_refuses_a_bad_team(tmp_path):
     proc = _run("benchmark.py", "--teams", "nobody", "--seeds", "2", cwd=tmp_path)
-    assert proc.returncode != 0 and "nobody" in proc.stderr
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("benchmark.py: error: team = 'nobody'")
+    assert proc.stderr.count("\n") == 1
 
 
 @pytest.mark.slow
@@ -102,6 +104,7 @@ def test_ppo_sb3_trains_saves_and_evaluates(tmp_path):
     agent = LearnedAgent.load(out)
     assert agent is not None and read_metadata(out)["backend"] == "sb3"
     assert read_metadata(out)["reward"] == "team"
+    assert read_metadata(out)["command"].startswith("python baselines/ppo_sb3.py --timesteps 256")
 
 
 @pytest.mark.slow
