@@ -24,9 +24,12 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     Benchmarks that print figures: the station's orderings; the environment's speed; the
     DP kernel against its numpy reference; step time against robots and region size.
 
-Every option's help gives its default and range. Tables fit the terminal's width
-(:mod:`regret_search_env.tables`); commands that print tables take ``--json``. A user's error ends
-in one line ``regret-search: error: ...`` with exit status 2.
+Each sub-command's options and code are one module of this package (``run``, ``bench``
+with ``reproduce``, ``calibrate``, ``train`` with ``convert-policy``, ``elicit``, ``perf``);
+this one assembles them (:func:`build_parser`, :data:`COMMANDS`). What they share is in
+:mod:`regret_search_env.cli.args`. Every option's help gives its default and range. Tables
+fit the terminal's width (:mod:`regret_search_env.tables`); commands that print tables take
+``--json``. A user's error ends in one line ``regret-search: error: ...`` with exit status 2.
 """
 
 from __future__ import annotations
