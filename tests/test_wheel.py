@@ -10,6 +10,7 @@ can only come from the wheel. From a working directory outside the checkout the 
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -38,8 +39,10 @@ def wheel(tmp_path_factory) -> Path:
     tmp = tmp_path_factory.mktemp("wheel")
     source = tmp / "source"
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*IGNORED))
-    cmd = [sys.executable, "-m", "pip", "wheel", str(source), "--no-deps", "--no-index"]
-    cmd += ["--no-build-isolation", "-q", "-w", str(tmp / "dist")]
+    cmd = [sys.executable, "-m", "pip", "wheel", str(source), "--no-deps", "-q"]
+    if importlib.util.find_spec("setuptools") is not None:  # build offline with it
+        cmd += ["--no-build-isolation", "--no-index"]
+    cmd += ["-w", str(tmp / "dist")]
     subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=tmp, timeout=120)
     (found,) = (tmp / "dist").glob("regret_search_env-*.whl")
     return found
