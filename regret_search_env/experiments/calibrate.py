@@ -30,7 +30,6 @@ search never changes it (replace the package file by hand, in a commit, to ship 
 from __future__ import annotations
 
 import json
-import os
 import tempfile
 import time
 from collections.abc import Sequence
@@ -44,10 +43,11 @@ from rich.progress import Progress
 from scipy.stats import qmc
 
 import regret_search_env
-from baselines.claims import PAPER_CLAIMS
 from regret_search_env._validation import check_int, fail
 from regret_search_env.agents import ExpectedValueAgent, RegretAgent, run_episode
 from regret_search_env.decision import RegretModel
+from regret_search_env.experiments.claims import PAPER_CLAIMS
+from regret_search_env.files import write_atomic
 from regret_search_env.regret_search_v0 import parallel_env
 
 #: The search box: parameter -> (low, high), the literature's ranges.
@@ -164,15 +164,7 @@ def check_out(out: str | Path) -> Path:
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
     """Write ``data`` to ``path`` atomically, through a fresh temporary file beside it."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(data, indent=2) + "\n")
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; this is a shareable result
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, json.dumps(data, indent=2) + "\n")
 
 
 def _to_params(x: np.ndarray) -> dict[str, float]:

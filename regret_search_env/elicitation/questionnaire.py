@@ -38,9 +38,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -53,6 +51,7 @@ from scipy.special import expit
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 from regret_search_env.decision import DecisionModel
 from regret_search_env.decision.fit import WEIGHTS, FitResult, fit
+from regret_search_env.files import write_atomic
 
 #: The instrument's range: every question's costs are normalised by it.
 INSTRUMENT_RANGE = 100.0
@@ -412,18 +411,10 @@ def partial_path(out: str | Path) -> Path:
 def _write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically (a cut session never leaves a half-written file).
 
-    The data goes to a fresh temporary file in the same directory (``mkstemp``: a random
-    name created with ``O_EXCL``, so a planted file or symlink is never opened), which then
-    replaces ``path`` (``os.replace`` replaces a symlink at ``path``, not its target).
+    :func:`~regret_search_env.files.write_atomic` never opens a planted file or symlink;
+    the answers are personal data, so the file is private to the user (mode 0600).
     """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(data, indent=2))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, json.dumps(data, indent=2), mode=0o600)
 
 
 def _progress_line(done: int, total: int, width: int = 30) -> str:
@@ -644,24 +635,3 @@ def _report(
             + f'. The profile is marked "degenerate"; {advice}.'
         )
     term.say("\n".join(lines))
-
-
-def main(args: Any) -> int:
-    """Entry point of ``regret-search elicit`` (``args`` from :mod:`baselines.cli`)."""
-    try:
-        return run_session(
-            args.out,
-            weight=args.weight,
-            steps=args.steps,
-            interval=args.intervals,
-            n_boot=args.n_boot,
-            restart=args.restart,
-            seed=args.seed,
-        )
-    except ValueError as exc:
-        print(f"regret-search: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # --out under a file, in an unwritable place, ...
-        allowed = f"a writable file path ({exc.strerror or exc})"
-        print(f"regret-search: error: {fail('--out', str(args.out), allowed)}", file=sys.stderr)
-        return 2

@@ -37,7 +37,6 @@ from the seeds ``0, 1, ...`` that ``bench`` evaluates on.
 from __future__ import annotations
 
 import inspect
-import json
 import math
 import time
 import warnings
@@ -45,7 +44,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from baselines.train_common import (
+from regret_search_env.training.common import (
     MAX_N_ENVS,
     TRAIN_SEED_OFFSET,
     check_common,
@@ -55,6 +54,8 @@ from baselines.train_common import (
     cpu_count,
     opt,
     require,
+    reward_scale,
+    shape_rewards,
 )
 
 require(("stable_baselines3", "supersuit", "torch"), "regret-search train (Stable-Baselines3)")
@@ -67,7 +68,6 @@ from stable_baselines3.common.callbacks import CheckpointCallback  # noqa: E402
 from stable_baselines3.common.utils import set_random_seed  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor  # noqa: E402
 
-from baselines.cli import train_command_line  # noqa: E402
 from regret_search_env._validation import check_choice, check_int, fail  # noqa: E402
 from regret_search_env.agents.learned import (  # noqa: E402
     SB3_MODEL_FILE,
@@ -121,9 +121,8 @@ class TeamReward(VecEnvWrapper):
     def step_wait(self) -> Any:  # noqa: D102
         obs, rewards, dones, infos = self.venv.step_wait()
         rewards = np.asarray(rewards, dtype=np.float32)
-        if self.team:
-            rewards = np.repeat(rewards.reshape(-1, self.n_robots).mean(axis=1), self.n_robots)
-        return obs, (rewards * self.scale).astype(np.float32), dones, infos
+        rewards = shape_rewards(rewards, self.n_robots, team=self.team, scale=self.scale)
+        return obs, rewards.astype(np.float32), dones, infos
 
 
 def planned_timesteps(algo: str, timesteps: int, slots: int, params: dict[str, Any]) -> int:
@@ -289,7 +288,7 @@ def train(
         venv = VecMonitor(venv)  # episode statistics (each robot's own cost) for the logs
 
         # 2. The learning signal: the team's cost (or the robot's own), scaled.
-        scale = 1.0 / abs(env.config.c_wrong)
+        scale = reward_scale(env.config)
         venv = TeamReward(venv, n_robots, team=reward == "team", scale=scale)
 
     # 3. The model, and learning with checkpoints and a progress bar.
@@ -341,48 +340,3 @@ def train(
     layers, output, source = sb3_layers(model, algo)
     write_policy(out, layers, output, meta, source=source)
     return model
-
-
-def cli_main(args: Any, console: Any) -> int:
-    """``regret-search train`` (Stable-Baselines3): train, then say where the policy went."""
-    from baselines.train_common import check_backend_flags
-
-    check_backend_flags(args, "sb3")
-    out = Path(args.out)
-    train(
-        args.algo,
-        args.scenario,
-        args.station,
-        args.timesteps,
-        args.seed,
-        args.out,
-        n_envs=args.n_envs,
-        num_cpus=args.num_cpus,
-        reward=args.reward,
-        ordering=args.ordering,
-        regret_preset=args.regret_preset,
-        checkpoint_freq=args.checkpoint_freq,
-        tensorboard=args.tensorboard,
-        progress_bar=not args.no_progress,
-        command=command_line(args),
-        overwrite=args.overwrite,
-        log=lambda line: console.print(line, markup=False, highlight=False),
-    )
-    meta = json.loads((out / "metadata.json").read_text())
-    console.print(
-        f"{args.algo} trained for {meta['timesteps']:,} robot-steps in "
-        f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
-        f"SB3's model.zip to resume from) - use --team learned:{out}",
-        markup=False,
-        highlight=False,
-    )
-    return 0
-
-
-#: Options :func:`command_line` always writes out, defaults or not.
-COMMAND_OPTIONS = ("algo", "scenario", "station", "timesteps", "seed")
-
-
-def command_line(args: Any) -> str:
-    """The ``regret-search train`` command of ``args`` (recorded in the metadata)."""
-    return train_command_line(args, always=COMMAND_OPTIONS)
