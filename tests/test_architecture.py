@@ -6,7 +6,7 @@
   (cli, experiments, figures, training, elicitation, perf, tables) may import anything
   below them, and among themselves only along :data:`TOOL_EDGES`, so that no two import
   each other (the CLI depends on training, never the reverse). ``_validation`` (the
-  library's error messages) may be imported from everywhere.
+  library's error messages) and ``files`` (safe writing) may be imported from everywhere.
 * **No cycles** between the modules, lazy imports inside functions included.
 * **No private reads.** No module imports another module's ``_private`` name
   (``from x import _y``) or reads a ``_private`` attribute that another module defines
@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1] / PACKAGE
 #: Module prefix -> layer (the longest prefix wins).
 LAYERS = {
     f"{PACKAGE}._validation": "helpers",
+    f"{PACKAGE}.files": "helpers",
     f"{PACKAGE}.decision": "decision",
     f"{PACKAGE}.world": "core",
     f"{PACKAGE}.beliefs": "core",
@@ -105,7 +106,7 @@ PRIVATE_ALLOWED: dict[tuple[str, str], str] = {
         )
     },
     # env/regret_search.py calls the compiled kernels and the planner's internals directly
-    (f"{PACKAGE}.env.regret_search", "_dp_batch"): "planners' batched DP kernel",
+    (f"{PACKAGE}.env.regret_search", "_batch_kernel"): "planner's batched DP kernel",
     (f"{PACKAGE}.env.regret_search", "_line_kernel"): "station's compiled line kernel",
     (f"{PACKAGE}.env.regret_search", "_kernel_applies"): "planner: may the kernel be used",
     (f"{PACKAGE}.env.regret_search", "_scan_tables"): "planner's scan tables",

@@ -1,17 +1,8 @@
 """Learned agents: a saved policy behind the same :class:`Agent` interface as the analytic ones.
 
-A saved policy is a directory in the project's own format, which holds only numbers and
-JSON and is read without running anything from the files:
-
-* ``metadata.json``: what the policy was trained on (scenario, station, ordering, reward),
-  the observation layout (:data:`~regret_search_env.env.observation.OBSERVATION_VERSION`,
-  the field names, the shape and bounds), the action space, the training command, and
-  ``network``: the layers of the multilayer perceptron that maps an observation to the
-  action's logits (or Q-values), each ``{"inputs", "outputs", "activation"}``;
-* ``policy.npz``: that network's weights, ``w0, b0, w1, b1, ...`` (layer ``i`` computes
-  ``activation(x @ w_i.T + b_i)``, ``w_i`` of shape ``(outputs, inputs)``), float32, read
-  with :mod:`zipfile` and :mod:`numpy.lib.format` (never unpickled; object arrays, other
-  members, shapes that differ from ``network`` and non-finite weights are refused).
+A saved policy is a directory in the project's own format (``metadata.json`` and
+``policy.npz``: numbers and JSON, read without running anything from the files; the files,
+their limits, the reader and the writer are :mod:`regret_search_env.agents.policy_format`).
 
 Inference is a numpy forward pass: the ``ppo`` team and any policy in this format need
 neither torch nor Stable-Baselines3. ``regret-search train`` (SB3 or RLlib) writes this
@@ -28,9 +19,6 @@ safe format once. See ``regret_search_env/policies/README.md``.
 observation layout or action space is refused with a ``ValueError`` that says what
 differs. One policy acts for every robot (the robots share it, as in training),
 deterministically by default.
-
-The format itself (files, limits, reader, writer) is
-:mod:`regret_search_env.agents.policy_format`.
 
 Team names (see :func:`regret_search_env.agents.make_team`):
 

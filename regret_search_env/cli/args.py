@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, NoReturn
 
 
@@ -105,6 +106,34 @@ class HelpLists:
             teams=names(team_names()),
             orderings=names(METHODS),
             presets=f"{names(PRESETS)} (default: {DEFAULT_PRESET})",
+        )
+
+
+def add_decision_options(
+    parser: argparse.ArgumentParser, lists: HelpLists, *, profile: bool = True
+) -> None:
+    """Add ``--ordering``, ``--regret-preset`` and (``profile``) ``--regret-profile``.
+
+    The options that say how the station orders and how the regret model decides, shared by
+    ``run``, ``bench`` and ``train`` so that they read and behave the same everywhere.
+    """
+    parser.add_argument(
+        "--ordering", default="paper", help=f"the station's ordering: {lists.orderings}"
+    )
+    parser.add_argument(
+        "--regret-preset",
+        default=None,
+        metavar="PRESET",
+        help=f"regret parameters: {lists.presets}",
+    )
+    if profile:
+        parser.add_argument(
+            "--regret-profile",
+            type=Path,
+            default=None,
+            metavar="PROFILE.json",
+            help="a measured person's regret model (regret-search elicit) or the output of "
+            "regret-search calibrate, instead of a preset (default: none)",
         )
 
 

@@ -10,7 +10,13 @@ from typing import Any
 
 from rich.console import Console
 
-from regret_search_env.cli.args import HelpLists, csv_list, positive_int, profile_model
+from regret_search_env.cli.args import (
+    HelpLists,
+    add_decision_options,
+    csv_list,
+    positive_int,
+    profile_model,
+)
 from regret_search_env.tables import FitTable, fmt_interval
 
 #: The scenarios of ``regret-search reproduce``: both paper scenarios and ``path_planning``.
@@ -21,7 +27,6 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     """Add ``bench`` and ``reproduce`` to the sub-commands ``sub``."""
     scenarios = lists.scenarios
     teams = lists.teams
-    orderings = lists.orderings
     presets = lists.presets
     fmt = lists.fmt
     bench = sub.add_parser("bench", help="compare teams over paired worlds (resumable)", **fmt)
@@ -50,18 +55,7 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     bench.add_argument(
         "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
     )
-    bench.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
-    bench.add_argument(
-        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
-    )
-    bench.add_argument(
-        "--regret-profile",
-        type=Path,
-        default=None,
-        metavar="PROFILE.json",
-        help="a measured person's regret model (regret-search elicit) or the output of "
-        "regret-search calibrate, instead of a preset (default: none)",
-    )
+    add_decision_options(bench, lists)
     bench.add_argument(
         "--out", type=Path, required=True, help="directory of the results (required; resumed)"
     )

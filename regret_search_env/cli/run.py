@@ -9,7 +9,12 @@ from typing import Any
 
 from rich.console import Console
 
-from regret_search_env.cli.args import HelpLists, non_negative_int, profile_model
+from regret_search_env.cli.args import (
+    HelpLists,
+    add_decision_options,
+    non_negative_int,
+    profile_model,
+)
 from regret_search_env.tables import FitTable
 
 
@@ -17,8 +22,6 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     """Add ``run`` to the sub-commands ``sub``."""
     scenarios = lists.scenarios
     teams = lists.teams
-    orderings = lists.orderings
-    presets = lists.presets
     fmt = lists.fmt
     run = sub.add_parser("run", help="one episode, its metrics as a table", **fmt)
     run.add_argument("--scenario", default="high_accuracy_low_cost", help=f"one of {scenarios}")
@@ -26,18 +29,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     run.add_argument(
         "--seed", type=non_negative_int, default=0, help="seed of the world, an integer >= 0"
     )
-    run.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
-    run.add_argument(
-        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
-    )
-    run.add_argument(
-        "--regret-profile",
-        type=Path,
-        default=None,
-        metavar="PROFILE.json",
-        help="a measured person's regret model (regret-search elicit) or the output of "
-        "regret-search calibrate, instead of a preset (default: none)",
-    )
+    add_decision_options(run, lists)
     run.add_argument(
         "--render", choices=["ansi"], default=None, help="print the text view of every step"
     )

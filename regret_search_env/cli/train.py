@@ -14,14 +14,17 @@ from typing import Any
 
 from rich.console import Console
 
-from regret_search_env.cli.args import HelpLists, non_negative_int, positive_int
+from regret_search_env.cli.args import (
+    HelpLists,
+    add_decision_options,
+    non_negative_int,
+    positive_int,
+)
 
 
 def add_parsers(sub: Any, lists: HelpLists) -> None:
     """Add ``train`` and ``convert-policy`` to the sub-commands ``sub``."""
     scenarios = lists.scenarios
-    orderings = lists.orderings
-    presets = lists.presets
     fmt = lists.fmt
     tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)", **fmt)
     tr.add_argument(
@@ -51,10 +54,7 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
         default="team",
         help="each robot's reward: the team's or its own",
     )
-    tr.add_argument("--ordering", default="paper", help=f"the station's ordering: {orderings}")
-    tr.add_argument(
-        "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
-    )
+    add_decision_options(tr, lists, profile=False)
     tr.add_argument(
         "--n-envs", type=positive_int, default=8, help="sb3: env copies, an integer >= 1"
     )
