@@ -272,8 +272,8 @@ def episode_extras(env: Any) -> dict[str, float]:
     """
     out = {"overtakes": float(sum(len(ev.overtaken) for ev in env.history))}
     if env.config.n_robots == 1:
-        cells = env._paths[0]
-        dist = env._dist
+        cells = env.path_cells(0)
+        dist = env.distances()
         moves = [dist[a, b] for a, b in itertools.pairwise(cells)]
         unvisited = np.ones(env.config.cells_per_region, dtype=bool)
         alternatives = []
@@ -281,7 +281,7 @@ def episode_extras(env: Any) -> dict[str, float]:
             unvisited[a] = False
             if unvisited.any():
                 alternatives.append(float(dist[a, unvisited].mean()))
-        cost = env._local_cost[0, cells]
+        cost = env.local_costs(0)[cells]
         half = len(cells) // 2
         out["path_step_distance"] = float(np.mean(moves)) if moves else 0.0
         out["path_random_distance"] = float(np.mean(alternatives)) if alternatives else 0.0

@@ -35,34 +35,28 @@ from rich.console import Console
 
 from baselines.tables import FitTable
 from regret_search_env.agents import make_team, run_episode
-from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.planners import DPPlanner
 
 
 def record_calls(scenario: str, seeds: list[int], max_steps: int | None) -> dict[str, Any]:
-    """Every planner call of the reference env's episodes: ``(step, robot, cur, A, l)``."""
+    """Every planner call of the env's episodes: ``(step, robot, cur, A, l)``.
+
+    Recorded through the environment's ``plan_hook`` (robots with an empty ``A`` make no
+    call and are skipped).
+    """
     calls: list[tuple[int, int, int, np.ndarray, np.ndarray]] = []
     planner: DPPlanner | None = None
     for seed in seeds:
-        fast, agent = make_team("regret", scenario)
-        env = RegretSearchEnv(fast.config, station=fast.station_model, reference=True)
+        env, agent = make_team("regret", scenario)
+        assert isinstance(env.planner, DPPlanner)
         planner = env.planner
-        moving = [0]
-        move, choose = env._move, planner.reference_next_cell
 
-        def tracked_move(r, ev, move=move, moving=moving):
-            moving[0] = r
-            return move(r, ev)
+        def recorder(robot, cur, unvisited, cost, env=env, seed=seed):
+            if unvisited.any():
+                calls.append((seed * 100_000 + env.step_count, robot, cur, unvisited, cost))
 
-        def recorder(cur, unvisited, cost, env=env, choose=choose, moving=moving, seed=seed):
-            step = seed * 100_000 + env.step_count
-            calls.append((step, moving[0], cur, unvisited.copy(), cost))
-            return choose(cur, unvisited, cost)
-
-        env._move = tracked_move  # type: ignore[method-assign]
-        planner.reference_next_cell = recorder  # type: ignore[method-assign]
+        env.plan_hook = recorder
         run_episode(env, agent, seed=seed, max_steps=max_steps)
-        del planner.reference_next_cell
     assert planner is not None
     return {"planner": planner, "calls": calls}
 

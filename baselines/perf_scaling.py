@@ -92,8 +92,9 @@ def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0
     obs, _ = env.reset(seed=seed)
     reset_seconds = time.perf_counter() - start
     agent.reset(seed)
-    if env._memo is not None:
-        env._memo.counters[:] = 0
+    memo = env.planner_memo
+    if memo is not None:
+        memo.counters[:] = 0
     # The first step builds every robot's DP tables (later steps update them): timed apart.
     t0 = time.perf_counter()
     obs, *_ = env.step(agent.act(obs))
@@ -101,13 +102,9 @@ def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0
     base = dict(env.timings)
     stepping, done, acting = timed_steps(env, agent, obs, steps)
     tm = {k: v - base[k] for k, v in env.timings.items()}
-    work = env._memo.work() if env._memo is not None else {}
-    memo_bytes = (
-        sum(a.nbytes for a in (env._memo.values, env._memo.links, env._memo.bound))
-        if env._memo is not None
-        else 0
-    )
-    tables = sum(a.nbytes for a in env.planner._scan_tables() if isinstance(a, np.ndarray))
+    work = memo.work() if memo is not None else {}
+    memo_bytes = sum(a.nbytes for a in (memo.values, memo.links, memo.bound)) if memo else 0
+    tables = sum(a.nbytes for a in env.planner.scan_tables() if isinstance(a, np.ndarray))
     step_s = stepping / done
     cfg = env.config
     estimate = estimate_memory(n_robots, region, cfg.layout, cfg.horizon, cfg.max_steps)

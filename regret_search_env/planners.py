@@ -108,7 +108,7 @@ MATRIX_LIMIT_BYTES = 256 * 2**20
 #: Largest per-row scan tables the kernel keeps (a cell order and its costs for every row,
 #: ``12 (H W)^2`` bytes: regions up to about 48 x 48 cells). They scan a little faster than
 #: the shared offsets, which bigger regions use (``O(H W)``): see
-#: :meth:`DPPlanner._scan_tables`. Both give the same order and the same floats.
+#: :meth:`DPPlanner.scan_tables`. Both give the same order and the same floats.
 SCAN_TABLE_LIMIT_BYTES = 64 * 2**20
 
 #: Offsets of the rows handled at once while the per-row tables are built (about 20 bytes
@@ -450,7 +450,7 @@ class DPPlanner(Planner):
             cell other than ``current``.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
-        if not self._kernel_applies(cost):
+        if not self.kernel_applies(cost):
             return self._reference_choice(cur, mask, cost)
         if self._scratch is None:
             n = self.n_cells
@@ -462,8 +462,8 @@ class DPPlanner(Planner):
         np.logical_not(mask, out=visited[0])
         costs[0] = cost
         cells[0] = cur
-        delta, ts, cmax, real, pad, cbase = self._tables or self._scan_tables()
-        self._batch_kernel()(
+        delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
+        self.batch_kernel()(
             delta, ts, cmax, real, pad, cbase, visited, costs, cells, robot, memo.values,
             memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, False, False,
             out, memo.counters,
@@ -519,7 +519,7 @@ class DPPlanner(Planner):
         if memo is None:
             memo = self.memo(visited.shape[0])
         if memo.safe is None:  # once per episode: the costs do not change within one
-            memo.safe = self._kernel_applies(local_cost)
+            memo.safe = self.kernel_applies(local_cost)
         if not memo.safe:
             for q, r in enumerate(rob.tolist()):
                 nxt = self._reference_choice(int(cells[r]), ~visited[r], local_cost[r])
@@ -528,8 +528,8 @@ class DPPlanner(Planner):
                     cells[r] = nxt
                     visited[r, nxt] = True
             return out
-        delta, ts, cmax, real, pad, cbase = self._tables or self._scan_tables()
-        self._batch_kernel()(
+        delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
+        self.batch_kernel()(
             delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, rob, memo.values,
             memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move,
             out, memo.counters,
@@ -540,15 +540,19 @@ class DPPlanner(Planner):
         """Empty per-robot tables for :meth:`next_cells` (``O(R h H W)`` memory)."""
         return DPMemo(check_int("n_robots", n_robots, low=1), self.horizon, self.n_cells)
 
-    def _kernel_applies(self, cost: NDArray[np.float64]) -> bool:
-        """Whether the compiled kernel runs (numba present, costs far from overflow)."""
+    def kernel_applies(self, cost: NDArray[np.float64]) -> bool:
+        """Whether the compiled kernel runs on ``cost`` (numba present, far from overflow).
+
+        :meth:`next_cell` and :meth:`next_cells` fall back to the numpy reference DP where
+        it does not; a caller that runs :meth:`batch_kernel` itself checks this first.
+        """
         if _numba is None:
             return False
         # The kernel's pruning bound adds magnitudes: stay far from float64 overflow.
         scale = float(np.abs(cost).max(initial=0.0)) + abs(self.kappa) * self.n_cells
         return scale * (self.horizon + 1) < 1e250
 
-    def _scan_tables(self) -> tuple[Any, ...]:
+    def scan_tables(self) -> tuple[Any, ...]:
         """The kernel's tables: the cells by distance from each cell, their ``c``, ``max |c|``.
 
         The order from cell ``i`` is that of a stable sort of row ``i`` of the full distance
@@ -593,7 +597,7 @@ class DPPlanner(Planner):
             rows, cols = np.divmod(np.arange(n, dtype=np.int64), width)
             pad = (rows + height - 1) * slots_per_row + (cols + width - 1)
             cbase = np.zeros(n, dtype=np.int64)
-            if self._batch_kernel() is _dp_batch:  # per-row tables, from the offsets
+            if self.batch_kernel() is _dp_batch:  # per-row tables, from the offsets
                 order = np.empty((n, n), dtype=_index_dtype(n))
                 costs = np.empty((n, n))
                 step = max(1, _SCAN_BUILD_ELEMENTS // delta.size)
@@ -610,8 +614,12 @@ class DPPlanner(Planner):
             self._tables = (delta, sorted_cost, cmax, real, pad, cbase)
         return self._tables
 
-    def _batch_kernel(self) -> Any:
-        """The compiled kernel for this planner's scan tables (per-row or shared offsets)."""
+    def batch_kernel(self) -> Any:
+        """The compiled kernel for this planner's scan tables (per-row or shared offsets).
+
+        Its arguments are those :meth:`next_cells` passes; the environment's step calls it
+        directly with tables it binds once per episode.
+        """
         return _dp_batch if 12 * self.n_cells**2 <= SCAN_TABLE_LIMIT_BYTES else _dp_batch_offsets
 
     def _reference_choice(
@@ -791,7 +799,7 @@ def _dp_batch(
     again. Everything is written out in one function, without calls or array views in the
     loops (numba would reference-count every array passed). The cells are scanned by
     distance: the ``t``-th cell from ``i`` is ``real[pad[i] + delta[t]]`` at the cost
-    ``sorted_cost[cbase[i] + t]`` (see :meth:`DPPlanner._scan_tables`); ``-1`` marks an
+    ``sorted_cost[cbase[i] + t]`` (see :meth:`DPPlanner.scan_tables`); ``-1`` marks an
     offset that leaves the region, skipped and not counted as scanned. The module-level
     constant ``_PER_ROW`` (frozen when numba compiles it) selects the layout: this function
     is compiled twice, as ``_dp_batch`` (per-row tables, ``delta`` unread, no skips: the

@@ -65,7 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
-try:  # the compiled ordering of the environment's lines (see _line_kernel)
+try:  # the compiled ordering of the environment's lines (see line_kernel)
     import numba as _numba
 except ImportError:  # pragma: no cover - numba is a core dependency
     _numba = None
@@ -300,7 +300,7 @@ def _order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     return line
 
 
-def _line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, monotone, out):
+def line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, monotone, out):
     """``"paper"`` (``method`` 0) or ``"fifo"`` (1) for the environment, compiled.
 
     The same comparisons and the same float64 arithmetic as :func:`_order_paper` and
@@ -450,7 +450,7 @@ def _line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, mono
 
 
 if _numba is not None:
-    _line_kernel = _numba.njit(cache=True, nogil=True)(_line_kernel)
+    line_kernel = _numba.njit(cache=True, nogil=True)(line_kernel)
 
 
 def _has_ties_kernel(e, line, rejected, tol):
@@ -477,7 +477,7 @@ if _numba is not None:
 else:  # pragma: no cover - numba is a core dependency
     _has_ties_kernel = None
 
-#: Whether :func:`_line_kernel` is compiled (numba installed).
+#: Whether :func:`line_kernel` is compiled (numba installed).
 HAVE_LINE_KERNEL: bool = _numba is not None
 
 

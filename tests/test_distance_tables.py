@@ -69,7 +69,7 @@ def test_kernel_scans_cells_in_the_order_of_the_matrix_rows(shape, per_row, monk
     if not per_row:
         monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
     planner = DPPlanner(shape, 2, -1.5)
-    delta, sorted_cost, cmax, real, pad, cbase = planner._scan_tables()
+    delta, sorted_cost, cmax, real, pad, cbase = planner.scan_tables()
     matrix = region_distances(shape)
     cost = planner.transition_cost
     n = planner.n_cells

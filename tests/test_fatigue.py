@@ -12,7 +12,6 @@ from regret_search_env.agents import make_team, run_episode
 from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, RegretModel
 from regret_search_env.env.config import SCENARIOS, ScenarioConfig
 from regret_search_env.env.observation import INDEX, OBSERVATION_FIELDS
-from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.human import FatigueModel
 
 
@@ -42,17 +41,14 @@ def test_human_cost_follows_the_fatigue_model_or_is_refused():
 
 
 # -- the environment -------------------------------------------------------------------------
-def _episode(team: str, seed: int, reference: bool = False, **overrides):
+def _episode(team: str, seed: int, **overrides):
     env, agent = make_team(team, "fatigue", seed=seed, **overrides)
-    if reference:
-        env = RegretSearchEnv(env.config, station=env.station_model, reference=True)
     run_episode(env, agent, seed=seed)
     return env
 
 
-@pytest.mark.parametrize("reference", [False, True])
-def test_fatigue_is_the_ewma_of_the_busy_fraction_and_prices_admissions(reference):
-    env = _episode("regret", 0, reference=reference)
+def test_fatigue_is_the_ewma_of_the_busy_fraction_and_prices_admissions():
+    env = _episode("regret", 0)
     model, k = env.config.fatigue, env.config.service_rate
     f = model.start()
     human = 0.0

@@ -231,12 +231,24 @@ def test_decision_models_stay_finite_at_finite_extremes(c_range):
         {"c_wrong": -1e-300, "human_cost": -1e-300, "kappa": -1e-300, "c_range": 1e12},
     ],
 )
-def test_the_reference_path_is_clean_at_the_extremes_too(overrides):
-    """reference=True (numpy DP, numpy station) at the edges of the ranges: same episode."""
+def test_the_step_moves_as_the_numpy_dp_at_the_extremes(overrides):
+    """At the edges of the ranges every move is the numpy reference DP's choice.
+
+    The first case is beyond the kernel's overflow guard (the numpy DP plans), the second
+    inside it (the kernel plans); ``plan_hook`` records the planner's inputs.
+    """
     cfg = ScenarioConfig.from_scenario(**{**SMALL, **overrides})
-    fast = play(RegretSearchEnv(cfg))
-    ref = play(RegretSearchEnv(cfg, reference=True))
-    assert fast.metrics() == ref.metrics()
+    env = RegretSearchEnv(cfg)
+    calls = []
+    env.plan_hook = lambda r, cell, unvisited, cost: calls.append((r, cell, unvisited, cost))
+    play(env)
+    moves = [(r, a, b) for ev in env.history for r, a, b, _ in ev.moves]
+    want = []
+    for r, cell, unvisited, cost in calls:
+        nxt = env.planner.reference_next_cell(cell, unvisited, cost)
+        if nxt is not None:
+            want.append((r, cell, nxt))
+    assert calls and moves == want
 
 
 def test_planner_costs_whose_sums_would_overflow_are_refused():
@@ -275,9 +287,8 @@ def test_a_world_too_large_to_draw_is_refused_before_drawing(n_robots, region_sh
         )
 
 
-@pytest.mark.parametrize("reference", [False, True])
-def test_step_before_reset_or_after_the_end_says_call_reset(reference):
-    env = RegretSearchEnv(ScenarioConfig.from_scenario(**SMALL, max_steps=1), reference=reference)
+def test_step_before_reset_or_after_the_end_says_call_reset():
+    env = RegretSearchEnv(ScenarioConfig.from_scenario(**SMALL, max_steps=1))
     with pytest.raises(ResetNeededError, match=r"call reset\(\) first"):
         env.step({})
     env.reset(seed=0)

@@ -1,13 +1,15 @@
-"""The fast paths against their references: same decisions, bit for bit.
+"""The compiled pieces of the step against their numpy references: same decisions, bit for bit.
 
 * the compiled DP kernel (:meth:`DPPlanner.next_cell`, :meth:`DPPlanner.next_cells` with
   and without reused tables) against the plain numpy DP (:meth:`DPPlanner.values`,
   :meth:`DPPlanner.reference_next_cell`) on many random regions, ties included;
-* the compiled ``paper``/``fifo`` ordering of the environment against
+* the compiled ``paper``/``fifo`` ordering of the environment
+  (:func:`~regret_search_env.station.line_kernel`) against
   :func:`~regret_search_env.station.order_from_matrix`;
-* the whole fast environment step against the reference step (``reference=True``):
-  observations, rewards, flags, masks, event histories and metrics, on many seeds of every
-  scenario, team and ordering.
+* the team cost's summation order against numpy's.
+
+The whole step (there is one since the reference step was removed) is pinned by the golden
+trajectory digests of tests/test_golden.py, recorded when the two steps still agreed.
 """
 
 from __future__ import annotations
@@ -16,17 +18,16 @@ import numpy as np
 import pytest
 
 from regret_search_env.agents import make_team
+from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.decision.presets import PRESETS
-from regret_search_env.env.config import SCENARIOS
-from regret_search_env.env.regret_search import RegretSearchEnv, _numpy_sum
 from regret_search_env.planners import (
     HAVE_KERNEL,
     TIE_RTOL,
     DPPlanner,
     GreedyPlanner,
 )
-from regret_search_env.station import _line_kernel, order_from_matrix
+from regret_search_env.station import line_kernel, order_from_matrix
 
 pytestmark = pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
 
@@ -159,7 +160,7 @@ def test_kernel_is_not_used_near_overflow():
     cost = np.full(9, -1e300)
     cost[4] = -1e299
     unvisited = np.ones(9, bool)
-    assert not planner._kernel_applies(cost)
+    assert not planner.kernel_applies(cost)
     assert planner.next_cell(0, unvisited, cost) == planner.reference_next_cell(0, unvisited, cost)
 
 
@@ -185,8 +186,8 @@ def test_line_kernel_orders_as_order_from_matrix(method):
         p = np.where(rng.random(m) < 0.1, rng.choice([0.0, 1.0], m), p)
         if trial % 2:
             model = models[trial % len(models)]
-            kind, weights = 0, model._weight(p)
-            qx, qy = model._regrets(costs, np.float64(c_w), np.float64(30.0))
+            kind, weights = 0, model.weight_unchecked(p)
+            qx, qy = model.regrets_unchecked(costs, np.float64(c_w), np.float64(30.0))
         else:
             kind, weights, qx, qy = 1, p, costs, costs
         e = line_matrix(kind, weights, qx, qy, c_w)
@@ -203,7 +204,7 @@ def test_line_kernel_orders_as_order_from_matrix(method):
         cand = np.arange(m, dtype=np.int64)
         out = np.zeros(m, dtype=np.int64)
         for monotone in (False, True):
-            size = _line_kernel(
+            size = line_kernel(
                 kind, 0 if method == "paper" else 1, cand, np.zeros(m, dtype=np.int64),
                 weights[:, None], p[:, None], qx, qy, c_w, monotone, out,
             )  # fmt: skip
@@ -221,124 +222,13 @@ def test_numpy_sum_order():
     for n in [*range(1, 40), 127, 128, 129, 300, 1000]:
         for _ in range(20):
             x = rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, size=n)
-            assert _numpy_sum(x.tolist()) == float(x.sum())
-    assert _numpy_sum([]) == 0.0
+            assert numpy_sum(x.tolist()) == float(x.sum())
+    assert numpy_sum([]) == 0.0
 
 
-# -- the whole environment -------------------------------------------------------------------
-def run_pair(scenario, team, seed, ordering="paper", max_steps=None, **overrides):
-    """Step the fast and the reference env side by side; assert everything is identical."""
-    if max_steps is not None:
-        overrides["max_steps"] = max_steps
-    fast, agent = make_team(team, scenario, ordering=ordering, seed=seed, **overrides)
-    ref = RegretSearchEnv(
-        fast.config, station=fast.station_model, ordering=ordering, reference=True
-    )
-    _, twin = make_team(team, scenario, ordering=ordering, seed=seed, **overrides)
-    assert not fast.reference and ref.reference
-    obs_f, info_f = fast.reset(seed=seed)
-    obs_r, info_r = ref.reset(seed=seed)
-    agent.reset(seed)
-    twin.reset(seed)
-    steps = 0
-    while True:
-        for a in fast.possible_agents:
-            assert obs_f[a].dtype == obs_r[a].dtype == np.float32
-            assert obs_f[a].tobytes() == obs_r[a].tobytes()
-            assert info_f[a]["action_mask"].tolist() == info_r[a]["action_mask"].tolist()
-        if not fast.agents:
-            break
-        actions = agent.act(obs_f)
-        assert actions == twin.act(obs_r)
-        obs_f, rew_f, term_f, trunc_f, info_f = fast.step(actions)
-        obs_r, rew_r, term_r, trunc_r, info_r = ref.step(actions)
-        assert rew_f == rew_r and all(type(v) is float for v in rew_f.values())
-        assert term_f == term_r and trunc_f == trunc_r
-        assert fast.history[-1] == ref.history[-1]
-        assert fast.line == ref.line
-        steps += 1
-    assert not ref.agents
-    assert fast.metrics() == ref.metrics()
-    assert np.array_equal(fast._returns, ref._returns)
-    for name in ("_cell", "_status", "_visited", "_final", "_declared", "_belief"):
-        assert np.array_equal(getattr(fast, name), getattr(ref, name)), name
-    assert fast._paths == ref._paths
-    assert fast.fatigue == ref.fatigue
-    return steps
-
-
-@pytest.mark.parametrize("scenario", ["high_accuracy_low_cost", "low_accuracy_high_cost"])
-@pytest.mark.parametrize("team", ["regret", "ev", "always", "random"])
-def test_fast_env_equals_reference(scenario, team):
-    """Whole episodes, several seeds: the fast step changes no decision."""
-    for seed in range(3):
-        assert run_pair(scenario, team, seed) > 0
-
-
-@pytest.mark.parametrize("team", ["regret", "ev", "always"])
-def test_fast_env_equals_reference_with_fatigue(team):
-    """A tiring human: costs move every step; both paths order, charge and observe alike."""
-    for seed in range(2):
-        assert run_pair("fatigue", team, seed) > 0
-    for ordering in ("fifo", "optimal"):
-        run_pair("fatigue", team, 5, ordering=ordering, max_steps=120)
-
-
-@pytest.mark.parametrize("team", ["regret", "ev"])
-def test_fast_env_equals_reference_path_planning(team):
-    """One robot, 20 x 20 cells, h = 50 (two truncated episodes, one whole)."""
-    run_pair("path_planning", team, 0)
-    run_pair("path_planning", team, 1, max_steps=120)
-
-
-@pytest.mark.parametrize("ordering", ["fifo", "optimal", "sorted"])
-def test_fast_env_equals_reference_other_orderings(ordering):
-    """The orderings the compiled kernel does not cover go through order_from_matrix."""
-    for team in ("regret", "ev"):
-        run_pair("high_accuracy_low_cost", team, 4, ordering=ordering)
-
-
-@pytest.mark.parametrize(
-    "overrides",
-    [
-        {"planner": "greedy"},
-        {"planner": "lawnmower"},
-        {"n_robots": 3, "region_shape": (4, 6), "n_objects": 6, "sensor": (0.6, 0.9)},
-        {"n_robots": 40, "region_shape": (5, 5), "n_objects": 120, "human_cost": -0.2},
-        {"service_rate": 1, "human_cost": -0.5, "prior_range": (0.1, 0.1)},
-        {"kappa": 0.0, "horizon": 3},
-    ],
-)
-def test_fast_env_equals_reference_configurations(overrides):
-    """Other planners, sizes (long lines: the numpy ordering), service rates, ties."""
-    for team in ("regret", "ev"):
-        run_pair("high_accuracy_low_cost", team, 2, max_steps=150, **overrides)
-
-
-class ShiftedEV(ExpectedValueModel):
-    """A model the fast path does not know: evaluated by its own _net_advantage."""
-
-    def _net_advantage(self, p, c_h, c_w, c_range):
-        return super()._net_advantage(p, c_h, c_w, c_range) + 0.25
-
-
-def test_fast_env_equals_reference_custom_model():
-    """A custom station model goes through the generic path, with the same result."""
-    cfg = SCENARIOS["high_accuracy_low_cost"]
-    fast = RegretSearchEnv(cfg, station=ShiftedEV())
-    ref = RegretSearchEnv(cfg, station=ShiftedEV(), reference=True)
-    assert fast._station_kind is None
-    for env in (fast, ref):
-        env.reset(seed=3)
-    actions = {a: 1 for a in fast.possible_agents}
-    while fast.agents:
-        out_f, out_r = fast.step(actions), ref.step(actions)
-        assert out_f[1] == out_r[1] and fast.history[-1] == ref.history[-1]
-    assert fast.metrics() == ref.metrics()
-
-
-def test_fast_action_masks_are_shared_read_only():
-    """The fast path hands out two constant, read-only masks."""
+# -- the environment ------------------------------------------------------------------------
+def test_action_masks_are_shared_read_only():
+    """The step hands out two constant, read-only masks."""
     env, agent = make_team("regret")
     obs, _ = env.reset(seed=0)
     _, _, _, _, infos = env.step(agent.act(obs))

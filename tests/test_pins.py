@@ -6,7 +6,7 @@
   0, which a ``>=`` in place of ``>`` would still pass.
 * The paper ordering's step-3 tie rule against answers derived by hand, on the numpy path
   (``order_line`` / ``order_from_matrix``) and on the compiled kernel the environment uses
-  (``station._line_kernel``) separately, so that one tie-rule bug written into both cannot
+  (``station.line_kernel``) separately, so that one tie-rule bug written into both cannot
   pass by agreement (docs/model.md section 5).
 * The 95% intervals of ``baselines.claims`` (``Interval.of`` and ``paired_difference``):
   exact bounds computed by hand, and pairing by seed that an unpaired comparison would
@@ -31,7 +31,7 @@ from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.station import (
     HAVE_LINE_KERNEL,
     METHODS,
-    _line_kernel,
+    line_kernel,
     net_advantage_matrix,
     order_from_matrix,
     order_line,
@@ -184,7 +184,7 @@ def test_paper_step_three_on_the_compiled_kernel(p, slope, want, monotone):
     probs = np.asarray(p, dtype=np.float64)
     costs = slope * np.arange(1, m + 1, dtype=np.float64)
     out = np.full(m, -1, dtype=np.int64)
-    size = _line_kernel(
+    size = line_kernel(
         1, 0, np.arange(m, dtype=np.int64), np.zeros(m, dtype=np.int64),
         probs[:, None], probs[:, None], costs, costs, C_W, monotone, out,
     )  # fmt: skip
@@ -201,7 +201,7 @@ def test_kernel_paper_tie_rule_through_the_environment_cells():
     p_map[:, 2] = p
     costs = -0.5 * np.arange(1, 6, dtype=np.float64)
     out = np.full(5, -1, dtype=np.int64)
-    size = _line_kernel(
+    size = line_kernel(
         1, 0, cand, np.full(5, 2, dtype=np.int64), p_map, p_map, costs, costs, C_W, True, out
     )
     robots = [int(cand[i]) for i in out[:size]]
@@ -210,8 +210,7 @@ def test_kernel_paper_tie_rule_through_the_environment_cells():
     assert robots == [3, 0, 4, 1, 2]
 
 
-@pytest.mark.parametrize("reference", [True, False], ids=["reference-step", "fast-step"])
-def test_paper_tie_rule_in_the_environment(reference):
+def test_paper_tie_rule_in_the_environment():
     """Five robots ask at once (EV station): the first line is the hand-derived one."""
     # Every start cell reads "present" with a different prior, so p_r = d q / (d q + (1 - a)
     # (1 - q)) differs per robot; no cell holds an object (K = 0).
@@ -220,7 +219,7 @@ def test_paper_tie_rule_in_the_environment(reference):
     cfg = ScenarioConfig.from_scenario(
         "high_accuracy_low_cost", n_robots=5, region_shape=(1, 2), n_objects=0, human_cost=-0.5
     )
-    env = RegretSearchEnv(cfg, station="ev", world=world, reference=reference)
+    env = RegretSearchEnv(cfg, station="ev", world=world)
     env.reset(seed=0)
     p = [env.pending_p(r) for r in range(5)]
     assert len(set(p)) == 5 and (net_advantage_matrix(p, EV, -0.5, C_W) > 0.0).all()

@@ -67,6 +67,19 @@ class DecisionModel(ABC):
         """Boolean choice: True where the model asks for the human (``e > 0``; ties are R)."""
         return self.net_advantage(p, c_h, c_w, c_range) > 0.0
 
+    def unchecked_net_advantage(
+        self,
+        p: NDArray[np.float64],
+        c_h: NDArray[np.float64],
+        c_w: NDArray[np.float64],
+        c_range: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """:meth:`net_advantage` on already valid, broadcastable arrays (for hot paths).
+
+        It calls ``_net_advantage``, the method a model defines.
+        """
+        return self._net_advantage(p, c_h, c_w, c_range)
+
     @abstractmethod
     def _net_advantage(
         self,
@@ -146,18 +159,28 @@ class RegretModel(DecisionModel):
         )
 
     def _net_advantage(self, p, c_h, c_w, c_range):
-        wp = self._weight(p)
-        q_right, q_wrong = self._regrets(c_h, c_w, c_range)
+        wp = self.weight_unchecked(p)
+        q_right, q_wrong = self.regrets_unchecked(c_h, c_w, c_range)
         return wp * q_right + (1.0 - wp) * q_wrong
 
     # The two halves of _net_advantage, elementwise: the environment evaluates ``w`` once
     # per cell and the regrets once per line position, and combines them as above.
-    def _weight(self, p):
-        """``w(p)``, unchecked."""
+    def weight_unchecked(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``w(p)`` without validating ``p`` (a hot path's already valid probabilities).
+
+        With :meth:`regrets_unchecked` it gives the net advantage as
+        ``w q_right + (1 - w) q_wrong``, the same floats as :meth:`net_advantage`.
+        """
         return _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
 
-    def _regrets(self, c_h, c_w, c_range):
-        """``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)``, unchecked."""
+    def regrets_unchecked(
+        self, c_h: NDArray[np.float64], c_w: np.float64, c_range: np.float64
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)`` without validation.
+
+        The regret of a service when the robot is right, and the rejoicing when it is
+        wrong, elementwise over the costs ``c_h`` (see :meth:`weight_unchecked`).
+        """
         with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
             d_right = c_h / c_range
             d_wrong = (c_h - c_w) / c_range

@@ -16,11 +16,12 @@ field names, so a policy trained with fatigue refuses a layout without it and vi
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from regret_search_env.core.state import RobotStatus, SearchState
 from regret_search_env.human import FatigueModel
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,8 +59,26 @@ FATIGUE_FIELD: tuple[str, float, float, str] = (
 )
 #: Index of every entry by name (``fatigue`` exists only in layouts with a fatigue model).
 INDEX: dict[str, int] = {f[0]: i for i, f in enumerate((*OBSERVATION_FIELDS, FATIGUE_FIELD))}
-#: Entries 3..6 (pending, waiting, exchange, finished) for each robot status 0..3.
-_ONE_HOT = np.eye(4)
+#: The entries that depend only on the robot, its cell and its status, gathered from one
+#: table per episode (:meth:`ObservationBuilder.entry_table`); contiguous in the layout.
+CELL_FIELDS = ("p_correct", "observed_present", "cell_prior", "pending", "waiting", "exchange",
+               "finished")  # fmt: skip
+#: The one-hot status entries, in the order of :class:`RobotStatus`'s values.
+STATUS_FIELDS = ("pending", "waiting", "exchange", "finished")
+_CELL0 = INDEX[CELL_FIELDS[0]]
+if [INDEX[f] for f in CELL_FIELDS] != list(range(_CELL0, _CELL0 + len(CELL_FIELDS))):
+    raise AssertionError("CELL_FIELDS must be contiguous in OBSERVATION_FIELDS")  # pragma: no cover
+if [s.name.lower() for s in sorted(RobotStatus)] != list(STATUS_FIELDS):
+    raise AssertionError("STATUS_FIELDS must follow RobotStatus")  # pragma: no cover
+# Indices the compiled filling writes (read as constants when it is compiled).
+_N_CELL = len(CELL_FIELDS)
+_LINE_POSITION = INDEX["line_position"]
+_LINE_LENGTH = INDEX["line_length"]
+_NEXT_HUMAN_COST = INDEX["next_human_cost"]
+_DECLARED = INDEX["declared_objects"]
+_PROGRESS = INDEX["region_progress"]
+_ELAPSED = INDEX["elapsed"]
+_FATIGUE = INDEX["fatigue"]
 
 
 @dataclass(frozen=True)
@@ -163,101 +182,101 @@ class ObservationLayout:
         """Recover the exact line length ``L`` from observations (any leading shape)."""
         return np.rint(np.asarray(obs)[..., INDEX["line_length"]] * self.n_robots).astype(np.int64)
 
-    def build_fast(self, env: Any) -> NDArray[np.float32]:
-        """:meth:`build` from the fast path's per-episode tables (the same values).
 
-        Entries 0..6 depend only on the robot, its cell and its status: they are gathered
-        from ``env._obs_table`` (:meth:`entry_table`); the rest come from counters the fast
-        path keeps. A test compares it with :meth:`build` at every step.
-        """
-        line = env._line
-        buffer = env._line_buffer  # the line as int64, without building an array
+class ObservationBuilder:
+    """Builds the ``(R, D)`` observations of an episode from its :class:`SearchState`.
+
+    One builder per episode: at construction it gathers the entries that depend only on
+    the robot, its cell and its status (:data:`CELL_FIELDS`, from the state's posteriors,
+    the world's readings and the priors) into one table, and the constant entries
+    (``c_wrong``, ``sensor_a``, ``sensor_d``) into a template. :meth:`build` then fills the
+    rest from the state's counters with a compiled loop. Every index comes from
+    :data:`INDEX`, i.e. from :data:`OBSERVATION_FIELDS`.
+    """
+
+    def __init__(
+        self,
+        layout: ObservationLayout,
+        state: SearchState,
+        c_wrong: float,
+        sensors: NDArray[np.float64],
+    ) -> None:
+        """The builder of ``state``'s episode under ``layout``."""
+        self.layout = layout
+        self.state = state
+        self.table = self.entry_table(state)
+        self.template = self.constant_part(layout, c_wrong, sensors)
+        n = layout.n_robots
+        self._line_pos = (np.arange(1, n + 1) / n).astype(np.float32)
+        self._line_buffer = np.zeros(n, dtype=np.int64)
+
+    @staticmethod
+    def entry_table(state: SearchState) -> NDArray[np.float32]:
+        """The :data:`CELL_FIELDS` of every robot, cell and status: ``(R, H W, 4, 7)``."""
+        n, cells = state.p_correct.shape
+        table = np.zeros((n, cells, len(STATUS_FIELDS), _N_CELL))
+        col = {name: i for i, name in enumerate(CELL_FIELDS)}
+        pending = int(RobotStatus.PENDING)  # p_correct and observed_present: pending only
+        table[:, :, pending, col["p_correct"]] = state.p_correct
+        table[:, :, pending, col["observed_present"]] = state.world.observations.reshape(n, cells)
+        table[:, :, :, col["cell_prior"]] = state.priors[:, :, None]
+        for status, name in enumerate(STATUS_FIELDS):
+            table[:, :, status, col[name]] = 1.0
+        return table.astype(np.float32)
+
+    @staticmethod
+    def constant_part(
+        layout: ObservationLayout, c_wrong: float, sensors: NDArray[np.float64]
+    ) -> NDArray[np.float32]:
+        """The observations' constant part: zeros but ``c_wrong`` and the sensors."""
+        out = np.zeros((layout.n_robots, layout.size))
+        out[:, INDEX["c_wrong"]] = c_wrong / layout.c_scale
+        out[:, INDEX["sensor_a"]] = sensors[:, 0]
+        out[:, INDEX["sensor_d"]] = sensors[:, 1]
+        return out.astype(np.float32)
+
+    def build(self) -> NDArray[np.float32]:
+        """The ``(R, D)`` float32 observations of every robot now."""
+        state, layout = self.state, self.layout
+        line = state.line
+        buffer = self._line_buffer  # the line as int64, without building an array
         for pos, r in enumerate(line):
             buffer[pos] = r
-        k = env._k_target
-        out = np.empty((self.n_robots, self.size), dtype=np.float32)
+        n, k = layout.n_robots, state.k_target
+        out = np.empty((n, layout.size), dtype=np.float32)
         _fill(
-            out, env._obs_table, env._obs_template, env._cell, env._status, buffer, len(line),
-            env._line_pos, env._final_frac,
-            len(line) / self.n_robots,
-            env._next_cost_obs[len(line)],  # c_H(len(line) + 1) / c_scale at this fatigue
-            min(1.0, env._n_declared / k) if k else 0.0,
-            min(1.0, env._t / self.max_steps),
-            -1.0 if env._fatigue is None else env._fatigue,
+            out, self.table, self.template, state.cell, state.status, buffer, len(line),
+            self._line_pos, state.final_count, float(layout.cells),
+            len(line) / n,
+            state.human_costs[min(len(line), n - 1)] / layout.c_scale,
+            min(1.0, state.n_declared / k) if k else 0.0,
+            min(1.0, state.t / layout.max_steps),
+            -1.0 if state.fatigue is None else state.fatigue,
         )  # fmt: skip
         return out
 
-    def entry_table(self, env: Any) -> NDArray[np.float32]:
-        """Entries 0..6 for every robot, cell and status: ``(R, H W, 4, 7)`` float32."""
-        n, cells = env._p_correct_map.shape
-        table = np.zeros((n, cells, 4, 7))
-        table[:, :, 0, 0] = env._p_correct_map  # p_correct and observed_present: pending only
-        table[:, :, 0, 1] = env._obs_present
-        table[:, :, :, 2] = env._priors[:, :, None]
-        table[:, :, :, 3:7] = _ONE_HOT
-        return table.astype(np.float32)
 
-    def template(self, env: Any) -> NDArray[np.float32]:
-        """The observations' constant part: zeros but ``c_wrong`` (10) and the sensors."""
-        out = np.zeros((self.n_robots, self.size))
-        out[:, 10] = env.config.c_wrong / self.c_scale
-        out[:, 14:16] = env._sensors
-        return out.astype(np.float32)
+def _fill(out, table, template, cells, status, line, length, line_pos, final_count, n_cells,
+          length_obs, next_cost, declared, elapsed, fatigue):  # fmt: skip
+    """The observations of :meth:`ObservationBuilder.build` (compiled with numba).
 
-    def build(self, env: Any) -> NDArray[np.float32]:
-        """The ``(R, D)`` observations of every robot of ``env`` (a ``RegretSearchEnv``)."""
-        from regret_search_env.env.regret_search import RobotStatus
-
-        n = self.n_robots
-        rows = np.arange(n)
-        cell = env._cell
-        status = env._status
-        pending = status == RobotStatus.PENDING
-        out = np.zeros((n, self.size), dtype=np.float64)
-        out[:, 0] = np.where(pending, env._p_correct_map[rows, cell], 0.0)
-        out[:, 1] = np.where(pending, env._obs_present[rows, cell], 0.0)
-        out[:, 2] = env._priors[rows, cell]
-        out[:, 3] = pending
-        out[:, 4] = status == RobotStatus.WAITING
-        out[:, 5] = status == RobotStatus.EXCHANGE
-        out[:, 6] = status == RobotStatus.FINISHED
-        line = env._line
-        if line:
-            out[np.asarray(line), 7] = np.arange(1, len(line) + 1) / n
-        out[:, 8] = len(line) / n
-        out[:, 9] = float(env._human_costs[min(len(line), n - 1)]) / self.c_scale
-        out[:, 10] = env.config.c_wrong / self.c_scale
-        k = env._k_target
-        out[:, 11] = min(1.0, np.count_nonzero(env._declared) / k) if k else 0.0
-        out[:, 12] = env._final.sum(axis=1) / self.cells
-        out[:, 13] = min(1.0, env._t / self.max_steps)
-        out[:, 14:16] = env._sensors
-        if self.fatigue is not None:
-            out[:, INDEX["fatigue"]] = env._fatigue
-        return out.astype(np.float32)
-
-
-def _fill(out, table, template, cells, status, line, length, line_pos, final_frac, length_obs,
-          next_cost, declared, elapsed, fatigue):  # fmt: skip
-    """The observations of :meth:`ObservationLayout.build_fast` (compiled with numba).
-
-    ``fatigue`` is written to entry 16 when the layout has it (``out`` is 17 wide).
+    ``fatigue`` is written only when the layout has the entry (``out`` is wide enough).
     """
     for r in range(out.shape[0]):
         for c in range(out.shape[1]):
             out[r, c] = template[r, c]
         cell, state = cells[r], status[r]
-        for c in range(7):
-            out[r, c] = table[r, cell, state, c]
-        out[r, 8] = length_obs
-        out[r, 9] = next_cost
-        out[r, 11] = declared
-        out[r, 12] = final_frac[r]
-        out[r, 13] = elapsed
-        if out.shape[1] > 16:
-            out[r, 16] = fatigue
+        for c in range(_N_CELL):
+            out[r, _CELL0 + c] = table[r, cell, state, c]
+        out[r, _LINE_LENGTH] = length_obs
+        out[r, _NEXT_HUMAN_COST] = next_cost
+        out[r, _DECLARED] = declared
+        out[r, _PROGRESS] = final_count[r] / n_cells
+        out[r, _ELAPSED] = elapsed
+        if out.shape[1] > _FATIGUE:
+            out[r, _FATIGUE] = fatigue
     for pos in range(length):
-        out[line[pos], 7] = line_pos[pos]
+        out[line[pos], _LINE_POSITION] = line_pos[pos]
 
 
 try:

@@ -6,10 +6,7 @@ See :class:`RegretSearchEnv` for the full description (Gymnasium-style), and
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from enum import IntEnum
 from typing import Any, ClassVar
 
 import gymnasium
@@ -19,26 +16,20 @@ from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
 
 from regret_search_env._validation import check_choice, check_int, fail
-from regret_search_env.beliefs import detection_accuracy, posterior_correct, posterior_present
+from regret_search_env.core.events import EventLog, Finalisation, StepEvents
+from regret_search_env.core.mechanics import Mechanics, PlanHook
+from regret_search_env.core.metrics import episode_metrics
+from regret_search_env.core.state import RobotStatus, SearchState
 from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
 from regret_search_env.decision.presets import DEFAULT_PRESET
 from regret_search_env.env.config import ScenarioConfig, check_memory
-from regret_search_env.env.observation import OBSERVATION_FIELDS, ObservationLayout
-from regret_search_env.planners import (
-    HAVE_KERNEL,
-    DPPlanner,
-    RegionDistances,
-    make_planner,
+from regret_search_env.env.observation import (
+    OBSERVATION_FIELDS,
+    ObservationBuilder,
+    ObservationLayout,
 )
-from regret_search_env.station import (
-    BRUTE_FORCE_MAX,
-    HAVE_LINE_KERNEL,
-    METHODS,
-    SORTED_MODELS,
-    LineOrder,
-    _line_kernel,
-    order_from_matrix,
-)
+from regret_search_env.planners import DPMemo, RegionDistances, make_planner
+from regret_search_env.station import BRUTE_FORCE_MAX, METHODS, SORTED_MODELS
 from regret_search_env.world import World
 
 #: Largest seed :meth:`RegretSearchEnv.reset` accepts: seeds are integers in
@@ -54,109 +45,6 @@ class ResetNeededError(gymnasium.error.ResetNeeded, RuntimeError):
     :class:`gymnasium.error.ResetNeeded` and a :class:`RuntimeError` (what ``step()``,
     ``render()`` and ``metrics()`` raised before reset), so either ``except`` catches it.
     """
-
-
-class RobotStatus(IntEnum):
-    """What a robot is doing at the start of a step."""
-
-    #: It has observed its cell and must decide: R (0) or H (1).
-    PENDING = 0
-    #: It stands in the station's line.
-    WAITING = 1
-    #: It left the line (served or rejected) in the previous step and moves in this one.
-    EXCHANGE = 2
-    #: Its region has no unvisited cell left.
-    FINISHED = 3
-
-
-@dataclass
-class Finalisation:
-    """A cell's detection became final."""
-
-    robot: int
-    cell: int
-    declared_present: bool
-    correct: bool
-    #: ``"robot"`` (option R), ``"rejected"`` (the station turned it away) or ``"human"``.
-    by: str
-
-
-@dataclass
-class StepEvents:
-    """Everything that happened in one step, in the order of SPEC section 6."""
-
-    step: int
-    #: Robots that asked for the human this step.
-    requests: list[int] = field(default_factory=list)
-    #: Robots that accepted their own detection (option R) this step.
-    accepted: list[int] = field(default_factory=list)
-    #: The line after the station's ordering (robot ids, position 1 first) and their ``p_r``.
-    line: list[int] = field(default_factory=list)
-    line_p: list[float] = field(default_factory=list)
-    #: Robots the station turned away this step.
-    rejections: list[int] = field(default_factory=list)
-    #: ``(robot, position)`` of the robots admitted to the line for the first time.
-    admissions: list[tuple[int, int]] = field(default_factory=list)
-    #: Robots the human served this step.
-    services: list[int] = field(default_factory=list)
-    #: Robots that were waiting before this step and were placed behind a newcomer.
-    overtaken: list[int] = field(default_factory=list)
-    #: ``(robot, from_cell, to_cell, cost)`` of every move.
-    moves: list[tuple[int, int, int, float]] = field(default_factory=list)
-    finalised: list[Finalisation] = field(default_factory=list)
-    #: The human's fatigue after this step (it prices the next one); ``None`` without a
-    #: fatigue model.
-    fatigue: float | None = None
-
-
-class EventLog(Sequence[StepEvents]):
-    """The fast path's ``history``: a read-only sequence of :class:`StepEvents`.
-
-    Each step is stored as one tuple of plain values; its :class:`StepEvents` (lists and
-    :class:`Finalisation` records, as the reference path builds them) is made the first
-    time it is read and then kept, so repeated reads return the same object. Tuples of
-    plain values cost less to make than the step's dozen containers, and the garbage
-    collector stops tracking them, so a long history does not slow collections down.
-    """
-
-    __slots__ = ("_built", "_records")
-
-    def __init__(self) -> None:
-        """An empty history."""
-        self._records: list[tuple[Any, ...]] = []
-        self._built: dict[int, StepEvents] = {}
-
-    def _append_record(self, record: tuple[Any, ...]) -> None:
-        self._records.append(record)
-
-    def __len__(self) -> int:
-        return len(self._records)
-
-    def __getitem__(self, index: Any) -> Any:
-        if isinstance(index, slice):
-            return [self[i] for i in range(*index.indices(len(self._records)))]
-        i = index + len(self._records) if index < 0 else index
-        if not 0 <= i < len(self._records):
-            raise IndexError("history index out of range")
-        ev = self._built.get(i)
-        if ev is None:
-            t, req, acc, line, line_p, rej, adm, srv, ovt, mov, fin, fat = self._records[i]
-            ev = StepEvents(
-                t, list(req), list(acc), list(line), list(line_p), list(rej), list(adm),
-                list(srv), list(ovt), list(mov), [Finalisation(*f) for f in fin], fat,
-            )  # fmt: skip
-            self._built[i] = ev
-        return ev
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, (EventLog, list, tuple)):
-            return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=True))
-        return NotImplemented
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        return f"EventLog({len(self)} steps)"
 
 
 class RegretSearchEnv(ParallelEnv):
@@ -257,10 +145,9 @@ class RegretSearchEnv(ParallelEnv):
     :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
     ``"rgb_array"``, ``"human"``), ``world`` (an explicit
     :class:`~regret_search_env.world.World`, used instead of drawing one at every reset),
-    ``reference`` (keyword, default False: step with the plain reference implementation
-    instead of the fast path, whose numba kernels plan, order the ``paper``/``fifo`` line
-    and fill the observations; trajectories are identical, a test checks it). Build it
-    through :func:`regret_search_env.regret_search_v0.parallel_env`.
+    ``reference`` (keyword, accepted and ignored: there is one step since 0.2, see
+    :mod:`regret_search_env.core.mechanics`; the keyword goes in the next release). Build
+    it through :func:`regret_search_env.regret_search_v0.parallel_env`.
 
     ## Scenarios
 
@@ -289,8 +176,7 @@ class RegretSearchEnv(ParallelEnv):
         reference: bool = False,
     ) -> None:
         """Build the environment; see the class docstring for every argument."""
-        #: Step with the plain reference implementation (numpy DP, numpy station, array
-        #: bookkeeping) instead of the fast path; both give identical trajectories.
+        #: Ignored (there is one step): kept so that callers passing it still work.
         self.reference = bool(reference)
         self.config = config if config is not None else ScenarioConfig.from_scenario()
         if not isinstance(self.config, ScenarioConfig):
@@ -342,19 +228,18 @@ class RegretSearchEnv(ParallelEnv):
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )
         self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
-        # Distances by cell offset: O(H W) memory (a full matrix took 8 GiB at 100 x 100).
-        self._dist = RegionDistances(cfg.region_shape)
-        self._human_costs = cfg.schedule.values(n)  # c_H(1..R), now (fatigue moves it)
-        #: The human's fatigue (``None`` without a fatigue model), float32-exact.
-        self._fatigue: float | None = None if cfg.fatigue is None else cfg.fatigue.start()
-        self._sensors = cfg.sensors
+        #: The step, with its compiled pieces (one instance for every episode).
+        self.mechanics = Mechanics(
+            cfg, self.station_model, self.ordering, self.planner, self.layout.c_scale
+        )
         self.world: World | None = None
+        #: The episode's state (``None`` before the first :meth:`reset`).
+        self.search: SearchState | None = None
+        self._builder: ObservationBuilder | None = None
         self._renderer: Any = None
-        self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
-        #: The events of every step of the episode (a list on the reference path, an
-        #: :class:`EventLog` on the fast path: the same events, read-only).
-        self.history: Sequence[StepEvents] = []
-        self._setup_fast_path()
+        #: The events of every step of the episode (read-only).
+        self.history: Sequence[StepEvents] = EventLog()
+        self._log = EventLog()  # the same log, as the mechanics append to it
 
     # -- PettingZoo API ---------------------------------------------------------------------
     def observation_space(self, agent: str) -> spaces.Box:
@@ -384,7 +269,7 @@ class RegretSearchEnv(ParallelEnv):
             raise fail("options", options, "None or a dict")
         cfg = self.config
         if self._fixed_world is not None:
-            self.world = self._fixed_world
+            world = self._fixed_world
         else:
             # Gymnasium/PettingZoo convention: a seed re-seeds the generator; ``seed=None``
             # continues it (a fresh one only on the very first reset), so the worlds of a
@@ -392,62 +277,33 @@ class RegretSearchEnv(ParallelEnv):
             # fresh unseeded generator at every reset made them irreproducible.
             if seed is not None or self._np_random is None:
                 self._np_random = np.random.default_rng(seed)
-            self.world = World.generate(
+            world = World.generate(
                 self._np_random,
                 n_robots=cfg.n_robots,
                 region_shape=cfg.region_shape,
                 n_objects=cfg.n_objects,
                 prior_range=cfg.prior_range,
-                sensors=self._sensors,
+                sensors=cfg.sensors,
                 human_accuracy=cfg.human_accuracy,
             )
-        w = self.world
-        n, cells = cfg.n_robots, cfg.cells_per_region
-        self._priors = w.priors.reshape(n, cells)
-        self._objects = w.objects.reshape(n, cells)
-        self._obs_present = w.observations.reshape(n, cells)
-        self._human_present = w.human_observations.reshape(n, cells)
-        a = self._sensors[:, 0:1]
-        d = self._sensors[:, 1:2]
-        self._p_correct_map = posterior_correct(self._priors, a, d, self._obs_present)
-        self._p_present_map = posterior_present(self._priors, a, d, self._obs_present)
-        self._local_cost = (1.0 - detection_accuracy(self._priors, a, d)) * cfg.c_wrong
-        self._k_target = (
-            int(np.count_nonzero(self._objects)) if self._fixed_world else cfg.n_objects
+        self.world = world
+        fatigue = None if cfg.fatigue is None else cfg.fatigue.start()  # a fresh human
+        costs = (
+            cfg.schedule.values(cfg.n_robots)
+            if cfg.fatigue is None
+            else cfg.fatigue.costs(fatigue, cfg.n_robots)
         )
-
-        self._visited = np.zeros((n, cells), dtype=bool)
-        self._final = np.zeros((n, cells), dtype=bool)
-        self._declared = np.zeros((n, cells), dtype=bool)
-        self._belief = self._priors.copy()
-        self._cell = np.full(n, cfg.start_index, dtype=np.int64)
-        self._visited[:, cfg.start_index] = True
-        self._status = np.full(n, RobotStatus.PENDING, dtype=np.int64)
-        self._line: list[int] = []
-        self._paths: list[list[int]] = [[cfg.start_index] for _ in range(n)]
-        self._t = 0
-        self._services = 0
-        self._requests = 0
-        self._rejections = 0
-        self._queue_sum = 0
-        if cfg.fatigue is not None:  # a fresh human (the last episode tired them)
-            self._fatigue = cfg.fatigue.start()
-            self._set_human_costs(cfg.fatigue.costs(self._fatigue, n))
-        self._fatigue_sum = 0.0
-        self._team_cost = 0.0
-        self._cost_parts = {"wrong": 0.0, "human": 0.0, "travel": 0.0}
-        self._returns = np.zeros(n)
-        self._terminated = False
-        self._truncated = False
-        self.history = []
-        self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
+        k_target = int(np.count_nonzero(world.objects)) if self._fixed_world else cfg.n_objects
+        state = SearchState.start(
+            world, cfg.sensors, cfg.c_wrong, cfg.start_index, k_target, costs, fatigue
+        )
+        self.search = state
+        self.history = self._log = self.mechanics.reset(state)
+        self._builder = ObservationBuilder(self.layout, state, cfg.c_wrong, cfg.sensors)
         self.agents = list(self.possible_agents)
-        if not self.reference:
-            self.history = EventLog()
-        self._reset_fast_path()
         if self.render_mode == "human":
             self.render()
-        return self._observations(), self._infos()
+        return self._observations(), self._infos(state.status.tolist())
 
     def step(
         self, actions: dict[str, Any]
@@ -458,111 +314,29 @@ class RegretSearchEnv(ParallelEnv):
         dict[str, bool],
         dict[str, dict[str, Any]],
     ]:
-        """Advance one step (SPEC section 6): decide, order, serve, move."""
-        if not self.reference:
-            return self._step_fast(actions)
-        return self._step_reference(actions)
+        """Advance one step (docs/model.md section 6): decide, order, serve, tire, move, end.
 
-    def _step_reference(
-        self, actions: dict[str, Any]
-    ) -> tuple[
-        dict[str, NDArray[np.float32]],
-        dict[str, float],
-        dict[str, bool],
-        dict[str, bool],
-        dict[str, dict[str, Any]],
-    ]:
-        """The reference step: the plain implementation the fast path is tested against."""
-        start = time.perf_counter()
-        if not self.agents:
+        Raises:
+            ResetNeededError: Before :meth:`reset` or after the episode ended.
+            ValueError: If ``actions`` misses a live agent, names an unknown one or holds
+                anything but 0 and 1 (the message names it).
+        """
+        state = self.search
+        if not self.agents or state is None:
             raise ResetNeededError(
                 "step() called after the episode ended (or before reset()): call reset() first"
             )
-        acts = self._check_actions(actions)
-        cfg = self.config
-        n = cfg.n_robots
-        rewards = np.zeros(n)
-        self._t += 1
-        ev = StepEvents(step=self._t)
-        moves_now = list(np.flatnonzero(self._status == RobotStatus.EXCHANGE))
-
-        # 1. Robots with a pending detection act.
-        new_requests: list[int] = []
-        for r in np.flatnonzero(self._status == RobotStatus.PENDING):
-            if acts[r] == 1:
-                new_requests.append(int(r))
-            else:
-                ev.accepted.append(int(r))
-                rewards[r] += self._finalise(int(r), "robot", ev)
-                moves_now.append(int(r))
-        ev.requests = new_requests
-        self._requests += len(new_requests)
-
-        # 2. The station re-orders the whole line (earlier waiters first, in their order).
-        t0 = time.perf_counter()
-        waiting_before = list(self._line)
-        candidates = waiting_before + new_requests
-        order = self._order(candidates)
-        self.timings["station"] += time.perf_counter() - t0
-        line = [candidates[i] for i in order.line]
-        for i in order.rejected:
-            r = candidates[i]
-            ev.rejections.append(r)
-            rewards[r] += self._finalise(r, "rejected", ev)
-            self._status[r] = RobotStatus.EXCHANGE
-        self._rejections += len(ev.rejections)
-        fresh = set(new_requests)
-        for pos, r in enumerate(line, start=1):
-            if r in fresh:
-                ev.admissions.append((r, pos))
-                cost = float(self._human_costs[pos - 1])
-                rewards[r] += cost
-                self._cost_parts["human"] += cost
-                self._status[r] = RobotStatus.WAITING
-        first_new = next((i for i, r in enumerate(line) if r in fresh), len(line))
-        ev.overtaken = [r for r in line[first_new:] if r not in fresh]
-        ev.line = line
-        ev.line_p = [float(self._p_correct_map[r, self._cell[r]]) for r in line]
-
-        # 3. Record the line length after ordering.
-        self._queue_sum += len(line)
-
-        # 4. The human serves the first k robots.
-        served, self._line = line[: cfg.service_rate], line[cfg.service_rate :]
-        for r in served:
-            ev.services.append(r)
-            rewards[r] += self._finalise(r, "human", ev)
-            self._status[r] = RobotStatus.EXCHANGE
-        self._services += len(served)
-        self._tire(len(served))
-        ev.fatigue = self._fatigue
-
-        # 5. Movement: robots that chose R now, and robots that left the line last step.
-        t0 = time.perf_counter()
-        for r in sorted(moves_now):
-            rewards[r] += self._move(int(r), ev)
-        self.timings["planner"] += time.perf_counter() - t0
-
-        # 6. Termination and truncation.
-        declared = int(np.count_nonzero(self._declared))
-        self._terminated = bool(
-            (self._k_target >= 1 and declared >= self._k_target) or self._final.all()
-        )
-        self._truncated = (not self._terminated) and self._t >= cfg.max_steps
-        self._returns += rewards
-        self._team_cost += float(rewards.sum())
-        self.history.append(ev)
-
+        rewards, status = self.mechanics.step(state, self._actions(actions), self._log)
+        agents = self.possible_agents
         obs = self._observations()
-        infos = self._infos()
-        rew = {a: float(rewards[i]) for i, a in enumerate(self.possible_agents)}
-        term = {a: self._terminated for a in self.possible_agents}
-        trunc = {a: self._truncated for a in self.possible_agents}
-        if self._terminated or self._truncated:
+        infos = self._infos(status)
+        rew = dict(zip(agents, rewards, strict=True))
+        term = dict.fromkeys(agents, state.terminated)
+        trunc = dict.fromkeys(agents, state.truncated)
+        if state.terminated or state.truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        self.timings["total"] += time.perf_counter() - start
         return obs, rew, term, trunc, infos
 
     def render(self) -> str | NDArray[np.uint8] | None:
@@ -602,171 +376,161 @@ class RegretSearchEnv(ParallelEnv):
     @property
     def line(self) -> list[int]:
         """Robots waiting in the station's line now (position 1 first)."""
-        self._require_reset("line")
-        return list(self._line)
+        return list(self._state("line").line)
 
     @property
     def fatigue(self) -> float | None:
         """The human's fatigue ``f`` in ``[0, 1]`` now (``None`` without a fatigue model)."""
-        return self._fatigue
+        if self.search is None:
+            fatigue = self.config.fatigue
+            return None if fatigue is None else fatigue.start()
+        return self.search.fatigue
 
     @property
     def human_costs(self) -> NDArray[np.float64]:
         """``c_H(1..R)`` now: the costs of the line's positions in the next step."""
-        return self._human_costs.copy()
+        if self.search is None:
+            cfg = self.config
+            return cfg.schedule.values(cfg.n_robots)
+        return np.array(self.search.human_costs)
 
     @property
     def step_count(self) -> int:
         """Steps taken in this episode."""
-        self._require_reset("step_count")
-        return self._t
+        return self._state("step_count").t
+
+    @property
+    def timings(self) -> dict[str, float]:
+        """Seconds spent this episode in the ``station``, the ``planner`` and ``total``."""
+        return self.mechanics.timings
+
+    @property
+    def plan_hook(self) -> PlanHook | None:
+        """``None``, or called as ``hook(robot, cell, unvisited, local_cost)`` before each move.
+
+        For tools that record the planner's inputs (``perf planner``): ``cell`` is the
+        robot's flat cell, ``unvisited`` its set ``A`` (a fresh bool array) and
+        ``local_cost`` its local costs (read-only use). The hook must not change the state.
+        """
+        return self.mechanics.plan_hook
+
+    @plan_hook.setter
+    def plan_hook(self, hook: PlanHook | None) -> None:
+        if hook is not None and not callable(hook):
+            raise fail("plan_hook", hook, "None or a callable(robot, cell, unvisited, cost)")
+        self.mechanics.plan_hook = hook
+
+    @property
+    def planner_memo(self) -> DPMemo | None:
+        """The DP planner's per-robot tables and work counters (``None``: not compiled)."""
+        return self.mechanics.memo
+
+    def distances(self) -> RegionDistances:
+        """Distances between the cells of a region: ``d[a, b]``, ``d[a, mask]`` (flat cells)."""
+        return self.mechanics.distances
 
     def robot_status(self, robot: int) -> RobotStatus:
         """What ``robot`` is doing at the start of the next step."""
-        robot = self._robot(robot, "robot_status()")
-        return RobotStatus(int(self._status[robot]))
+        state, robot = self._robot(robot, "robot_status()")
+        return RobotStatus(int(state.status[robot]))
 
     def robot_cell(self, robot: int) -> tuple[int, int]:
         """``(row, col)`` of ``robot`` inside its region."""
-        robot = self._robot(robot, "robot_cell()")
-        return divmod(int(self._cell[robot]), self.config.region_shape[1])
+        state, robot = self._robot(robot, "robot_cell()")
+        return divmod(int(state.cell[robot]), self.config.region_shape[1])
 
     def robot_path(self, robot: int) -> list[tuple[int, int]]:
         """The cells ``robot`` has visited, in order, as ``(row, col)``."""
-        robot = self._robot(robot, "robot_path()")
         width = self.config.region_shape[1]
-        return [divmod(c, width) for c in self._paths[robot]]
+        return [divmod(c, width) for c in self.path_cells(robot)]
+
+    def path_cells(self, robot: int) -> list[int]:
+        """The flat cells ``robot`` has visited, in order (a copy)."""
+        state, robot = self._robot(robot, "path_cells()")
+        return list(state.paths[robot])
 
     def pending_p(self, robot: int) -> float:
         """``p_r`` of ``robot``'s current detection."""
-        robot = self._robot(robot, "pending_p()")
-        return float(self._p_correct_map[robot, self._cell[robot]])
+        state, robot = self._robot(robot, "pending_p()")
+        return float(state.p_correct[robot, state.cell[robot]])
 
     def planned_path(self, robot: int) -> list[tuple[int, int]]:
         """The planner's path for ``robot`` from its cell to the horizon's end, ``(row, col)``."""
-        robot = self._robot(robot, "planned_path()")
-        unvisited = ~self._visited[robot]
-        path = self.planner.plan(int(self._cell[robot]), unvisited, self._local_cost[robot])
+        state, robot = self._robot(robot, "planned_path()")
+        unvisited = ~state.visited[robot]
+        path = self.planner.plan(int(state.cell[robot]), unvisited, state.local_cost[robot])
         width = self.config.region_shape[1]
         return [divmod(c, width) for c in path]
 
+    def planned_paths(self) -> list[list[tuple[int, int]]]:
+        """:meth:`planned_path` of every robot."""
+        return [self.planned_path(r) for r in range(self.config.n_robots)]
+
+    def local_costs(self, robot: int) -> NDArray[np.float64]:
+        """``(H W,)`` flat expected local costs of ``robot``'s cells (a copy)."""
+        state, robot = self._robot(robot, "local_costs()")
+        return state.local_cost[robot].copy()
+
     def belief_map(self, robot: int) -> NDArray[np.float64]:
         """``(H, W)`` belief that each cell holds an object: prior, posterior, or 0/1."""
-        robot = self._robot(robot, "belief_map()")
-        return self._belief[robot].reshape(self.config.region_shape).copy()
+        state, robot = self._robot(robot, "belief_map()")
+        return state.belief[robot].reshape(self.config.region_shape).copy()
 
     def expected_cost_map(self, robot: int) -> NDArray[np.float64]:
         """``(H, W)`` expected local cost ``(1 - pbar) c_w`` the planner uses."""
-        robot = self._robot(robot, "expected_cost_map()")
-        return self._local_cost[robot].reshape(self.config.region_shape).copy()
+        state, robot = self._robot(robot, "expected_cost_map()")
+        return state.local_cost[robot].reshape(self.config.region_shape).copy()
 
     def finalised_map(self, robot: int) -> NDArray[np.bool_]:
         """``(H, W)`` cells of ``robot``'s region whose detection is final."""
-        robot = self._robot(robot, "finalised_map()")
-        return self._final[robot].reshape(self.config.region_shape).copy()
+        state, robot = self._robot(robot, "finalised_map()")
+        return state.final[robot].reshape(self.config.region_shape).copy()
 
     def declared_map(self, robot: int) -> NDArray[np.bool_]:
         """``(H, W)`` cells of ``robot``'s region declared "present"."""
-        robot = self._robot(robot, "declared_map()")
-        return self._declared[robot].reshape(self.config.region_shape).copy()
+        state, robot = self._robot(robot, "declared_map()")
+        return state.declared[robot].reshape(self.config.region_shape).copy()
+
+    def returns(self) -> NDArray[np.float64]:
+        """``(R,)`` each robot's summed rewards of the episode so far."""
+        return np.array(self._state("returns()").returns)
 
     def metrics(self) -> dict[str, float]:
-        """Episode metrics so far (SPEC section 6); valid during and after an episode.
+        """Episode metrics so far; valid during and after an episode.
 
-        ``objects_found_pct`` (% of the K objects whose cell was declared present),
-        ``false_alarms`` (cells declared present without an object), ``misses`` (object cells
-        finalised as absent), ``human_services``, ``avg_queue_length`` (mean over steps of
-        the line length after ordering), ``duration_steps``, ``human_utilization``
-        (services / (k x steps)), ``team_cost`` (sum of all rewards), plus ``requests``,
-        ``rejections``, ``declared``, ``cells_finalised_pct``, ``cost_wrong``,
-        ``cost_human``, ``cost_travel``; with a fatigue model also ``fatigue_final`` (the
-        human's fatigue now) and ``fatigue_mean`` (its mean over the steps so far).
+        See :func:`~regret_search_env.core.metrics.episode_metrics` for the list.
         """
-        self._require_reset("metrics()")
-        k = max(int(np.count_nonzero(self._objects)), 1)
-        found = int(np.count_nonzero(self._declared & self._objects))
-        steps = max(self._t, 1)
-        out = {
-            "objects_found_pct": 100.0 * found / k,
-            "false_alarms": float(np.count_nonzero(self._declared & ~self._objects)),
-            "misses": float(np.count_nonzero(self._final & ~self._declared & self._objects)),
-            "human_services": float(self._services),
-            "avg_queue_length": self._queue_sum / steps if self._t else 0.0,
-            "duration_steps": float(self._t),
-            "human_utilization": self._services / (self.config.service_rate * steps),
-            "team_cost": float(self._team_cost),
-            "requests": float(self._requests),
-            "rejections": float(self._rejections),
-            "declared": float(np.count_nonzero(self._declared)),
-            "cells_finalised_pct": 100.0 * float(self._final.mean()),
-            "cost_wrong": self._cost_parts["wrong"],
-            "cost_human": self._cost_parts["human"],
-            "cost_travel": self._cost_parts["travel"],
-        }
-        if self._fatigue is not None:
-            out["fatigue_final"] = float(self._fatigue)
-            out["fatigue_mean"] = self._fatigue_sum / steps if self._t else float(self._fatigue)
-        return out
+        return episode_metrics(self._state("metrics()"), self.config.service_rate)
+
+    def _state(self, what: str) -> SearchState:
+        """The episode's state, or :class:`ResetNeededError` if no episode was started."""
+        if self.search is None:
+            raise ResetNeededError(f"call reset() before {what}")
+        return self.search
 
     def _require_reset(self, what: str) -> None:
         """Raise :class:`ResetNeededError` if no episode was started yet."""
-        if self.world is None:
-            raise ResetNeededError(f"call reset() before {what}")
+        self._state(what)
 
-    def _robot(self, robot: Any, what: str) -> int:
-        """``robot`` as a robot index in ``[0, R)`` (after :meth:`reset`), or a named error."""
-        self._require_reset(what)
-        return check_int("robot", robot, low=0, high=self.config.n_robots - 1)
+    def _robot(self, robot: Any, what: str) -> tuple[SearchState, int]:
+        """The state and ``robot`` as a robot index in ``[0, R)``, or a named error."""
+        state = self._state(what)
+        return state, check_int("robot", robot, low=0, high=self.config.n_robots - 1)
 
-    # -- mechanics --------------------------------------------------------------------------
-    def _order(self, candidates: list[int]) -> LineOrder:
-        """Let the station order ``candidates`` (arrival order) with its model."""
-        idx = np.asarray(candidates, dtype=np.int64)
-        p = self._p_correct_map[idx, self._cell[idx]] if idx.size else np.zeros(0)
-        cfg = self.config
-        e = self.station_model._net_advantage(
-            p[:, None],
-            self._human_costs[None, : idx.size],
-            np.float64(cfg.c_wrong),
-            np.float64(cfg.cost_range),
-        )
-        return order_from_matrix(e, p, self.ordering)
-
-    def _finalise(self, r: int, by: str, ev: StepEvents) -> float:
-        """Make robot ``r``'s current detection final; return the cost it incurs."""
-        c = int(self._cell[r])
-        if by == "human":
-            declared = bool(self._human_present[r, c])
-            self._belief[r, c] = 1.0 if declared else 0.0
-        else:
-            declared = bool(self._obs_present[r, c])
-            self._belief[r, c] = self._p_present_map[r, c]
-        correct = declared == bool(self._objects[r, c])
-        self._final[r, c] = True
-        self._declared[r, c] = declared
-        ev.finalised.append(Finalisation(r, c, declared, correct, by))
-        if correct:
-            return 0.0
-        self._cost_parts["wrong"] += self.config.c_wrong
-        return self.config.c_wrong
-
-    def _move(self, r: int, ev: StepEvents) -> float:
-        """Move robot ``r`` to its planner's next cell and observe it; return the cost."""
-        cur = int(self._cell[r])
-        unvisited = ~self._visited[r]
-        choose = getattr(self.planner, "reference_next_cell", self.planner.next_cell)
-        nxt = choose(cur, unvisited, self._local_cost[r]) if unvisited.any() else None
-        if nxt is None:
-            self._status[r] = RobotStatus.FINISHED
-            return 0.0
-        cost = self.config.kappa * float(self._dist[cur, nxt])
-        self._cell[r] = nxt
-        self._visited[r, nxt] = True
-        self._paths[r].append(int(nxt))
-        self._status[r] = RobotStatus.PENDING
-        self._cost_parts["travel"] += cost
-        ev.moves.append((r, cur, int(nxt), cost))
-        return cost
+    def _actions(self, actions: Any) -> list[int]:
+        """The actions by robot index; anything unusual goes through :meth:`_check_actions`."""
+        if type(actions) is dict and len(actions) == len(self.agents):
+            try:
+                acts = [actions[a] for a in self.agents]
+            except KeyError:
+                acts = None
+            if acts is not None and len(acts) == self.config.n_robots:
+                for a in acts:
+                    if type(a) is not int or (a != 0 and a != 1):
+                        break
+                else:
+                    return acts
+        return self._check_actions(actions).tolist()
 
     def _check_actions(self, actions: Any) -> NDArray[np.int64]:
         if not isinstance(actions, dict):
@@ -789,414 +553,27 @@ class RegretSearchEnv(ParallelEnv):
         return out
 
     def _observations(self) -> dict[str, NDArray[np.float32]]:
-        obs = self.layout.build(self)
-        return {a: obs[i] for i, a in enumerate(self.possible_agents)}
+        assert self._builder is not None
+        return dict(zip(self.possible_agents, self._builder.build(), strict=True))
 
-    # -- the fast path ----------------------------------------------------------------------
-    # The same mechanics as _step_reference, in the same order and with the same float64
-    # arithmetic, so trajectories, rewards, metrics and histories are identical (tests check
-    # it on many seeds of every scenario). What it saves: the compiled DP kernel for all
-    # moving robots in one call, reusing their tables between moves; Python floats and lists
-    # for the per-robot bookkeeping; the station's net advantages from w(p) evaluated once per
-    # cell and the regrets once per position, and the paper's ordering on Python lists;
-    # counters instead of whole-array reductions; observations from a few gathers.
-    def _setup_fast_path(self) -> None:
-        """Constants of the fast path (built once per environment)."""
-        cfg = self.config
-        self._n = cfg.n_robots
-        self._c_wrong = float(cfg.c_wrong)
-        self._kappa = float(cfg.kappa)
-        self._distance = self._dist.distance
-        self._use_kernel = HAVE_KERNEL and isinstance(self.planner, DPPlanner)
-        self._memo = self.planner.memo(cfg.n_robots) if self._use_kernel else None
-        model = self.station_model
-        # Only the two models whose _net_advantage the fast path mirrors exactly; a subclass
-        # (or any other model) is evaluated by its own _net_advantage at every step.
-        self._station_kind: str | None = None
-        if type(model) is RegretModel:
-            self._station_kind = "regret"
-        elif type(model) is ExpectedValueModel:
-            self._station_kind = "ev"
-        self._cw64 = np.float64(cfg.c_wrong)
-        # The compiled paper/fifo ordering (station._line_kernel); other orderings go through
-        # order_from_matrix on the same matrix as the reference.
-        self._line_method = {"paper": 0, "fifo": 1}.get(self.ordering, -1)
-        if self._station_kind is None or not HAVE_LINE_KERNEL:
-            self._line_method = -1
-        self._line_kind = 0 if self._station_kind == "regret" else 1
-        self._line_out = np.zeros(cfg.n_robots, dtype=np.int64)
-        self._set_human_costs(self._human_costs)
+    def _infos(self, status: list[int] | None = None) -> dict[str, dict[str, Any]]:
+        """``{"action_mask": ...}`` per agent: ``[1, 1]`` for a pending robot, else ``[1, 0]``.
 
-    def _set_human_costs(self, costs: NDArray[np.float64]) -> None:
-        """Make ``costs`` the schedule ``c_H(1..R)``, with every table derived from it.
-
-        Called once without fatigue; with a fatigue model at every reset and whenever the
-        fatigue changes, so both paths always order, charge and observe the same costs.
+        The masks are two shared, read-only arrays.
         """
-        cfg = self.config
-        self._human_costs = costs
-        self._human_cost_list = [float(c) for c in costs]
-        cw, cr = self._cw64, np.float64(cfg.cost_range)
-        if self._station_kind == "regret":
-            q_right, q_wrong = self.station_model._regrets(costs, cw, cr)
-            self._q_right, self._q_wrong = q_right, q_wrong
-            # e = w q_right + (1 - w) q_wrong with w >= 0 and 1 - w >= 0 is non-increasing
-            # along the line, in floating point too, whenever both regrets are.
-            self._monotone = bool(
-                (np.diff(q_right) <= 0.0).all() and (np.diff(q_wrong) <= 0.0).all()
-            )
-        elif self._station_kind == "ev":
-            self._monotone = bool((np.diff(costs) <= 0.0).all())
-        regret = self._station_kind == "regret"
-        self._line_x = self._q_right if regret else costs
-        self._line_y = self._q_wrong if regret else costs
-        scale = self.layout.c_scale
-        n = cfg.n_robots
-        # c_H(L + 1) / c_scale for every line length L (the observation's next_human_cost).
-        self._next_cost_obs = [float(costs[min(m, n - 1)]) / scale for m in range(n + 1)]
-
-    def _tire(self, served: int) -> None:
-        """Update the human's fatigue after a step with ``served`` services (both paths)."""
-        fatigue = self.config.fatigue
-        if fatigue is None:
-            return
-        f = fatigue.update(self._fatigue, served / self.config.service_rate)
-        if f != self._fatigue:
-            self._fatigue = f
-            self._set_human_costs(fatigue.costs(f, self.config.n_robots))
-        self._fatigue_sum += f  # for metrics()["fatigue_mean"]
-
-    def _reset_fast_path(self) -> None:
-        """Per-episode tables of the fast path (the world is fixed for the episode)."""
-        n, cells = self._n, self.config.cells_per_region
-        self._obs_list = self._obs_present.tolist()
-        self._human_list = self._human_present.tolist()
-        self._object_list = self._objects.tolist()
-        self._p_present_list = self._p_present_map.tolist()
-        self._p_list = self._p_correct_map.tolist()
-        self._obs_table = self.layout.entry_table(self)
-        self._obs_template = self.layout.template(self)
-        self._line_pos = (np.arange(1, n + 1) / n).astype(np.float32)
-        self._line_buffer = np.zeros(n, dtype=np.int64)
-        self._robot_buffer = np.zeros(n, dtype=np.int64)  # robots handed to a kernel
-        self._final_frac = np.zeros(n, dtype=np.float32)
-        self._rows = np.arange(n)
-        self._returns_list = [0.0] * n
-        self._final_count = [0] * n
-        self._n_final = 0
-        self._n_declared = 0
-        self._cells = cells
-        self._n_cells_total = n * cells
-        if self._station_kind == "regret":
-            self._w_map = self.station_model._weight(self._p_correct_map)
-        self._line_weights = self._w_map if self._station_kind == "regret" else self._p_correct_map
-        self._plan_args: tuple[tuple[Any, ...], ...] | None = None
-        if self._memo is not None:
-            self._memo.clear()
-            planner = self.planner
-            if planner._kernel_applies(self._local_cost):  # what next_cells checks
-                memo = self._memo
-                memo.safe = True
-                self._plan_args = (
-                    planner._batch_kernel(),
-                    (*planner._scan_tables(), self._visited, self._local_cost, self._cell),
-                    (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
-                    (memo.valid, True, True),
-                )
-
-    def _step_fast(
-        self, actions: dict[str, Any]
-    ) -> tuple[
-        dict[str, NDArray[np.float32]],
-        dict[str, float],
-        dict[str, bool],
-        dict[str, bool],
-        dict[str, dict[str, Any]],
-    ]:
-        """:meth:`_step_reference`, fast (same results)."""
-        start = time.perf_counter()
-        if not self.agents:
-            raise ResetNeededError(
-                "step() called after the episode ended (or before reset()): call reset() first"
-            )
-        acts = self._fast_actions(actions)
-        n = self._n
-        rewards = [0.0] * n
-        self._t += 1
-        finalised: list[tuple[int, int, bool, bool, str]] = []  # StepEvents.finalised
-        status = self._status.tolist()  # the truth during the step, written back below
-        cells = self._cell.tolist()
-        moves_now = [r for r in range(n) if status[r] == _EXCHANGE]
-        finalise = self._finalise_fast
-
-        # 1. Robots with a pending detection act.
-        new_requests: list[int] = []
-        accepted: list[int] = []
-        for r in range(n):
-            if status[r] == _PENDING:
-                if acts[r] == 1:
-                    new_requests.append(r)
-                else:
-                    accepted.append(r)
-                    rewards[r] += finalise(r, cells[r], "robot", finalised)
-                    moves_now.append(r)
-        self._requests += len(new_requests)
-
-        # 2. The station re-orders the whole line (earlier waiters first, in their order).
-        t0 = time.perf_counter()
-        candidates = self._line + new_requests
-        order, rejected = self._order_fast(candidates, cells)
-        self.timings["station"] += time.perf_counter() - t0
-        line = [candidates[i] for i in order]
-        rejections: list[int] = []
-        for i in rejected:
-            r = candidates[i]
-            rejections.append(r)
-            rewards[r] += finalise(r, cells[r], "rejected", finalised)
-            status[r] = _EXCHANGE
-        self._rejections += len(rejections)
-        fresh = set(new_requests)
-        human = self._cost_parts
-        admissions: list[tuple[int, int]] = []
-        overtaken: list[int] = []
-        for pos, r in enumerate(line, start=1):
-            if r in fresh:
-                admissions.append((r, pos))
-                cost = self._human_cost_list[pos - 1]
-                rewards[r] += cost
-                human["human"] += cost
-                status[r] = _WAITING
-            elif admissions:  # a waiting robot behind a newcomer
-                overtaken.append(r)
-        p_list = self._p_list
-        line_p = [p_list[r][cells[r]] for r in line]
-
-        # 3. Record the line length after ordering.
-        self._queue_sum += len(line)
-
-        # 4. The human serves the first k robots.
-        k = self.config.service_rate
-        served, self._line = line[:k], line[k:]
-        for r in served:
-            rewards[r] += finalise(r, cells[r], "human", finalised)
-            status[r] = _EXCHANGE
-        self._services += len(served)
-        self._tire(len(served))
-
-        # 5. Movement: robots that chose R now, and robots that left the line last step.
-        t0 = time.perf_counter()
-        robots = sorted(moves_now)
-        moves: list[tuple[int, int, int, float]] = []
-        if robots:
-            nexts = self._plan_fast(robots, cells)  # also moves them (cells, visited)
-            kappa, distance, paths = self._kappa, self._distance, self._paths
-            travel = human["travel"]
-            for r, nxt in zip(robots, nexts, strict=True):
-                if nxt < 0:
-                    status[r] = _FINISHED
-                    rewards[r] += 0.0
-                    continue
-                cur = cells[r]
-                cost = kappa * distance(cur, nxt)
-                paths[r].append(nxt)
-                status[r] = _PENDING
-                travel += cost
-                moves.append((r, cur, nxt, cost))
-                rewards[r] += cost
-            human["travel"] = travel
-        self.timings["planner"] += time.perf_counter() - t0
-        status_arr = self._status
-        status_arr[:] = status
-
-        # 6. Termination and truncation.
-        declared = self._n_declared
-        self._terminated = bool(
-            (self._k_target >= 1 and declared >= self._k_target)
-            or self._n_final == self._n_cells_total
-        )
-        self._truncated = (not self._terminated) and self._t >= self.config.max_steps
-        returns = self._returns_list
-        for r, x in enumerate(rewards):
-            returns[r] += x
-        self._team_cost += _numpy_sum(rewards)
-        record = (self._t, tuple(new_requests), tuple(accepted), tuple(line), tuple(line_p))
-        record += (tuple(rejections), tuple(admissions), tuple(served), tuple(overtaken))
-        self.history._append_record((*record, tuple(moves), tuple(finalised), self._fatigue))
-
-        agents = self.possible_agents
-        obs = dict(zip(agents, self.layout.build_fast(self), strict=True))
-        infos = {a: {"action_mask": _ACTION_MASKS[s]} for a, s in zip(agents, status, strict=True)}
-        rew = dict(zip(agents, rewards, strict=True))
-        term = dict.fromkeys(agents, self._terminated)
-        trunc = dict.fromkeys(agents, self._truncated)
-        if self._terminated or self._truncated:
-            self.agents = []
-            self._returns[:] = returns  # kept on a list during the episode
-        if self.render_mode == "human":
-            self.render()
-        self.timings["total"] += time.perf_counter() - start
-        return obs, rew, term, trunc, infos
-
-    def _fast_actions(self, actions: Any) -> list[int]:
-        """The actions by robot index; anything unusual goes through :meth:`_check_actions`."""
-        if type(actions) is dict and len(actions) == len(self.agents):
-            try:
-                acts = [actions[a] for a in self.agents]
-            except KeyError:
-                acts = None
-            if acts is not None and len(acts) == self._n:
-                for a in acts:
-                    if type(a) is not int or (a != 0 and a != 1):
-                        break
-                else:
-                    return acts
-        return self._check_actions(actions).tolist()
-
-    def _finalise_fast(
-        self, r: int, c: int, by: str, finalised: list[tuple[int, int, bool, bool, str]]
-    ) -> float:
-        """:meth:`_finalise` on the per-episode lists (same effects, same cost)."""
-        if by == "human":
-            declared = self._human_list[r][c]
-            self._belief[r, c] = 1.0 if declared else 0.0
-        else:
-            declared = self._obs_list[r][c]
-            self._belief[r, c] = self._p_present_list[r][c]
-        correct = declared == self._object_list[r][c]
-        # A detection is final once: the robot then moves (R, rejected, served) or is done,
-        # so the counters need no look at the arrays.
-        self._final[r, c] = True
-        self._final_count[r] += 1
-        self._final_frac[r] = self._final_count[r] / self._cells
-        self._n_final += 1
-        if declared:
-            self._declared[r, c] = True
-            self._n_declared += 1
-        finalised.append((r, c, declared, correct, by))
-        if correct:
-            return 0.0
-        self._cost_parts["wrong"] += self._c_wrong
-        return self._c_wrong
-
-    def _plan_fast(self, robots: list[int], cells: list[int]) -> list[int]:
-        """Move each robot of ``robots`` as :meth:`_move` plans; its new cell (``-1``: none).
-
-        Updates ``_cell`` and ``_visited``; the caller does the rest of :meth:`_move`.
-        """
-        if self._plan_args is not None:  # the kernel itself, without next_cells' checks
-            kernel, head, tables, tail = self._plan_args
-            buffer = self._robot_buffer
-            for q, r in enumerate(robots):
-                buffer[q] = r
-            rob = buffer[: len(robots)]
-            kernel(*head, rob, *tables, *tail, rob, self._memo.counters)  # rob in place
-            return rob.tolist()
-        if self._use_kernel:
-            return self.planner.next_cells(
-                self._cell, self._visited, self._local_cost, robots, self._memo, move=True
-            ).tolist()
-        out = []
-        for r in robots:
-            unvisited = ~self._visited[r]
-            nxt = (
-                self.planner.next_cell(cells[r], unvisited, self._local_cost[r])
-                if unvisited.any()
-                else None
-            )
-            if nxt is not None:
-                self._cell[r] = nxt
-                self._visited[r, nxt] = True
-            out.append(-1 if nxt is None else int(nxt))
-        return out
-
-    def _order_fast(self, candidates: list[int], cells: list[int]) -> tuple[list[int], list[int]]:
-        """:meth:`_order`'s line and rejections (indices into ``candidates``), fast."""
-        m = len(candidates)
-        if m == 0:
-            return [], []
-        if self._station_kind is None:
-            order = self._order(candidates)
-            return order.line.tolist(), order.rejected.tolist()
-        if self._line_method >= 0:
-            buffer = self._robot_buffer
-            for q, r in enumerate(candidates):
-                buffer[q] = r
-            size = _line_kernel(
-                self._line_kind, self._line_method, buffer[:m],
-                self._cell, self._line_weights, self._p_correct_map, self._line_x,
-                self._line_y, self._c_wrong, self._monotone, self._line_out,
-            )  # fmt: skip
-            both = self._line_out[:m].tolist()
-            return both[:size], both[size:]
-        p = np.array([self._p_list[r][cells[r]] for r in candidates])
-        order = order_from_matrix(self._e_matrix(candidates), p, self.ordering)
-        return order.line.tolist(), order.rejected.tolist()
-
-    def _e_matrix(self, candidates: list[int]) -> NDArray[np.float64]:
-        """The candidates' net advantages at positions ``1..m``, as :meth:`_order` has them."""
-        m = len(candidates)
-        idx = np.asarray(candidates, dtype=np.int64)
-        where = self._cell[idx]
-        if self._station_kind == "regret":
-            wp = self._w_map[idx, where][:, None]
-            return wp * self._q_right[None, :m] + (1.0 - wp) * self._q_wrong[None, :m]
-        p = self._p_correct_map[idx, where][:, None]
-        return self._human_costs[None, :m] - (1.0 - p) * self._cw64
-
-    def _infos(self) -> dict[str, dict[str, Any]]:
-        pending = self._status == RobotStatus.PENDING
+        if status is None:
+            status = self._state("infos").status.tolist()
         return {
-            a: {"action_mask": np.array([1, int(pending[i])], dtype=np.int8)}
-            for i, a in enumerate(self.possible_agents)
+            a: {"action_mask": _ACTION_MASKS[s]}
+            for a, s in zip(self.possible_agents, status, strict=True)
         }
 
 
-_PENDING = int(RobotStatus.PENDING)
-_WAITING = int(RobotStatus.WAITING)
-_EXCHANGE = int(RobotStatus.EXCHANGE)
-_FINISHED = int(RobotStatus.FINISHED)
-#: ``infos[agent]["action_mask"]`` by status on the fast path: only a pending robot decides.
-#: Shared between steps, hence read-only (the reference path builds new arrays each step).
+#: ``infos[agent]["action_mask"]`` by status: only a pending robot decides. Shared between
+#: steps, hence read-only.
 _ACTION_MASKS = [np.array([1, 1], dtype=np.int8), *[np.array([1, 0], dtype=np.int8)] * 3]
 for _mask in _ACTION_MASKS:
     _mask.setflags(write=False)
-
-
-def _numpy_sum(values: list[float]) -> float:
-    """``float(np.array(values).sum())`` on a list: numpy's pairwise summation, same order.
-
-    numpy sums a float64 vector in blocks of eight partial sums (halving above 128
-    entries); repeating that order gives the same float without building the array. A
-    test compares the two on many random vectors.
-    """
-    n = len(values)
-    if n > 128:
-        half = n // 2
-        half -= half % 8
-        return _numpy_sum(values[:half]) + _numpy_sum(values[half:])
-    if n < 8:
-        res = -0.0
-        for x in values:
-            res += x
-        return 0.0 + res
-    r0, r1, r2, r3, r4, r5, r6, r7 = values[:8]
-    i = 8
-    stop = n - n % 8
-    while i < stop:
-        r0 += values[i]
-        r1 += values[i + 1]
-        r2 += values[i + 2]
-        r3 += values[i + 3]
-        r4 += values[i + 4]
-        r5 += values[i + 5]
-        r6 += values[i + 6]
-        r7 += values[i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += values[i]
-        i += 1
-    return 0.0 + res
 
 
 def _station_model(station: str | DecisionModel, regret_preset: str | None) -> DecisionModel:
@@ -1223,6 +600,7 @@ __all__ = [
     "MAX_SEED",
     "OBSERVATION_FIELDS",
     "EventLog",
+    "Finalisation",
     "RegretSearchEnv",
     "ResetNeededError",
     "RobotStatus",
