@@ -38,7 +38,7 @@ from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 #: with ``tracemalloc``: about 3.4 KiB).
 BYTES_PER_ROBOT = 4096
 #: Estimated bytes per cell of the domain (the world, its draw's temporaries, the beliefs
-#: and the fast path's per-cell lists, the planner's offsets; measured: about 640 B).
+#: and the state's per-cell lists, the planner's offsets; measured: about 640 B).
 BYTES_PER_CELL = 768
 
 
