@@ -60,11 +60,11 @@ class _Step:
     )  # fmt: skip
 
     def __init__(self, state: SearchState) -> None:
-        n = state.n_robots
-        self.rewards = [0.0] * n
-        self.status: list[int] = state.status.tolist()  # written back at the end
+        status: list[int] = state.status.tolist()
+        self.status = status  # the truth during the step, written back at its end
+        self.rewards = [0.0] * len(status)
         self.cells: list[int] = state.cell.tolist()
-        self.moving = [r for r in range(n) if self.status[r] == _EXCHANGE]
+        self.moving = [r for r, x in enumerate(status) if x == _EXCHANGE]
         self.finalised: list[FinalRecord] = []
         self.requests: list[int] = []
         self.accepted: list[int] = []
@@ -116,6 +116,7 @@ class Mechanics:
         n = config.n_robots
         self._c_scale = c_scale
         self._kappa = float(config.kappa)
+        self._tires = config.fatigue is not None
         self._c_wrong = float(config.c_wrong)
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
@@ -129,6 +130,8 @@ class Mechanics:
         self._buffer = np.zeros(n, dtype=np.int64)  # robots handed to a kernel
         self._line_out = np.zeros(n, dtype=np.int64)
         self._w_map: NDArray[np.float64] | None = None
+        self._line_args: tuple[Any, ...] = ()  # set by reset()
+        self._n_total = n * config.cells_per_region
         self.set_human_costs(config.schedule.values(n).tolist())
 
     # -- episode set-up ----------------------------------------------------------------------
@@ -139,6 +142,13 @@ class Mechanics:
         if self._kind == "regret":
             assert isinstance(self.model, RegretModel)
             self._w_map = self.model.weight_unchecked(state.p_correct)
+        # The compiled ordering's arguments that are fixed for the episode.
+        self._line_args = (
+            0 if self._kind == "regret" else 1,
+            self._line_method,
+            self._w_map if self._kind == "regret" else state.p_correct,
+        )
+        self._n_total = state.n_robots * state.n_cells
         self._plan_args = None
         memo = self.memo
         if memo is not None:
@@ -152,6 +162,7 @@ class Mechanics:
                     (*planner.scan_tables(), state.visited, state.local_cost, state.cell),
                     (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
                     (memo.valid, True, True),
+                    memo.counters,
                 )
         return EventLog(state.p_correct)
 
@@ -189,7 +200,8 @@ class Mechanics:
         self.order(state, s)
         t1 = time.perf_counter()
         self.serve(state, s)
-        self.tire(state, len(s.served))
+        if self._tires:
+            self.tire(state, len(s.served))
         t2 = time.perf_counter()
         self.move(state, s)
         self.timings["station"] += t1 - t0
@@ -285,7 +297,7 @@ class Mechanics:
         state.status[:] = s.status
         k = state.k_target
         state.terminated = bool(
-            (k >= 1 and state.n_declared >= k) or state.n_final == state.n_robots * state.n_cells
+            (k >= 1 and state.n_declared >= k) or state.n_final == self._n_total
         )
         state.truncated = (not state.terminated) and state.t >= self.config.max_steps
         returns = state.returns
@@ -336,10 +348,10 @@ class Mechanics:
             buffer = self._buffer
             for q, r in enumerate(candidates):
                 buffer[q] = r
-            weights = self._w_map if self._kind == "regret" else state.p_correct
+            kind, method, weights = self._line_args
             size = line_kernel(
-                0 if self._kind == "regret" else 1, self._line_method, buffer[:m],
-                state.cell, weights, state.p_correct, self._line_x, self._line_y,
+                kind, method, buffer[:m], state.cell, weights, state.p_correct,
+                self._line_x, self._line_y,
                 self._c_wrong, self._monotone, self._line_out,
             )  # fmt: skip
             both = self._line_out[:m].tolist()
@@ -378,13 +390,12 @@ class Mechanics:
             for r in robots:
                 hook(r, cells[r], ~state.visited[r], state.local_cost[r])
         if self._plan_args is not None:  # the kernel itself, without next_cells' checks
-            kernel, head, tables, tail = self._plan_args
+            kernel, head, tables, tail, counters = self._plan_args
             buffer = self._buffer
             for q, r in enumerate(robots):
                 buffer[q] = r
             rob = buffer[: len(robots)]
-            assert self.memo is not None
-            kernel(*head, rob, *tables, *tail, rob, self.memo.counters)  # rob in place
+            kernel(*head, rob, *tables, *tail, rob, counters)  # rob in place
             return rob.tolist()
         planner = self.planner
         if self._use_kernel:

@@ -42,7 +42,7 @@ class RobotStatus(IntEnum):
     FINISHED = 3
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class SearchState:
     """One episode of the search, as the mechanics advance it.
 

@@ -209,6 +209,8 @@ class ObservationBuilder:
         n = layout.n_robots
         self._line_pos = (np.arange(1, n + 1) / n).astype(np.float32)
         self._line_buffer = np.zeros(n, dtype=np.int64)
+        self._shape = (n, layout.size)
+        self._scales = (float(layout.cells), layout.c_scale, layout.max_steps)
 
     @staticmethod
     def entry_table(state: SearchState) -> NDArray[np.float32]:
@@ -237,20 +239,21 @@ class ObservationBuilder:
 
     def build(self) -> NDArray[np.float32]:
         """The ``(R, D)`` float32 observations of every robot now."""
-        state, layout = self.state, self.layout
+        state = self.state
         line = state.line
         buffer = self._line_buffer  # the line as int64, without building an array
         for pos, r in enumerate(line):
             buffer[pos] = r
-        n, k = layout.n_robots, state.k_target
-        out = np.empty((n, layout.size), dtype=np.float32)
+        shape, (cells, c_scale, max_steps) = self._shape, self._scales
+        n, k, length = shape[0], state.k_target, len(line)
+        out = np.empty(shape, dtype=np.float32)
         _fill(
-            out, self.table, self.template, state.cell, state.status, buffer, len(line),
-            self._line_pos, state.final_count, float(layout.cells),
-            len(line) / n,
-            state.human_costs[min(len(line), n - 1)] / layout.c_scale,
+            out, self.table, self.template, state.cell, state.status, buffer, length,
+            self._line_pos, state.final_count, cells,
+            length / n,
+            state.human_costs[min(length, n - 1)] / c_scale,
             min(1.0, state.n_declared / k) if k else 0.0,
-            min(1.0, state.t / layout.max_steps),
+            min(1.0, state.t / max_steps),
             -1.0 if state.fatigue is None else state.fatigue,
         )  # fmt: skip
         return out

@@ -328,8 +328,8 @@ class RegretSearchEnv(ParallelEnv):
             )
         rewards, status = self.mechanics.step(state, self._actions(actions), self._log)
         agents = self.possible_agents
-        obs = self._observations()
-        infos = self._infos(status)
+        obs = dict(zip(agents, self._builder.build(), strict=True))  # type: ignore[union-attr]
+        infos = {a: {"action_mask": _ACTION_MASKS[s]} for a, s in zip(agents, status, strict=True)}
         rew = dict(zip(agents, rewards, strict=True))
         term = dict.fromkeys(agents, state.terminated)
         trunc = dict.fromkeys(agents, state.truncated)
