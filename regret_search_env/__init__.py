@@ -7,8 +7,11 @@ the ones above it in this list:
 1. :mod:`regret_search_env.decision`: the regret and expected-value models;
 2. :mod:`regret_search_env.beliefs`, :mod:`regret_search_env.world`,
    :mod:`regret_search_env.station`, :mod:`regret_search_env.planners`;
-3. the environment, :mod:`regret_search_env.regret_search_v0`;
-4. :mod:`regret_search_env.agents`.
+3. :mod:`regret_search_env.core`: the per-episode state, the step's mechanics, events and
+   metrics;
+4. the environment, :mod:`regret_search_env.regret_search_v0` (a thin PettingZoo wrapper
+   over the core);
+5. :mod:`regret_search_env.agents`.
 """
 
 __version__ = "0.1.0"

@@ -223,3 +223,14 @@ def test_layout_is_built_from_the_config_alone():
     """ObservationLayout takes public configuration values (no env, no import cycle)."""
     layout = ObservationLayout.for_config(ScenarioConfig.from_scenario(**SMALL))
     assert layout.size == 16 and layout.n_robots == 3
+
+
+def test_core_does_not_import_the_env_layer():
+    """regret_search_env.core imports only the layers below it (type hints aside)."""
+    for path in sorted((ROOT / "regret_search_env" / "core").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in tree.body:  # module-level imports; TYPE_CHECKING blocks are ast.If
+            if isinstance(node, ast.ImportFrom) and node.module:
+                assert not node.module.startswith(
+                    ("regret_search_env.env", "regret_search_env.agents")
+                ), f"{path.name} imports {node.module}"

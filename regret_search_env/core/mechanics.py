@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,9 +36,11 @@ from regret_search_env.core.events import EventLog
 from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.core.state import RobotStatus, SearchState
 from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
-from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.planners import HAVE_KERNEL, DPPlanner, Planner, RegionDistances
 from regret_search_env.station import HAVE_LINE_KERNEL, line_kernel, order_from_matrix
+
+if TYPE_CHECKING:  # pragma: no cover - the core does not import the env layer
+    from regret_search_env.env.config import ScenarioConfig
 
 _PENDING = int(RobotStatus.PENDING)
 _WAITING = int(RobotStatus.WAITING)
