@@ -3,14 +3,12 @@
 The step's behaviour is pinned by tests/test_golden.py; these tests check the structure the
 redesign promises: the state holds every per-robot fact with the robot on the leading axis,
 the observations are filled where :data:`INDEX` says, the events are computed from the
-state, and tools reach what they need through public methods (no private reads, no
-monkeypatching).
+state, and tools reach what they need through public methods (no monkeypatching; that no
+module reads another's private names, and the layers, are checked by
+tests/test_architecture.py).
 """
 
 from __future__ import annotations
-
-import ast
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,7 +26,6 @@ from regret_search_env.env.observation import (
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
-ROOT = Path(__file__).resolve().parents[1]
 SMALL = {"n_robots": 3, "region_shape": (4, 6), "n_objects": 6, "sensor": (0.6, 0.9)}
 
 
@@ -189,48 +186,7 @@ def test_inspection_before_reset_says_call_reset():
             call()
 
 
-def _private_env_reads(path: Path) -> list[str]:
-    """``env._name`` / ``env.planner._name`` reads and ``env._name = ...`` in a module."""
-    found = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Attribute) and node.attr.startswith("_"):
-            base = node.value
-            while isinstance(base, ast.Attribute):
-                base = base.value
-            if isinstance(base, ast.Name) and base.id == "env" and not node.attr.startswith("__"):
-                found.append(f"{path.name}:{node.lineno}: {node.attr}")
-    return found
-
-
-@pytest.mark.parametrize(
-    "module", ["bench.py", "perf_scaling.py", "perf_planner.py", "perf_env.py", "plots.py"]
-)
-def test_tools_read_no_private_env_state(module):
-    """The tools use the env's public methods (the check sees a planted read)."""
-    path = ROOT / "baselines" / module
-    if not path.exists():  # moved into the package by another change
-        path = next(ROOT.joinpath("regret_search_env").rglob(module), path)
-    assert _private_env_reads(path) == []
-
-
-def test_private_read_check_sees_a_read(tmp_path):
-    planted = tmp_path / "x.py"
-    planted.write_text("def f(env):\n    return env._paths[0], env.planner._memo\n")
-    assert len(_private_env_reads(planted)) == 2
-
-
 def test_layout_is_built_from_the_config_alone():
     """ObservationLayout takes public configuration values (no env, no import cycle)."""
     layout = ObservationLayout.for_config(ScenarioConfig.from_scenario(**SMALL))
     assert layout.size == 16 and layout.n_robots == 3
-
-
-def test_core_does_not_import_the_env_layer():
-    """regret_search_env.core imports only the layers below it (type hints aside)."""
-    for path in sorted((ROOT / "regret_search_env" / "core").glob("*.py")):
-        tree = ast.parse(path.read_text())
-        for node in tree.body:  # module-level imports; TYPE_CHECKING blocks are ast.If
-            if isinstance(node, ast.ImportFrom) and node.module:
-                assert not node.module.startswith(
-                    ("regret_search_env.env", "regret_search_env.agents")
-                ), f"{path.name} imports {node.module}"

@@ -375,7 +375,7 @@ class Mechanics:
         if self._kind == "ev":
             return self._costs[None, :m] - (1.0 - p[:, None]) * np.float64(self.config.c_wrong)
         cfg = self.config
-        return self.model.unchecked_net_advantage(
+        return self.model.net_advantage_unchecked(
             p[:, None],
             self._costs[None, :m],
             np.float64(cfg.c_wrong),

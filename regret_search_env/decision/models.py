@@ -16,17 +16,17 @@ import json
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import check_probabilities, check_real, fail
 from regret_search_env.decision.functions import (
-    _probability_weight,
-    _regret_q,
     check_q_parameters,
     check_w_parameters,
+    probability_weight_unchecked,
+    regret_q_unchecked,
 )
 
 
@@ -54,7 +54,7 @@ class DecisionModel(ABC):
         Returns:
             ``e`` broadcast over the arguments (float64); ``e > 0`` means "ask the human".
         """
-        p_arr, ch, cw, cr = _check_costs(p, c_h, c_w, c_range)
+        p_arr, ch, cw, cr = check_costs(p, c_h, c_w, c_range)
         return self._net_advantage(p_arr, ch, cw, cr)
 
     def prefers_human(
@@ -67,16 +67,18 @@ class DecisionModel(ABC):
         """Boolean choice: True where the model asks for the human (``e > 0``; ties are R)."""
         return self.net_advantage(p, c_h, c_w, c_range) > 0.0
 
-    def unchecked_net_advantage(
+    def net_advantage_unchecked(
         self,
         p: NDArray[np.float64],
         c_h: NDArray[np.float64],
         c_w: NDArray[np.float64],
         c_range: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        """:meth:`net_advantage` on already valid, broadcastable arrays (for hot paths).
+        """:meth:`net_advantage` without the checks, for the hot paths (station, agents).
 
-        It calls ``_net_advantage``, the method a model defines.
+        The arguments must be what :func:`check_costs` returns (float64 arrays, valid
+        costs); a subclass defines the model by overriding ``_net_advantage``, which this
+        calls.
         """
         return self._net_advantage(p, c_h, c_w, c_range)
 
@@ -150,11 +152,11 @@ class RegretModel(DecisionModel):
         x = np.asarray(d, dtype=np.float64)
         if np.isnan(x).any():
             raise fail("d", x, "real numbers (no NaN)")
-        return _regret_q(x, self.alpha1, self.alpha2, self.alpha3)
+        return regret_q_unchecked(x, self.alpha1, self.alpha2, self.alpha3)
 
     def w(self, p: ArrayLike) -> NDArray[np.float64]:
         """The probability weight ``w(p)`` with this model's betas and gammas."""
-        return _probability_weight(
+        return probability_weight_unchecked(
             check_probabilities("p", p), self.beta1, self.beta2, self.gamma0, self.gamma1
         )
 
@@ -171,7 +173,7 @@ class RegretModel(DecisionModel):
         With :meth:`regrets_unchecked` it gives the net advantage as
         ``w q_right + (1 - w) q_wrong``, the same floats as :meth:`net_advantage`.
         """
-        return _probability_weight(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+        return probability_weight_unchecked(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
 
     def regrets_unchecked(
         self, c_h: NDArray[np.float64], c_w: np.float64, c_range: np.float64
@@ -184,8 +186,8 @@ class RegretModel(DecisionModel):
         with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
             d_right = c_h / c_range
             d_wrong = (c_h - c_w) / c_range
-        q_right = _regret_q(d_right, self.alpha1, self.alpha2, self.alpha3)
-        q_wrong = _regret_q(d_wrong, self.alpha1, self.alpha2, self.alpha3)
+        q_right = regret_q_unchecked(d_right, self.alpha1, self.alpha2, self.alpha3)
+        q_wrong = regret_q_unchecked(d_wrong, self.alpha1, self.alpha2, self.alpha3)
         return q_right, q_wrong
 
     # -- presets and profiles ----------------------------------------------------------
@@ -216,12 +218,7 @@ class RegretModel(DecisionModel):
                 no parameter; or naming a parameter out of its range.
         """
         where = str(path)
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise fail("path", where, f"a readable file ({exc.strerror})") from None
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            raise fail("path", where, "a JSON file written by RegretModel.to_json") from None
+        data = _read_json("path", path, "a JSON file written by RegretModel.to_json")
         params = data.get("params", data) if isinstance(data, dict) else None
         if not isinstance(params, dict):
             raise fail("path", where, "a JSON object with a 'params' object")
@@ -247,12 +244,7 @@ class RegretModel(DecisionModel):
                 its range.
         """
         where = str(path)
-        try:
-            data = json.loads(Path(path).read_text())
-        except OSError as exc:
-            raise fail("profile", where, f"a readable file ({exc.strerror})") from None
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            raise fail("profile", where, "a JSON file written by regret-search elicit") from None
+        data = _read_json("profile", path, "a JSON file written by regret-search elicit")
         if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
             raise fail("profile", where, "a JSON object with a 'params' object")
         if data.get("model", "regret") != "regret":
@@ -266,10 +258,14 @@ class RegretModel(DecisionModel):
         return cls(**{k: params[k] for k in names if k in params})
 
 
-def _check_costs(
+def check_costs(
     p: ArrayLike, c_h: ArrayLike, c_w: ArrayLike, c_range: ArrayLike | None
 ) -> tuple[NDArray[np.float64], ...]:
-    """Validate the arguments of ``net_advantage`` and return them as float64 arrays."""
+    """Validate the arguments of ``net_advantage`` and return them as float64 arrays.
+
+    Raises the library's ``ValueError`` naming the argument (``p``, ``c_h``, ``c_w``,
+    ``c_range``), its value and the allowed range.
+    """
     p_arr = check_probabilities("p", p)
     ch = np.asarray(c_h, dtype=np.float64)
     if ch.size and (not np.isfinite(ch).all() or ch.max() > 0.0):
@@ -291,3 +287,13 @@ def check_cost_scalars(c_w: float, c_range: float | None) -> tuple[float, float]
     cw = check_real("c_w", c_w, high=0.0, high_open=True)
     cr = abs(cw) if c_range is None else check_real("c_range", c_range, low=0.0, low_open=True)
     return cw, cr
+
+
+def _read_json(field: str, path: str | Path, expected: str) -> Any:
+    """The JSON value in ``path``; a ``ValueError`` naming ``field`` if it cannot be read."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise fail(field, str(path), f"a readable file ({exc.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise fail(field, str(path), expected) from None

@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
-from baselines.tables import FitTable
 from regret_search_env.agents import make_team, run_episode
 from regret_search_env.planners import DPPlanner
+from regret_search_env.tables import FitTable
 
 
 def record_calls(scenario: str, seeds: list[int], max_steps: int | None) -> dict[str, Any]:
