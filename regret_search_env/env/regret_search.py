@@ -410,7 +410,9 @@ class RegretSearchEnv(ParallelEnv):
 
         For tools that record the planner's inputs (``perf planner``): ``cell`` is the
         robot's flat cell, ``unvisited`` its set ``A`` (a fresh bool array) and
-        ``local_cost`` its local costs (read-only use). The hook must not change the state.
+        ``local_cost`` its local costs (read-only use). The hook must not change the state,
+        and must not raise: it runs inside the step, after the service, so an exception
+        leaves the episode half-stepped (call :meth:`reset`).
         """
         return self.mechanics.plan_hook
 
