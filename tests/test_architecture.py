@@ -35,6 +35,7 @@ LAYERS = {
     f"{PACKAGE}.station": "core",
     f"{PACKAGE}.planners": "core",
     f"{PACKAGE}.human": "core",
+    f"{PACKAGE}.core": "core",
     f"{PACKAGE}.env": "env",
     f"{PACKAGE}.regret_search_v0": "env",
     f"{PACKAGE}.policies": "data",
@@ -77,60 +78,11 @@ for _tool in TOOLS:
 #: Known private reads across modules: (module, private name) -> why it is still there.
 #: Each belongs to files being reworked elsewhere; the lead replaces them with public
 #: inspection methods and shrinks this list.
-PRIVATE_ALLOWED: dict[tuple[str, str], str] = {
-    # env/observation.py builds observations from the environment's state arrays: it is
-    # the environment's own helper module, split out of env/regret_search.py.
-    **{
-        (f"{PACKAGE}.env.observation", name): "observation builder reads the env's state"
-        for name in (
-            "_cell",
-            "_declared",
-            "_fatigue",
-            "_final",
-            "_final_frac",
-            "_human_costs",
-            "_k_target",
-            "_line",
-            "_line_buffer",
-            "_line_pos",
-            "_n_declared",
-            "_next_cost_obs",
-            "_obs_present",
-            "_obs_table",
-            "_obs_template",
-            "_p_correct_map",
-            "_priors",
-            "_sensors",
-            "_status",
-            "_t",
-        )
-    },
-    # env/regret_search.py calls the compiled kernels and the planner's internals directly
-    (f"{PACKAGE}.env.regret_search", "_batch_kernel"): "planner's batched DP kernel",
-    (f"{PACKAGE}.env.regret_search", "_line_kernel"): "station's compiled line kernel",
-    (f"{PACKAGE}.env.regret_search", "_kernel_applies"): "planner: may the kernel be used",
-    (f"{PACKAGE}.env.regret_search", "_scan_tables"): "planner's scan tables",
-    (f"{PACKAGE}.env.regret_search", "_net_advantage"): "station model, the fast path",
-    (f"{PACKAGE}.env.regret_search", "_regrets"): "regret model's two Q halves (fast path)",
-    (f"{PACKAGE}.env.regret_search", "_weight"): "regret model's w(p) (fast path)",
-    # the bench's path figure and extras read the planner state of the environment
-    (f"{PACKAGE}.experiments.bench", "_paths"): "env's planned paths (episode_extras)",
-    (f"{PACKAGE}.experiments.bench", "_dist"): "env's distances (episode_extras)",
-    (f"{PACKAGE}.experiments.bench", "_local_cost"): "env's local costs (episode_extras)",
-    # perf tools time the environment's internals
-    (f"{PACKAGE}.perf.planner", "_move"): "perf planner swaps env._move for its reference",
-    (f"{PACKAGE}.perf.scaling", "_memo"): "perf scaling reads the DP memo's counters",
-    (f"{PACKAGE}.perf.scaling", "_scan_tables"): "perf scaling sizes the planner's tables",
-}
+PRIVATE_ALLOWED: dict[tuple[str, str], str] = {}
 
 
 #: Known import cycles (module -> module closing it) -> why; the lead removes them.
-CYCLES_ALLOWED: dict[tuple[str, str], str] = {
-    (f"{PACKAGE}.env.observation", f"{PACKAGE}.env.regret_search"): (
-        "observation.py imports RobotStatus from regret_search.py inside a function; "
-        "RobotStatus belongs in a module both import"
-    ),
-}
+CYCLES_ALLOWED: dict[tuple[str, str], str] = {}
 
 
 def _module_name(path: Path) -> str:
@@ -241,9 +193,19 @@ def test_the_walk_sees_the_package():
     assert f"{PACKAGE}.env.regret_search" in MODULES
     assert f"{PACKAGE}.cli.main" in MODULES and f"{PACKAGE}.training.common" in MODULES
     assert all(_layer(m) in ALLOWED for m in MODULES)
-    # the detectors find what they look for (on the known exceptions)
-    assert any(n == "_paths" for n, *_ in _private_reads(f"{PACKAGE}.experiments.bench"))
-    assert any(n == "_line_kernel" for n, *_ in _private_reads(f"{PACKAGE}.env.regret_search"))
+
+
+def test_the_private_read_detector_sees_planted_reads(monkeypatch):
+    """A crafted module taking two private names of others: both are reported."""
+    source = (
+        "from regret_search_env.planners import _dp_batch\n"
+        "def f(model):\n    return model._net_advantage(1, 2, 3, 4), _dp_batch\n"
+    )
+    name = f"{PACKAGE}.env.planted"
+    monkeypatch.setitem(MODULES, name, (ROOT / "env" / "planted.py", ast.parse(source)))
+    monkeypatch.setitem(DEFINED, name, set())
+    found = {n for n, *_ in _private_reads(name)}
+    assert found == {"_dp_batch", "_net_advantage"}
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
