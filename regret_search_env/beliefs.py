@@ -1,4 +1,4 @@
-"""Bayesian beliefs of a robot about its own detections (SPEC section 2).
+"""Bayesian beliefs of a robot about its own detections (docs/model.md section 2).
 
 A robot at cell ``x`` knows the cell's prior ``q = p(s_p)`` of holding an object and its
 own sensor model: true-negative rate ``a = p(o_a | s_a)`` and true-positive rate
@@ -16,7 +16,7 @@ NaN and never emit a numpy warning, for any valid input including ``q, a, d`` in
 
 Zero-probability observations. When an observation has probability zero under the model
 (for example ``o_p`` with ``q = 0`` and ``a = 1``: no object can be there and the sensor
-never reports a false positive), Bayes' rule is ``0 / 0``. The SPEC requires that this never
+never reports a false positive), Bayes' rule is ``0 / 0``. The model requires that this never
 yields NaN but leaves the value open. **Choice made here:** such an observation carries no
 information, so the posterior equals the prior: ``p_r = q`` for a "present" detection and
 ``p_r = 1 - q`` for an "absent" one (equivalently ``P(s_p | o) = q`` either way). This only
@@ -42,7 +42,7 @@ def detection_accuracy(q: ArrayLike, a: ArrayLike, d: ArrayLike) -> NDArray[np.f
     ``pbar = a (1 - q) + d q``: the cell is empty with probability ``1 - q`` and the sensor
     then reads "absent" with probability ``a``; it holds an object with probability ``q``
     and the sensor then reads "present" with probability ``d``. The planner's expected local
-    cost of a cell is ``(1 - pbar) c_w`` (SPEC section 7).
+    cost of a cell is ``(1 - pbar) c_w`` (docs/model.md section 7).
 
     Args:
         q: Prior probability that the cell holds an object, in ``[0, 1]``.
@@ -63,14 +63,14 @@ def detection_accuracy(q: ArrayLike, a: ArrayLike, d: ArrayLike) -> NDArray[np.f
 def posterior_correct(
     q: ArrayLike, a: ArrayLike, d: ArrayLike, observed_present: ArrayLike
 ) -> NDArray[np.float64]:
-    """Posterior probability ``p_r`` that the robot's detection is correct (SPEC section 2).
+    """Posterior probability ``p_r`` that the detection is correct (docs/model.md section 2).
 
     The detection says "present" iff the observation is ``o_p``. Then
 
     * ``p_r = P(s_p | o_p) = d q / (d q + (1 - a)(1 - q))`` if ``observed_present``,
     * ``p_r = P(s_a | o_a) = a (1 - q) / (a (1 - q) + (1 - d) q)`` otherwise.
 
-    **Convention (the SPEC leaves it open):** where the denominator is exactly 0, i.e. the
+    **Convention (docs/model.md records the choice):** where the denominator is exactly 0, i.e. the
     observation has probability zero under the model, the observation is taken to carry no
     information and ``p_r`` is the prior probability of the detected state: ``q`` for a
     "present" detection, ``1 - q`` for an "absent" one. The test is exact (a factor of

@@ -1,4 +1,4 @@
-"""Path planners: which cell of its region a robot visits next (SPEC section 7).
+"""Path planners: which cell of its region a robot visits next (docs/model.md section 7).
 
 Each robot plans within its own region of ``H x W`` cells over the set ``A`` of cells it has
 not visited yet. Cells are indexed row-major, ``0 .. H*W - 1``; the centre of cell
@@ -10,7 +10,7 @@ unvisited cells and the expected local cost ``l_j`` of each cell (the environmen
 which cell to move to. The environment asks again after every move (receding horizon).
 :meth:`Planner.plan` returns the whole planned path, for plotting.
 
-* :class:`DPPlanner` — the SPEC's dynamic programme with horizon ``h``, trading the local
+* :class:`DPPlanner` — the model's dynamic programme with horizon ``h``, trading the local
   cost of the cells against the transition cost ``c_ij = kappa * dist(i, j)``. Its
   :meth:`~DPPlanner.values` and :meth:`~DPPlanner.reference_next_cell` are the plain,
   vectorised numpy reference; :meth:`~DPPlanner.next_cell` runs a compiled kernel (numba)
@@ -289,7 +289,7 @@ class Planner(ABC):
 
 
 class DPPlanner(Planner):
-    """Receding-horizon dynamic programme over the unvisited cells (SPEC section 7).
+    """Receding-horizon dynamic programme over the unvisited cells (docs/model.md section 7).
 
     With ``A`` the unvisited cells, ``c_ij = kappa * dist(i, j)`` and ``l_j`` the local
     cost::
@@ -302,14 +302,14 @@ class DPPlanner(Planner):
     ``V_h(current)``; ties break by the lowest cell index. The environment replans after
     every move, with the new cell removed from ``A``.
 
-    **Ties (a choice the SPEC leaves open):** move values within ``TIE_RTOL = 1e-9``
+    **Ties (a choice docs/model.md records):** move values within ``TIE_RTOL = 1e-9``
     relative (``1e-9 * max(1, |best|)``) of the best count as tied. Plans that are equal in
     exact arithmetic often differ in the last bits in floating point (the same two cells
     walked in the opposite order, say, summed in another order), and the tie must then go
-    to the lowest index as the SPEC says, not to rounding noise; it also lets a faster
+    to the lowest index as the model says, not to rounding noise; it also lets a faster
     kernel that sums in another order make the same choices.
 
-    **As written in the SPEC, the programme does not remember the cells visited within the
+    **As the model writes it, the programme does not remember the cells visited within the
     plan:** only ``j != i`` is required, so a planned path may return to a cell it already
     passed (for instance bounce between two cheap neighbours). This is implemented as
     written. The path the robot actually walks never repeats a cell, because ``A`` shrinks

@@ -1,4 +1,4 @@
-"""The station: which waiting robots the human serves, and in what order (SPEC section 5).
+"""The station: which waiting robots the human serves, and in what order (docs/model.md section 5).
 
 The station holds the line of robots waiting for the human, each with the probability
 ``p_r`` that its own detection is correct. Given a decision model ``e(p, c_H(n))`` it decides
@@ -45,11 +45,11 @@ is the value of a maximum-weight matching of size ``M`` (Theorem 1 packs it into
 it reads the order of the ``D_n`` off ``e`` itself, so it stays exact where the saturation of
 ``Q`` (:data:`~regret_search_env.decision.SINH_ARGUMENT_CAP`) bends the Λ shape.
 
-Ties. The SPEC breaks every tie "by lower ``p_r``, then lower robot index". Values are
+Ties. The model breaks every tie "by lower ``p_r``, then lower robot index". Values are
 compared with a relative tolerance of :data:`TIE_RTOL` so that floating-point noise (for
 instance in the expected-value model, whose differences ``e(n+1) - e(n)`` are equal for all
 robots in exact arithmetic) cannot decide a tie. For ``"optimal"`` and ``"brute_force"``
-(and ``"sorted"``) the SPEC does not say which of several lines of equal ``G`` to return;
+(and ``"sorted"``) the model does not say which of several lines of equal ``G`` to return;
 we choose, and document, the *shortest* such line (a tie between serving and not serving is
 R) and among those the one whose robots, read from position 1, have the lexicographically
 smallest keys ``(p_r, index)``: the less sure a robot is, the earlier it stands.
@@ -268,7 +268,7 @@ def _key_order(robots: NDArray[np.int64], p: NDArray[np.float64]) -> NDArray[np.
 
 # -- the methods ----------------------------------------------------------------------------
 def _order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
-    """Algorithm 1 of the paper, with its length rule repaired (SPEC section 5).
+    """Algorithm 1 of the paper, with its length rule repaired (docs/model.md section 5).
 
     Read literally, the paper's loop ``M <- M + 1`` while ``M < N_q`` (``N_q`` the robots
     still willing at ``M``) steps past the last length anyone accepts and then rejects every
@@ -503,7 +503,7 @@ def _rank_tolerant(
 
 
 def _order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
-    """Exact maximiser of ``G`` as a rectangular linear assignment (SPEC section 5).
+    """Exact maximiser of ``G`` as a rectangular linear assignment (docs/model.md section 5).
 
     See :func:`assign_optimal`. By Theorem 1 the optimum fills positions ``1..M`` without
     gaps; we compact the positions anyway, which can only help, and then canonicalise ties

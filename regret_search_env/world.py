@@ -1,6 +1,6 @@
 """The ground truth of one episode: priors, objects and every possible observation.
 
-A :class:`World` is drawn once from the reset seed (SPEC section 1, "common random
+A :class:`World` is drawn once from the reset seed (docs/model.md section 1, "common random
 numbers") and then only read: every decision model run on the same seed faces the same
 priors, the same objects, the same robot sensor readings and the same human checks, so
 comparisons between teams are paired. Every observation a robot or the human could make is
@@ -35,7 +35,7 @@ __all__ = ["World"]
 class World:
     """An immutable search world of ``R`` regions of ``H x W`` cells.
 
-    Build one with :meth:`generate` (random, SPEC section 1) or :meth:`from_arrays` (by
+    Build one with :meth:`generate` (random, docs/model.md section 1) or :meth:`from_arrays` (by
     hand, for tests). The constructor validates and copies its arguments into read-only
     arrays, so a world cannot be changed after it is made. Two worlds compare equal when
     all their arrays are equal.
@@ -152,7 +152,7 @@ class World:
         sensors: ArrayLike,
         human_accuracy: float = 1.0,
     ) -> World:
-        """Draw a random world following SPEC section 1.
+        """Draw a random world following docs/model.md section 1.
 
         The draws come from ``rng`` in a fixed order, each of a size that depends only on
         the shape ``(R, H, W)``, so that the same seed gives a bit-identical world and

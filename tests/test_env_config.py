@@ -1,4 +1,4 @@
-"""Scenario configuration: the SPEC section 8 presets and the refusal of invalid values."""
+"""Scenario configuration: the docs/model.md section 8 presets and the refusal of invalid values."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from regret_search_env.env.config import SCENARIOS, ScenarioConfig
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
-# -- SPEC section 8 ---------------------------------------------------------------------------
+# -- docs/model.md section 8 ------------------------------------------------------------
 # | name | R | region | K | priors | a, d | c_w | c_H(n) | k | planner |
 SPEC_TABLE = {
     "high_accuracy_low_cost": (10, (10, 10), 100, (0.0, 0.2), (0.7, 0.7), -30, -1.5, 3, 10),
@@ -38,7 +38,7 @@ def test_scenarios_match_the_spec_table(name):
     assert cfg.c_wrong == c_w
     assert isinstance(cfg.schedule, LinearHumanCost) and cfg.schedule.slope == slope
     assert np.allclose(cfg.schedule.values(r), slope * np.arange(1, r + 1))
-    assert cfg.cost_range == abs(c_w)  # c_range default |c_w| (SPEC section 3)
+    assert cfg.cost_range == abs(c_w)  # c_range default |c_w| (docs/model.md section 3)
     assert cfg.service_rate == rate
     assert cfg.planner == "dp" and cfg.horizon == horizon and cfg.kappa == -2.0
     # "All scenarios" line of the section.
@@ -46,7 +46,7 @@ def test_scenarios_match_the_spec_table(name):
     assert cfg.human_accuracy == 1.0
     assert cfg.max_steps == 20 * region[0] * region[1]
     assert cfg.layout == ((2, 5) if r == 10 else (1, 1))
-    # The SPEC's three, and the library's own human-in-the-model scenario (tests/test_fatigue.py).
+    # The model's three, and the library's own human-in-the-model scenario (tests/test_fatigue.py).
     assert set(SCENARIOS) == set(SPEC_TABLE) | {"fatigue"}
 
 

@@ -1,4 +1,4 @@
-"""The time-step mechanics of SPEC section 6, pinned on tiny hand-built worlds.
+"""The time-step mechanics of docs/model.md section 6, pinned on tiny hand-built worlds.
 
 Every world below has priors ``q = 0.5`` and symmetric sensors ``a = d = s``, so a robot's
 ``p_r`` is exactly ``s`` whatever it observes. The station uses the expected-value model
@@ -281,7 +281,8 @@ def test_terminates_when_declared_objects_reach_K():
 
 
 def test_declared_counts_false_alarms_towards_K():
-    # SPEC: "the team's declared objects reach K" -- a false alarm is a declared object too.
+    # docs/model.md section 6: "the team's declared objects reach K" -- a false alarm is a
+    # declared object too.
     objects = empty(1, 1, 3)
     objects[0, 0, 2] = True
     observations = empty(1, 1, 3)

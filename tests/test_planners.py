@@ -24,7 +24,7 @@ SMALL_SHAPES = [(1, 1), (1, 2), (2, 2), (1, 5), (2, 3), (3, 2), (3, 3)]
 
 
 def enumerate_plans(dist, kappa, unvisited, cost, current, horizon):
-    """Yield (summed cost, sequence) for every admissible plan of the SPEC's DP.
+    """Yield (summed cost, sequence) for every admissible plan of the model's DP.
 
     A plan is j_1 .. j_h with every j_t in A and j_t != j_(t-1) (j_0 = current); it ends
     early only when no admissible cell is left.
@@ -211,7 +211,7 @@ def test_ties_up_to_rounding_go_to_the_lowest_index():
 
 
 def test_dp_plan_may_revisit_cells_as_the_spec_writes_it():
-    """The SPEC's DP does not remember the plan's own cells: it bounces between cheap ones."""
+    """The model's DP does not remember the plan's own cells: it bounces between cheap ones."""
     planner = DPPlanner((1, 4), 4, -1.0)
     unvisited = np.array([False, True, True, True])
     cost = np.array([0.0, -1.0, -1.0, -20.0])

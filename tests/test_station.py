@@ -1,4 +1,4 @@
-"""Layer 2: the station's orderings (SPEC section 5)."""
+"""Layer 2: the station's orderings (docs/model.md section 5)."""
 
 import numpy as np
 import pytest
@@ -41,7 +41,7 @@ def random_instance(rng):
 
 
 def test_five_robot_case_is_pinned():
-    """SPEC section 5: EV, c_w = -30, c_H(n) = -10 n, five robots at p = 0.1: two served.
+    """docs/model.md section 5: EV, c_w = -30, c_H(n) = -10 n, five robots at p = 0.1: two served.
 
     The paper's literal loop ends at M = 3 and serves nobody; the repaired rule keeps two.
     """

@@ -1,4 +1,4 @@
-"""Tests of regret_search_env.world: the random world of SPEC section 1 and its validation."""
+"""Tests of regret_search_env.world: the random world of docs/model.md section 1, validated."""
 
 from __future__ import annotations
 
@@ -111,7 +111,7 @@ def test_more_objects_keep_the_earlier_ones():
     assert (small.n_objects, large.n_objects) == (5, 15)
 
 
-# --- the distribution of SPEC section 1 ---------------------------------------------------
+# --- the distribution of docs/model.md section 1 ---------------------------------------
 
 
 @pytest.mark.parametrize("seed", range(5))

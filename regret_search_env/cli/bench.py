@@ -180,7 +180,7 @@ def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:
             table.add_row(r["team"], *cells)
         console.print(table)
     if summary["claims"]:
-        table = FitTable("Claims of the paper (SPEC section 9): regret team vs ev team")
+        table = FitTable("Claims of the paper (docs/model.md section 9): regret team vs ev team")
         table.add_column("scenario")
         table.add_column("claim", wrap=True)
         table.add_column("outcome", justify="left")

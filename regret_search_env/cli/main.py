@@ -8,7 +8,7 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     Many teams over many paired worlds, resumable, with summary, tables, claims and plots.
 ``reproduce``
     The paper's comparison: both paper scenarios and ``path_planning``, regret against
-    expected value, with every claim of SPEC section 9 checked. The README's main job.
+    expected value, with every claim of docs/model.md section 9 checked. The README's main job.
 ``calibrate``
     Search regret parameters under the literature's ranges (how the shipped ``calibrated``
     preset was derived); writes ``./calibration.json`` (``--out``), for ``--regret-profile``.

@@ -3,7 +3,7 @@
 Data: for each choice ``i``, the probability ``p_i`` that the robot's detection is right,
 the sure cost ``c_H,i <= 0`` of the human option, the cost ``c_w,i < 0`` of a wrong
 detection (optionally a normaliser ``c_range,i``) and whether the human option was chosen.
-The choice rule is logistic in the model's net advantage ``e`` (SPEC section 4)::
+The choice rule is logistic in the model's net advantage ``e`` (docs/model.md section 4)::
 
     P(H) = 1 / (1 + exp(-e / tau))
 

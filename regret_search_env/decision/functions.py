@@ -1,6 +1,6 @@
 """The two functions of extended regret theory: the regret function Q and the weight w.
 
-Both are pure, vectorised numpy functions (SPEC section 4). They validate their parameters
+Both are pure, vectorised numpy functions (docs/model.md section 4). They validate their parameters
 and never emit a numpy warning or return NaN for finite input:
 
 * ``regret_q`` saturates cleanly: the argument of ``sinh`` is clipped at
@@ -55,7 +55,7 @@ def check_w_parameters(
 
 
 def regret_q(d: ArrayLike, alpha1: float, alpha2: float, alpha3: float) -> NDArray[np.float64]:
-    """Regret function ``Q(D) = alpha1 sinh(alpha2 D) + alpha3 D`` (SPEC section 4).
+    """Regret function ``Q(D) = alpha1 sinh(alpha2 D) + alpha3 D`` (docs/model.md section 4).
 
     ``D`` is a normalised cost difference (the outcome of the chosen option minus that of the
     forgone one, divided by ``c_range``). Q is odd and strictly increasing, convex for gains
@@ -91,7 +91,7 @@ def probability_weight(
 ) -> NDArray[np.float64]:
     """Probability weighting ``w(p) = gamma0 + gamma1 exp(-beta1 (-ln p) ** beta2)``.
 
-    Defined for ``0 < p < 1`` with ``w(0) = 0`` and ``w(1) = 1`` (SPEC section 4). With
+    Defined for ``0 < p < 1`` with ``w(0) = 0`` and ``w(1) = 1`` (docs/model.md section 4). With
     ``gamma0 = 0, gamma1 = 1`` it is Prelec's weight (the paper's form); the affine form fits
     measured subjects. ``beta2 < 1`` gives the inverse-S shape reported in the literature
     (small probabilities over-weighted), ``beta2 > 1`` an S shape.

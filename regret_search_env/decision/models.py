@@ -4,7 +4,7 @@ A robot whose detection is correct with probability ``p`` chooses between option
 its own detection: cost 0 if right, ``c_w < 0`` if wrong) and option ``H_n`` (the human's
 service at line position ``n``: a sure cost ``c_H(n)``). A model turns that choice into a
 *net advantage* ``e(n)`` of H over R; the robot asks for the human iff ``e(n) > 0`` (a tie
-means indifference and is treated as R). SPEC section 4.
+means indifference and is treated as R). docs/model.md section 4.
 
 Both models are vectorised: every argument broadcasts, so one call evaluates a whole
 ``robots x positions`` matrix for the station.
@@ -109,7 +109,7 @@ class ExpectedValueModel(DecisionModel):
 
 @dataclass(frozen=True)
 class RegretModel(DecisionModel):
-    """Extended regret theory (SPEC section 4).
+    """Extended regret theory (docs/model.md section 4).
 
     ``e_r(n) = w(p) Q(c_H(n) / c_range) + (1 - w(p)) Q((c_H(n) - c_w) / c_range)``
 

@@ -1,4 +1,4 @@
-"""Named parameter sets of the regret model (SPEC section 4).
+"""Named parameter sets of the regret model (docs/model.md section 4).
 
 ``calibrated`` (the default)
     **Derived by search, not measured: this is not the paper's subject 12**, whose
@@ -8,7 +8,7 @@
     (``alpha1`` in [0.2, 2], ``alpha2`` in [0.5, 3], ``alpha3`` in [0.01, 1], Prelec's
     ``w`` with ``beta1`` in [0.5, 1.5] and an inverse-S ``beta2`` in [0.35, 0.95]), scoring
     each by its smallest claim margin (the t statistic of the paired regret-minus-ev
-    difference) over the claims of SPEC section 9 on 8 paired seeds of both paper
+    difference) over the claims of docs/model.md section 9 on 8 paired seeds of both paper
     scenarios, and verified the winner on 30 fresh seeds (8 to 37): every claim holds, the
     smallest margin is t = 13.9 ("somewhat fewer objects found" when the human is
     expensive). The full output (parameters, every margin, the seeds, the command, the

@@ -1,10 +1,10 @@
 """Human-cost schedules ``c_H(n)``: the sure cost of being served at line position ``n``.
 
-SPEC section 3: option ``H_n`` costs ``c_H(n)`` for sure, and every schedule must be strictly
-decreasing in ``n`` (a later position costs more, because the robot waits longer). Theorem 1
-of the paper, and with it every ordering of the station, relies on that; so a schedule that
-is not strictly decreasing is refused, whether it is given as a slope, as a table or as a
-callable.
+docs/model.md section 3: option ``H_n`` costs ``c_H(n)`` for sure, and every schedule must
+be strictly decreasing in ``n`` (a later position costs more, because the robot waits
+longer). Theorem 1 of the paper, and with it every ordering of the station, relies on that;
+so a schedule that is not strictly decreasing is refused, whether it is given as a slope,
+as a table or as a callable.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """``regret-search elicit``: measure a person's regret model with a terminal questionnaire.
 
 Every question is a choice between a sure cost and a risky one, the robot's dilemma of
-SPEC section 3 put to the person: a robot's detection is right with probability ``p``;
+docs/model.md section 3 put to the person: a robot's detection is right with probability ``p``;
 **H** (ask the human) loses ``|c_H|`` points for sure, **R** (trust the robot) loses nothing
 if the robot is right and ``|c_w|`` points if it is wrong.
 

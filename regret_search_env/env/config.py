@@ -1,8 +1,8 @@
-"""One validated configuration object for the environment, and the SPEC's named scenarios.
+"""One validated configuration object for the environment, and the model's named scenarios.
 
 Like highway-env's configuration, every field has a documented default and range, and an
 invalid value is refused when the configuration is built, with a message that names the
-field, the value and the allowed range (SPEC section 8). Scenarios are plain
+field, the value and the allowed range (docs/model.md section 8). Scenarios are plain
 :class:`ScenarioConfig` instances; any field can be overridden by name::
 
     cfg = ScenarioConfig.from_scenario("low_accuracy_high_cost", human_cost=-5.0)
@@ -44,7 +44,7 @@ BYTES_PER_CELL = 768
 
 @dataclass(frozen=True)
 class ScenarioConfig:
-    """Everything that defines a search task (SPEC sections 1, 3, 6-8).
+    """Everything that defines a search task (docs/model.md sections 1, 3, 6-8).
 
     Attributes:
         n_robots: Number of robots ``R``, ``>= 1``. Every size (``n_robots``,
@@ -105,7 +105,7 @@ class ScenarioConfig:
         # ``max_steps`` from ``region_shape``). :meth:`replace` derives them again unless
         # they are overridden: a scenario's frozen 2 x 5 layout or 20 x 100 steps must not
         # survive an override of ``n_robots`` or ``region_shape`` (it refused n_robots=11 and
-        # kept max_steps = 2000 for a 2 x 2 region, against SPEC section 8).
+        # kept max_steps = 2000 for a 2 x 2 region, against docs/model.md section 8).
         set_(
             self,
             "_derived",
@@ -129,8 +129,8 @@ class ScenarioConfig:
         if lo > hi:
             raise fail("prior_range", self.prior_range, "low <= high, both in [0, 1]")
         if hi == 0.0 and self.n_objects > 0:
-            # Every prior is 0, so no cell can hold an object (SPEC section 1): refuse K > 0
-            # here rather than only when the first world is drawn at reset().
+            # Every prior is 0, so no cell can hold an object (docs/model.md section 1): refuse
+            # K > 0 here rather than only when the first world is drawn at reset().
             raise fail(
                 "n_objects",
                 self.n_objects,
@@ -243,7 +243,7 @@ class ScenarioConfig:
     def from_scenario(
         cls, scenario: str = "high_accuracy_low_cost", **overrides: Any
     ) -> ScenarioConfig:
-        """The named scenario of SPEC section 8, with any field overridden."""
+        """The named scenario of docs/model.md section 8, with any field overridden."""
         check_choice("scenario", scenario, tuple(SCENARIOS))
         return SCENARIOS[scenario].replace(**overrides)
 
@@ -437,7 +437,7 @@ def _near_square(n: int) -> tuple[int, int]:
     return rows, int(np.ceil(n / rows))
 
 
-#: The named scenarios of SPEC section 8.
+#: The named scenarios of docs/model.md section 8.
 SCENARIOS: dict[str, ScenarioConfig] = {
     "high_accuracy_low_cost": ScenarioConfig(
         sensor=(0.7, 0.7), human_cost=-1.5, name="high_accuracy_low_cost"
@@ -448,7 +448,7 @@ SCENARIOS: dict[str, ScenarioConfig] = {
     "path_planning": ScenarioConfig(
         n_robots=1,
         region_shape=(20, 20),
-        # No explicit layout: the default for one robot is 1 x 1 (SPEC section 8), and an
+        # No explicit layout: the default for one robot is 1 x 1 (docs/model.md section 8), and an
         # explicit one would refuse an override of n_robots.
         n_objects=40,
         sensor=(0.7, 0.9),

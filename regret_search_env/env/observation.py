@@ -1,6 +1,6 @@
 """The observation vector: a fixed-length, bounded ``float32`` vector per robot.
 
-SPEC section 6 asks that it suffices for the analytic agents to act from the observation
+docs/model.md section 6 asks that it suffices for the analytic agents to act from the observation
 alone. :data:`OBSERVATION_FIELDS` is the single source of truth for the layout; the table
 in :class:`~regret_search_env.env.regret_search.RegretSearchEnv`'s docstring documents it
 and a test keeps the two in step. Bump :data:`OBSERVATION_VERSION` whenever the layout

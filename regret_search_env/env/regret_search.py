@@ -53,7 +53,7 @@ class RegretSearchEnv(ParallelEnv):
     ## Description
 
     The model of L. Jiang and Y. Wang, *Respect Your Emotion: Human-Multi-Robot Teaming based
-    on Regret Decision Model* (IEEE CASE 2019), as fixed by ``SPEC.md``. ``R`` robots each
+    on Regret Decision Model* (IEEE CASE 2019), as fixed by ``docs/model.md``. ``R`` robots each
     search their own rectangular region of ``H x W`` cells for objects (``K`` in the whole
     domain, a known number). At every cell a robot's noisy sensor gives a detection; the
     robot then either accepts it (option R: free if right, ``c_w`` if wrong) or asks the

@@ -1,7 +1,7 @@
 """``regret-search bench``: compare teams over many paired worlds, resumably.
 
 Every ``(scenario, team, seed)`` is one episode; seed ``i`` gives every team the same world
-(common random numbers, SPEC section 1), so differences between teams are paired. Results
+(common random numbers, docs/model.md section 1), so differences between teams are paired. Results
 go to ``DIR``:
 
 ``config.json``
@@ -295,7 +295,7 @@ def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
 
 
 def episode_extras(env: Any) -> dict[str, float]:
-    """Measures of an episode beyond ``metrics()`` that the claims of SPEC section 9 use.
+    """Measures of an episode beyond ``metrics()`` that the claims of docs/model.md section 9 use.
 
     * ``overtakes``: waiting robots placed behind a newcomer, summed over steps (the line is
       dynamic when this is positive);

@@ -1,8 +1,8 @@
-"""``regret-search calibrate``: derive the ``calibrated`` regret preset (SPEC section 4).
+"""``regret-search calibrate``: derive the ``calibrated`` regret preset (docs/model.md section 4).
 
 The paper used "subject 12" of an earlier study and does not publish its parameters. This
 script searches the regret parameters for a set with which every qualitative result of
-SPEC section 9 holds with a clear margin, **within the ranges the literature reports**:
+docs/model.md section 9 holds with a clear margin, **within the ranges the literature reports**:
 
 * ``Q(D) = alpha1 sinh(alpha2 D) + alpha3 D`` with ``alpha1`` in [0.2, 2], ``alpha2`` in
   [0.5, 3], ``alpha3`` in [0.01, 1];

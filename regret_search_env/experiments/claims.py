@@ -1,4 +1,4 @@
-"""Summary statistics of bench runs, and the claims of SPEC section 9 checked on them.
+"""Summary statistics of bench runs, and the claims of docs/model.md section 9 checked on them.
 
 Intervals are two-sided 95% Student-t intervals over seeds, **clipped to the range the
 quantity can take** (:data:`METRIC_RANGES`: percentages in ``[0, 100]``, shares in
@@ -206,7 +206,7 @@ def small_sample_warning(n: int) -> str | None:
 
 
 def check_claims(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Check every claim of SPEC section 9 that the runs can speak to.
+    """Check every claim of docs/model.md section 9 that the runs can speak to.
 
     Returns ``[{"scenario", "claim", "holds", "outcome", "n", "warning", "detail"}]``
     (``holds`` is ``outcome == "holds"``; ``warning`` is None or

@@ -27,7 +27,7 @@ from regret_search_env.figures.common import (
 def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     """Objects found against human services, one point per (team, scenario), with 95% CIs.
 
-    The paper's trade-off (SPEC section 9) in one picture: asking the human more finds more
+    The paper's trade-off (docs/model.md section 9) in one picture: asking the human more finds more
     objects at the price of the human's time. A risk-averse regret team sits up and to the
     right of the expected-value team in ``high_accuracy_low_cost`` and down and to the left
     in ``low_accuracy_high_cost``. Colour encodes the team, the marker the scenario; each

@@ -17,13 +17,13 @@ from regret_search_env.figures.common import PathLike, save_figure
 def plot_path(snapshot: dict[str, Any], path: PathLike) -> Path:
     """One robot's planning problem: cost shading, visited area, the path and the plan.
 
-    Like the paper's path-planning figure (SPEC section 7): the expected local cost
+    Like the paper's path-planning figure (docs/model.md section 7): the expected local cost
     ``(1 - pbar) c_w`` of each cell is the shading (dark = costly, colour bar over the
     region's own range, so small differences show); cells already visited are greyed and
     hatched; the visited path is a white line from the start cell (white dot) to the
     current position (a star); the receding-horizon DP's plan from there to the horizon's
     end is a cyan line with arrows, its cells outlined in cyan; green rings are the true
-    objects. A good plan stays in the robot's vicinity and favours light cells. The SPEC's
+    objects. A good plan stays in the robot's vicinity and favours light cells. The model's
     programme does not remember cells within its look-ahead, so a plan may go back and
     forth between cheap neighbours; the title gives its moves and distinct cells.
 

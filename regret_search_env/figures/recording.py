@@ -22,14 +22,14 @@ def record_queue_timeline(
     max_steps: int | None = None,
     **make_team_kwargs: Any,
 ) -> dict[str, Any]:
-    """Run one episode and keep the station's line at every step (SPEC sections 5-6).
+    """Run one episode and keep the station's line at every step (docs/model.md sections 5-6).
 
     The line is recorded *after* the station's ordering (``StepEvents.line``), i.e. what the
     human faces when serving; that is where a newcomer placed ahead of an earlier waiter
     shows, which is the dynamic behaviour :func:`plot_queue_timeline` draws.
 
     Args:
-        scenario: A scenario name (SPEC section 8).
+        scenario: A scenario name (docs/model.md section 8).
         team: A team name of :func:`~regret_search_env.agents.teams.make_team`.
         seed: The world's seed (``env.reset(seed)``), also the seed of a stochastic agent.
         max_steps: Stop after this many steps (``None``: play the episode to its end,
@@ -86,7 +86,7 @@ def record_path(
     at_step: int | None = None,
     **kw: Any,
 ) -> dict[str, Any]:
-    """Run an episode to ``at_step`` and snapshot robot 0's planning problem (SPEC section 7).
+    """Run an episode to ``at_step``; snapshot robot 0's planning problem (docs/model.md §7).
 
     Args:
         scenario: A scenario name (default ``"path_planning"``: one robot on 20 x 20 cells).

@@ -191,7 +191,7 @@ def plot_queue_timeline(
     its own colour (the same in every step and panel) with its id written on it, and its
     area grows with its ``p_r``; circles are requests made this step, squares robots that
     were already waiting, and a thin line joins a robot's positions on consecutive steps.
-    A robot placed behind a newcomer (``overtaken``: the line is dynamic, SPEC sections
+    A robot placed behind a newcomer (``overtaken``: the line is dynamic, docs/model.md sections
     5-6) has a thick red edge. The black step line is the line's length.
 
     Args:

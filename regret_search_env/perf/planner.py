@@ -1,6 +1,6 @@
 """``regret-search perf planner``: the compiled DP kernel against the numpy reference.
 
-The DP of SPEC section 7 is, per level, a max-plus matrix-vector product on the unvisited
+The DP of docs/model.md section 7 is, per level, a max-plus matrix-vector product on the unvisited
 set ``A``: ``(h - 1) |A|^2`` max-plus operations (an addition and a comparison) per planner
 call for the straightforward DP on ``A``. This benchmark replays, in one run:
 

@@ -28,7 +28,7 @@ from regret_search_env.decision import DEFAULT_PRESET, ExpectedValueModel, Regre
 from regret_search_env.station import METHODS, net_advantage_matrix, order_from_matrix, order_line
 from regret_search_env.tables import FitTable
 
-#: (sensor a, sensor d, human-cost slope) of the two paper scenarios (SPEC section 8).
+#: (sensor a, sensor d, human-cost slope) of the two paper scenarios (docs/model.md section 8).
 PAPER_LINES = {
     "high_accuracy_low_cost": (0.7, 0.7, -1.5),
     "low_accuracy_high_cost": (0.5, 0.5, -10.0),
