@@ -1,0 +1,209 @@
+"""The documentation site builds with warnings as errors, and its key pages say what they should.
+
+CI builds it here: ``sphinx-build -W --keep-going -n`` (nitpicky), so a broken
+cross-reference, a stale API name in a docstring or a page, a missing figure or a notebook
+that no longer parses fails the suite. The build runs in a subprocess (autodoc imports every
+module, and may mock missing extras; neither should leak into this process) into a temporary
+directory, never into the checkout's ``docs/_build``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DOCS_EXTRA = "needs the 'docs' extra: pip install 'regret-search-env[docs]'"
+for _module in ("sphinx", "myst_nb", "furo", "sphinxarg"):
+    pytest.importorskip(_module, reason=DOCS_EXTRA)
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+INTEGRATIONS = ("pettingzoo", "sb3", "rllib", "torchrl", "tianshou", "agilerl")
+
+pytestmark = pytest.mark.slow
+
+
+def sphinx_build(src: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    """Run ``sphinx-build -W --keep-going -n -b html`` with this checkout first on the path."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    command = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-n", "-q", "-b", "html"]
+    return subprocess.run(
+        [*command, *extra, str(src), str(out)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+
+
+def text_of(page: Path) -> str:
+    """The visible text of a built page's article (tags dropped, entities kept as written).
+
+    Highlighted code is split into ``<span>`` tokens: those go without a space, so
+    ``regret_search_v0.parallel_env`` reads as written; every other tag becomes a space.
+    """
+    html = page.read_text(encoding="utf-8")
+    body = html[html.find("<article") :]
+    body = re.sub(r"</?(span|em|code)\b[^>]*>", "", body)
+    return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", body))
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("site")
+    done = sphinx_build(DOCS, out, "-d", str(out / ".doctrees"))
+    assert done.returncode == 0, f"the docs build failed:\n{done.stdout}\n{done.stderr}"
+    return out
+
+
+def test_the_site_builds_without_a_warning(site):
+    for page in ("index", "environment", "model", "results", "tutorials", "cli", "api/index"):
+        assert (site / f"{page}.html").is_file(), page
+    for name in INTEGRATIONS:
+        assert (site / "integrations" / f"{name}.html").is_file(), name
+
+
+def test_home_page_has_install_quickstart_and_links(site):
+    text = text_of(site / "index.html")
+    assert "pip install -q -c constraints.txt -e" in text
+    assert "regret_search_v0.parallel_env" in text and "make_team" in text
+    html = (site / "index.html").read_text(encoding="utf-8")
+    for target in ("environment.html", "model.html", "api/index.html", "cli.html"):
+        assert f'href="{target}' in html, target
+
+
+def test_environment_page_is_the_pettingzoo_card(site):
+    text = text_of(site / "environment.html")
+    for fact in (
+        "Parallel API",
+        "Discrete(2)",
+        "robot_0",
+        "robot_9",
+        "(16,)",
+        "Observation space",
+        "Rewards",
+        "Starting state",
+        "Episode end",
+        "Arguments",
+        "Version history",
+    ):
+        assert fact in text, fact
+    # The observation table lists every field the environment has, in order.
+    from regret_search_env.env.observation import FATIGUE_FIELD, OBSERVATION_FIELDS
+
+    names = [f[0] for f in (*OBSERVATION_FIELDS, FATIGUE_FIELD)]
+    table = text[text.index("Observation space") : text.index("Rewards ¶")]
+    for index, name in enumerate(names):  # a row "idx name range meaning" each
+        assert re.search(rf" {index} {name} ", table), (index, name)
+    # Its cross-references to the API resolved into links.
+    html = (site / "environment.html").read_text(encoding="utf-8")
+    assert "regret_search_env.env.regret_search.html#regret_search_env.env" in html
+
+
+def test_model_page_is_docs_model_md(site):
+    text = text_of(site / "model.html")
+    first_heading = next(
+        line
+        for line in (DOCS / "model.md").read_text(encoding="utf-8").splitlines()
+        if line.startswith("# ")
+    )
+    assert first_heading[2:].strip().replace("`", "") in text
+    for number in range(1, 11):
+        assert re.search(rf"\b{number}\.? ", text), number
+
+
+def test_api_reference_documents_the_public_objects(site):
+    generated = site / "api" / "generated"
+    env_page = text_of(generated / "regret_search_env.env.regret_search.html")
+    assert "class regret_search_env.env.regret_search.RegretSearchEnv" in env_page
+    assert "RegretSearchEnv.metrics()" in env_page
+    # decision/fit.py is hidden by the function decision.fit; its page is still the module's.
+    fit_page = text_of(generated / "regret_search_env.decision.fit.html")
+    assert "class regret_search_env.decision.fit.FitResult" in fit_page
+    assert (generated / "baselines.cli.html").is_file()
+
+
+def test_cli_reference_is_generated_from_the_parser(site):
+    text = text_of(site / "cli.html")
+    from baselines.cli import build_parser
+
+    html = (site / "cli.html").read_text(encoding="utf-8")
+
+    def walk(parser, prefix):
+        """Every sub-command's id on the page and every one of its option strings."""
+        for action in parser._actions:
+            if action.help == "==SUPPRESS==" or action.dest == "help":
+                continue  # sphinx-argparse leaves out -h/--help
+            for option in action.option_strings:
+                assert option in text, (prefix, option)
+            if hasattr(action, "choices") and isinstance(action.choices, dict):
+                for name, sub in action.choices.items():
+                    anchor = f"{prefix}-{name}"
+                    assert f'href="#{anchor}"' in html, anchor
+                    walk(sub, anchor)
+
+    walk(build_parser(), "regret-search")
+    assert 'href="#regret-search-perf-scaling"' in html  # a sub-sub-command
+
+
+def test_results_page_shows_every_figure(site):
+    html = (site / "results.html").read_text(encoding="utf-8")
+    for figure in sorted((DOCS / "figures").glob("*.png")):
+        assert f"_images/{figure.name}" in html, figure.name
+        assert (site / "_images" / figure.name).is_file()
+
+
+def test_notebooks_are_rendered_without_outputs_run(site):
+    notebooks = sorted((ROOT / "notebooks").glob("*.ipynb"))
+    assert notebooks
+    tutorials = (site / "tutorials.html").read_text(encoding="utf-8")
+    for notebook in notebooks:
+        page = site / "notebooks" / f"{notebook.stem}.html"
+        assert page.is_file(), notebook.name
+        assert f"notebooks/{notebook.stem}.html" in tutorials
+        code_cells = sum(
+            c["cell_type"] == "code" for c in json.loads(notebook.read_text("utf-8"))["cells"]
+        )
+        # Every code cell is shown, none with an output (nothing was executed).
+        html = page.read_text(encoding="utf-8")
+        assert html.count("cell_input") == code_cells, notebook.name
+        assert "cell_output" not in html, notebook.name
+
+
+def test_integration_pages_say_what_is_tested(site):
+    for name in INTEGRATIONS:
+        text = text_of(site / "integrations" / f"{name}.html")
+        tested = name in {"pettingzoo", "sb3", "rllib"}
+        assert ("Status: tested" in text) == tested, name
+        assert ("recipe, not run by CI" in text) == (not tested), name
+        assert "regret_search_v0" in text, name
+
+
+def test_a_stale_reference_fails_the_build(tmp_path):
+    """The gate itself: a reference to a name the package does not have fails the build.
+
+    A one-page site under the real configuration (``-c docs``) refers to a real object
+    (it exists: without the API pages it is shown as code) and to a removed name: the build
+    fails, and its warning names the removed one only.
+    """
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "index.md").write_text(
+        "# Probe\n\n{py:func}`regret_search_env.agents.make_team` and "
+        "{py:func}`regret_search_env.agents.make_teams`\n",
+        encoding="utf-8",
+    )
+    done = sphinx_build(src, tmp_path / "out", "-c", str(DOCS))
+    assert done.returncode != 0
+    assert "reference target not found: regret_search_env.agents.make_teams" in done.stderr
+    assert "make_team " not in done.stderr and "make_team\n" not in done.stderr
+    assert done.stderr.count("WARNING") == 1, done.stderr
