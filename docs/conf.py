@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import filecmp
 import importlib.util
-import shutil
 import sys
 from pathlib import Path
 
@@ -59,22 +58,23 @@ nb_merge_streams = True
 def _copy_notebooks() -> None:
     """Mirror ``notebooks/*.ipynb`` into ``docs/notebooks/`` (a build input, not tracked).
 
-    Sphinx reads only files under its source directory. A notebook is copied only when it
-    differs (so a second build in parallel sees the same bytes), and a copy whose source
-    was deleted is removed, so the site never shows a stale tutorial.
+    Sphinx reads only files under its source directory. A notebook is written only when it
+    differs, atomically (a fresh temporary name, then a rename: two builds at once never see
+    a half-written copy), and a copy whose source was deleted is removed, so the site never
+    shows a stale tutorial.
     """
+    from regret_search_env.files import write_atomic
+
     source, target = ROOT / "notebooks", DOCS / "notebooks"
     target.mkdir(exist_ok=True)
     wanted = {p.name: p for p in sorted(source.glob("*.ipynb"))}
     for name, path in wanted.items():
         copy = target / name
         if not copy.exists() or not filecmp.cmp(path, copy, shallow=False):
-            tmp = target / f".{name}.tmp"
-            shutil.copyfile(path, tmp)
-            tmp.replace(copy)
+            write_atomic(copy, path.read_bytes())
     for stale in target.glob("*.ipynb"):
         if stale.name not in wanted:
-            stale.unlink()
+            stale.unlink(missing_ok=True)
 
 
 _copy_notebooks()
