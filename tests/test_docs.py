@@ -123,12 +123,19 @@ def test_model_page_is_docs_model_md(site):
 
 def test_api_reference_documents_the_public_objects(site):
     generated = site / "api" / "generated"
-    env_page = text_of(generated / "regret_search_env.env.regret_search.html")
-    assert "class regret_search_env.env.regret_search.RegretSearchEnv" in env_page
-    assert "RegretSearchEnv.metrics()" in env_page
+    env_page = (generated / "regret_search_env.env.regret_search.html").read_text("utf-8")
+    for name in ("RegretSearchEnv", "RegretSearchEnv.metrics", "ResetNeededError"):
+        assert f'id="regret_search_env.env.regret_search.{name}"' in env_page, name
     # decision/fit.py is hidden by the function decision.fit; its page is still the module's.
-    fit_page = text_of(generated / "regret_search_env.decision.fit.html")
-    assert "class regret_search_env.decision.fit.FitResult" in fit_page
+    fit_page = (generated / "regret_search_env.decision.fit.html").read_text("utf-8")
+    assert 'id="regret_search_env.decision.fit.FitResult"' in fit_page
+    assert 'id="regret_search_env.decision.fit.fit"' in fit_page
+    # A reference to a re-exported name links to where the object is documented.
+    decision = (generated / "regret_search_env.decision.html").read_text("utf-8")
+    assert (
+        'href="regret_search_env.decision.models.html#regret_search_env.decision.models.RegretModel"'
+        in decision
+    )
     assert (generated / "baselines.cli.html").is_file()
 
 
