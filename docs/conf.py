@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import filecmp
 import importlib.util
+import re
 import sys
 from pathlib import Path
 
@@ -200,6 +201,18 @@ def _plain_attribute_docstring(app, what, name, obj, options, lines) -> None:
         lines[:] = GoogleDocstring(original, app.config, app, "", name, obj, options).lines()
 
 
+def _markdown_headings(app, what, name, obj, options, lines) -> None:
+    """Show a Gymnasium-style ``## Section`` line of a docstring as a heading (a rubric).
+
+    The environment's docstring follows Gymnasium's convention (``## Action Space``, ...),
+    which is Markdown; in reStructuredText the line would show as ``## Action Space``.
+    """
+    for i, line in enumerate(lines):
+        match = re.fullmatch(r"(\s*)## (\S.*)", line)
+        if match:
+            lines[i] = f"{match.group(1)}.. rubric:: {match.group(2)}"
+
+
 def _public_bases(app, name, obj, options, bases) -> None:
     """Show a private base class (``_ObservationAgent``) as the public bases it stands for."""
     i = 0
@@ -280,5 +293,6 @@ def setup(app) -> None:
     """Connect the hooks above (napoleon's docstring hook runs at priority 500)."""
     app.connect("autodoc-process-docstring", _keep_attribute_docstring, priority=400)
     app.connect("autodoc-process-docstring", _plain_attribute_docstring, priority=600)
+    app.connect("autodoc-process-docstring", _markdown_headings, priority=600)
     app.connect("autodoc-process-bases", _public_bases)
     app.connect("missing-reference", _resolve_reexport)

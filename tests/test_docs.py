@@ -126,6 +126,9 @@ def test_api_reference_documents_the_public_objects(site):
     env_page = (generated / "regret_search_env.env.regret_search.html").read_text("utf-8")
     for name in ("RegretSearchEnv", "RegretSearchEnv.metrics", "ResetNeededError"):
         assert f'id="regret_search_env.env.regret_search.{name}"' in env_page, name
+    # The docstring's Gymnasium-style "## Section" lines are headings, not text.
+    assert "## " not in text_of(generated / "regret_search_env.env.regret_search.html")
+    assert '<p class="rubric">Observation Space</p>' in env_page
     # decision/fit.py is hidden by the function decision.fit; its page is still the module's.
     fit_page = (generated / "regret_search_env.decision.fit.html").read_text("utf-8")
     assert 'id="regret_search_env.decision.fit.FitResult"' in fit_page
