@@ -9,11 +9,13 @@ directory, never into the checkout's ``docs/_build``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -57,11 +59,38 @@ def text_of(page: Path) -> str:
     return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", body))
 
 
+@contextlib.contextmanager
+def exclusive(lock: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the file ``lock`` (POSIX ``flock``; no lock elsewhere)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: xdist workers may build twice
+        yield
+        return
+    with open(lock, "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("site")
-    done = sphinx_build(DOCS, out, "-d", str(out / ".doctrees"))
-    assert done.returncode == 0, f"the docs build failed:\n{done.stdout}\n{done.stderr}"
+    """The site, built once per test run, however many xdist workers share this module.
+
+    Two builds at once would write autosummary's generated pages in ``docs/api/generated``
+    side by side, so the workers of one run (whose temporary directories share a parent)
+    take turns under a lock and the later ones reuse the first one's build.
+    """
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    out = shared / "docs-site"
+    with exclusive(shared / "docs-site.lock"):
+        if not (out / "built.ok").is_file():
+            done = sphinx_build(DOCS, out, "-d", str(shared / "docs-doctrees"))
+            assert done.returncode == 0, f"the docs build failed:\n{done.stdout}\n{done.stderr}"
+            (out / "built.ok").write_text("ok\n", encoding="utf-8")
     return out
 
 
