@@ -144,25 +144,14 @@ napoleon_use_rtype = False
 
 # -- Warnings as errors: what may stay unresolved --------------------------------------------
 # The build runs without network (CI has none), so there are no intersphinx inventories: a
-# reference into the standard library or a third-party package cannot resolve. Those, and
-# only those, are ignored, by the top-level package of the target; any unresolved reference
-# to ``regret_search_env`` or ``baselines`` still fails the build.
-_EXTERNAL = (
-    # the standard library
-    "abc|argparse|collections|concurrent|contextlib|dataclasses|enum|io|json|multiprocessing"
-    "|os|pathlib|random|tempfile|threading|types|typing|typing_extensions|zipfile"
-    # third-party packages the library uses
-    "|gymnasium|matplotlib|nbformat|numba|numpy|np|pettingzoo|pygame|ray|rich|scipy"
-    "|stable_baselines3|supersuit|torch"
-)
+# reference into the standard library or a third-party package (``pathlib.Path``,
+# ``numpy.ndarray``) has no page to link to. ``_resolve_reexport`` below shows such a
+# reference as code when the object really exists (it imports it), so a stale or mistyped
+# name, ours or a third party's, still fails. What remains to ignore:
 nitpick_ignore_regex = [
-    (r"py:.*", rf"({_EXTERNAL})(\..*)?"),
-    # builtins and typing names written bare in signatures and docstrings
-    (r"py:.*", r"(Any|Callable|Iterable|Iterator|Mapping|NoReturn|Sequence|Self|NDArray)"),
-    (r"py:.*", r"(int|float|str|bool|bytes|dict|list|tuple|set|frozenset|object|type)"),
-    (r"py:.*", r"(None|True|False|Ellipsis|NotImplemented)"),
     # Sphinx 9.0 renders an aliased ArrayLike nested in Callable[..., ArrayLike] as this
-    # wrapper around the alias's quoted name (a third-party type either way)
+    # wrapper around the alias's quoted name: numpy's type, which the resolver cannot import
+    # under that spelling.
     (r"py:class", r"TypeAliasForwardRef|'numpy\.typing\.ArrayLike'"),
 ]
 
@@ -231,8 +220,9 @@ def _resolve_reexport(app, env, node, contnode):
     and documented there only. The target (tried as written and relative to the module of the
     referring docstring) must be a real attribute path. The reference links to the object's
     documented full name when there is one; an object without a page of its own (a private
-    helper, a constant without a docstring) is shown as code. A name that is no attribute
-    stays unresolved, so a stale or mistyped name still fails the build.
+    helper, a constant without a docstring, a standard-library or third-party object: the
+    build has no intersphinx inventories) is shown as code. A name that is no attribute
+    stays unresolved, so a stale or mistyped name, ours or a third party's, fails the build.
     """
     import importlib
 

@@ -228,21 +228,23 @@ def test_integration_pages_say_what_is_tested(site):
 
 
 def test_a_stale_reference_fails_the_build(tmp_path):
-    """The gate itself: a reference to a name the package does not have fails the build.
+    """The gate itself: a reference to a name that does not exist fails the build.
 
-    A one-page site under the real configuration (``-c docs``) refers to a real object
-    (it exists: without the API pages it is shown as code) and to a removed name: the build
-    fails, and its warning names the removed one only.
+    A one-page site under the real configuration (``-c docs``) refers to real objects (ours
+    and numpy's: they exist, so without pages to link to they are shown as code) and to two
+    names that do not exist: the build fails, and its warnings name exactly those two.
     """
     src = tmp_path / "src"
     src.mkdir()
     (src / "index.md").write_text(
-        "# Probe\n\n{py:func}`regret_search_env.agents.make_team` and "
-        "{py:func}`regret_search_env.agents.make_teams`\n",
+        "# Probe\n\n"
+        "{py:func}`regret_search_env.agents.make_team`, {py:class}`numpy.ndarray`,\n"
+        "{py:func}`regret_search_env.agents.make_teams`, {py:func}`numpy.no_such_function`\n",
         encoding="utf-8",
     )
     done = sphinx_build(src, tmp_path / "out", "-c", str(DOCS))
     assert done.returncode != 0
-    assert "reference target not found: regret_search_env.agents.make_teams" in done.stderr
-    assert "make_team " not in done.stderr and "make_team\n" not in done.stderr
-    assert done.stderr.count("WARNING") == 1, done.stderr
+    warnings = [line for line in done.stderr.splitlines() if "WARNING" in line]
+    assert len(warnings) == 2, done.stderr
+    assert "reference target not found: regret_search_env.agents.make_teams" in warnings[0]
+    assert "reference target not found: numpy.no_such_function" in warnings[1]
