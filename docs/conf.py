@@ -119,7 +119,7 @@ def _import_all(*packages: str) -> list[str]:
 templates_path = ["_templates"]  # autosummary/module.rst: automodule + its submodules
 autosummary_generate = True
 autosummary_imported_members = False
-autosummary_context = {"shadowed_modules": _import_all("regret_search_env", "baselines")}
+autosummary_context = {"shadowed_modules": _import_all("regret_search_env")}
 # Every object is documented once, in the module that defines it (``ignore-module-all``: a
 # package's ``__all__`` re-exports are not documented again); references to a re-exported
 # name (``regret_search_env.decision.PRESETS``) are pointed there by ``_resolve_reexport``.

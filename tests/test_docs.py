@@ -168,12 +168,12 @@ def test_api_reference_documents_the_public_objects(site):
         'href="regret_search_env.decision.models.html#regret_search_env.decision.models.RegretModel"'
         in decision
     )
-    assert (generated / "baselines.cli.html").is_file()
+    assert (generated / "regret_search_env.cli.html").is_file()
 
 
 def test_cli_reference_is_generated_from_the_parser(site):
     text = text_of(site / "cli.html")
-    from baselines.cli import build_parser
+    from regret_search_env.cli import build_parser
 
     html = (site / "cli.html").read_text(encoding="utf-8")
 

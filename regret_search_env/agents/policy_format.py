@@ -155,7 +155,7 @@ def policy_metadata(
     hyper: dict[str, Any],
     command: str | None,
 ) -> dict[str, Any]:
-    """The ``metadata.json`` of a trained policy (what :class:`LearnedAgent` checks).
+    """The ``metadata.json`` of a trained policy (what :class:`.LearnedAgent` checks).
 
     A ``"regret"`` station's preset is recorded resolved (the library's default preset at
     training time when ``regret_preset`` is ``None``), with its parameters, so the learned

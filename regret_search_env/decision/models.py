@@ -74,7 +74,7 @@ class DecisionModel(ABC):
         c_w: NDArray[np.float64],
         c_range: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        """:meth:`net_advantage` without the checks, for the hot paths (station, agents).
+        """:meth:`DecisionModel.net_advantage` unchecked, for the hot paths (station, agents).
 
         The arguments must be what :func:`check_costs` returns (float64 arrays, valid
         costs); a subclass defines the model by overriding ``_net_advantage``, which this
@@ -171,7 +171,7 @@ class RegretModel(DecisionModel):
         """``w(p)`` without validating ``p`` (a hot path's already valid probabilities).
 
         With :meth:`regrets_unchecked` it gives the net advantage as
-        ``w q_right + (1 - w) q_wrong``, the same floats as :meth:`net_advantage`.
+        ``w q_right + (1 - w) q_wrong``, the same floats as :meth:`DecisionModel.net_advantage`.
         """
         return probability_weight_unchecked(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
 

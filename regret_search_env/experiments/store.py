@@ -60,7 +60,7 @@ def load_runs(path: str | Path) -> list[dict[str, Any]]:
     """Read ``runs.jsonl``: every record, validated (:func:`check_record`), in file order.
 
     A last line without its newline (a bench killed while writing it) is not a record and
-    is left out (:func:`run_bench` sets it aside before appending). Any other line that is
+    is left out (:func:`.run_bench` sets it aside before appending). Any other line that is
     not a valid record raises a ``ValueError`` naming the file and the line; blank lines
     are skipped. Records of every configuration are returned (see their ``"config"``).
     """

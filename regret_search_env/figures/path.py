@@ -28,7 +28,7 @@ def plot_path(snapshot: dict[str, Any], path: PathLike) -> Path:
     forth between cheap neighbours; the title gives its moves and distinct cells.
 
     Args:
-        snapshot: A :func:`record_path` dict.
+        snapshot: A :func:`.record_path` dict.
         path: Where to write the PNG.
 
     Returns:

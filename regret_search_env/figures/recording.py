@@ -26,7 +26,7 @@ def record_queue_timeline(
 
     The line is recorded *after* the station's ordering (``StepEvents.line``), i.e. what the
     human faces when serving; that is where a newcomer placed ahead of an earlier waiter
-    shows, which is the dynamic behaviour :func:`plot_queue_timeline` draws.
+    shows, which is the dynamic behaviour :func:`.plot_queue_timeline` draws.
 
     Args:
         scenario: A scenario name (docs/model.md section 8).

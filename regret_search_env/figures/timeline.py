@@ -195,7 +195,7 @@ def plot_queue_timeline(
     5-6) has a thick red edge. The black step line is the line's length.
 
     Args:
-        timelines: Team name -> :func:`record_queue_timeline` dict (same scenario and seed,
+        timelines: Team name -> :func:`.record_queue_timeline` dict (same scenario and seed,
             so the panels compare paired episodes).
         path: Where to write the PNG.
         max_steps: Steps in the detailed window (at least 1).
