@@ -32,6 +32,12 @@ from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
 DATA = Path(__file__).parent / "data" / "golden_trajectories.json"
+#: The keys of ``metrics()`` when the digests were recorded (fatigue keys only with fatigue).
+RECORDED_METRICS = frozenset(
+    "objects_found_pct false_alarms misses human_services avg_queue_length duration_steps "
+    "human_utilization team_cost requests rejections declared cells_finalised_pct cost_wrong "
+    "cost_human cost_travel fatigue_final fatigue_mean".split()
+)
 
 
 def canon(x: Any) -> Any:
@@ -80,7 +86,9 @@ def play(env: RegretSearchEnv, act: Any, seed: int, digest: Digest) -> None:
         digest.add(obs, rew, term, trunc, {a: i["action_mask"] for a, i in infos.items()})
         assert all(type(v) is float for v in rew.values())
     digest.add("history", list(env.history))
-    digest.add("metrics", env.metrics())
+    # The keys of the recording only: metrics added since (incurred_cost, mission_cost,
+    # cost_missed) are tested on their own and must not invalidate the digests.
+    digest.add("metrics", {k: v for k, v in env.metrics().items() if k in RECORDED_METRICS})
     digest.add("end", env.line, env.fatigue, env.step_count)
     digest.add("paths", [env.robot_path(r) for r in range(env.config.n_robots)])
     digest.add("maps", [env.belief_map(r) for r in range(env.config.n_robots)])

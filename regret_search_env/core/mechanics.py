@@ -120,6 +120,7 @@ class Mechanics:
         self._kappa = float(config.kappa)
         self._tires = config.fatigue is not None
         self._c_wrong = float(config.c_wrong)
+        self._mission_reward = config.reward == "mission"
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
@@ -295,17 +296,30 @@ class Mechanics:
         state.cost_travel = travel
 
     def end(self, state: SearchState, s: _Step, history: EventLog) -> None:
-        """Phase 6: statuses, termination, truncation, returns, team cost and the events."""
+        """Phase 6: statuses, termination, truncation, end charges, returns and the events.
+
+        At the episode's end (termination or truncation) each robot's end-of-episode
+        charge is computed (:meth:`end_charges`); with ``reward="mission"`` it is added to
+        its reward of this final step. ``state.team_cost`` stays the incurred cost.
+        """
         state.status[:] = s.status
         k = state.k_target
         state.terminated = bool(
             (k >= 1 and state.n_declared >= k) or state.n_final == self._n_total
         )
         state.truncated = (not state.terminated) and state.t >= self.config.max_steps
+        state.team_cost += numpy_sum(s.rewards)
+        if state.terminated or state.truncated:
+            charges = self.end_charges(state)
+            state.end_charges = tuple(charges)
+            state.cost_missed = numpy_sum(charges)
+            if self._mission_reward:
+                rewards = s.rewards
+                for r, c in enumerate(charges):
+                    rewards[r] += c
         returns = state.returns
         for r, x in enumerate(s.rewards):
             returns[r] += x
-        state.team_cost += numpy_sum(s.rewards)
         cells = s.cells
         history.append_record((
             state.t, tuple(s.requests), tuple(s.accepted), tuple(s.line),
@@ -315,6 +329,17 @@ class Mechanics:
         ))  # fmt: skip
 
     # -- the pieces ---------------------------------------------------------------------------
+    def end_charges(self, state: SearchState) -> list[float]:
+        """Each robot's end-of-episode charge: ``c_w`` per object in a non-finalised cell.
+
+        An object in a finalised cell is not charged again: if it was finalised as absent
+        it was already charged as a wrong detection (docs/model.md section 3).
+        """
+        objects = state.world.objects.reshape(state.n_robots, state.n_cells)
+        unfound = np.count_nonzero(objects & ~state.final, axis=1).tolist()
+        cw = self._c_wrong
+        return [cw * n if n else 0.0 for n in unfound]
+
     def finalise(
         self, state: SearchState, r: int, c: int, by: str, finalised: list[FinalRecord]
     ) -> float:

@@ -17,8 +17,12 @@ def episode_metrics(state: SearchState, service_rate: int) -> dict[str, float]:
     ``false_alarms`` (cells declared present without an object), ``misses`` (object cells
     finalised as absent), ``human_services``, ``avg_queue_length`` (mean over steps of the
     line length after ordering), ``duration_steps``, ``human_utilization`` (services / (k x
-    steps)), ``team_cost`` (sum of all rewards), plus ``requests``, ``rejections``,
-    ``declared``, ``cells_finalised_pct``, ``cost_wrong``, ``cost_human``, ``cost_travel``;
+    steps)), ``incurred_cost`` (the costs charged in the steps: wrong detections, human
+    services, travel), ``mission_cost`` (the incurred cost plus the end-of-episode charge
+    ``cost_missed``, ``c_w`` per object in a non-finalised cell, which is 0 until the
+    episode ends; docs/model.md section 3), ``team_cost`` (an alias of ``incurred_cost``,
+    kept for one release), plus ``requests``, ``rejections``, ``declared``,
+    ``cells_finalised_pct``, ``cost_wrong``, ``cost_human``, ``cost_travel``;
     with a fatigue model also ``fatigue_final`` (the human's fatigue now) and
     ``fatigue_mean`` (its mean over the steps so far).
 
@@ -49,6 +53,9 @@ def episode_metrics(state: SearchState, service_rate: int) -> dict[str, float]:
         "cost_wrong": state.cost_wrong,
         "cost_human": state.cost_human,
         "cost_travel": state.cost_travel,
+        "incurred_cost": float(state.team_cost),
+        "mission_cost": float(state.team_cost + state.cost_missed),
+        "cost_missed": float(state.cost_missed),
     }
     if state.fatigue is not None:
         out["fatigue_final"] = float(state.fatigue)

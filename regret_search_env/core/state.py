@@ -80,8 +80,13 @@ class SearchState:
         services, requests, rejections: Counts of the episode so far.
         queue_sum: Sum over steps of the line length after ordering.
         fatigue_sum: Sum over steps of the fatigue after each step.
-        team_cost: Sum of all rewards (numpy's summation order per step).
-        cost_wrong, cost_human, cost_travel: The team cost's three parts.
+        team_cost: The incurred cost: the sum of the costs charged in the steps (numpy's
+            summation order per step), without the end-of-episode charge.
+        cost_wrong, cost_human, cost_travel: The incurred cost's three parts.
+        end_charges: Each robot's end-of-episode charge, ``c_w`` per object in a
+            non-finalised cell of its region (docs/model.md section 3); empty until the
+            episode ends.
+        cost_missed: The sum of ``end_charges`` (0 until the episode ends).
         terminated, truncated: How the episode ended (both False while it runs).
     """
 
@@ -120,6 +125,8 @@ class SearchState:
     cost_wrong: float = 0.0
     cost_human: float = 0.0
     cost_travel: float = 0.0
+    end_charges: tuple[float, ...] = ()
+    cost_missed: float = 0.0
     terminated: bool = False
     truncated: bool = False
 

@@ -34,6 +34,14 @@ from regret_search_env.human import FatigueModel
 from regret_search_env.planners import MAX_HORIZON, SCAN_TABLE_LIMIT_BYTES
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 
+#: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
+#: values, the first being today's default.
+MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
+    "reward": ("incurred", "mission"),
+}
+#: Today's default of each option of :data:`MECHANICS_OPTIONS`.
+MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
+
 #: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
 #: with ``tracemalloc``: about 3.4 KiB).
 BYTES_PER_ROBOT = 4096
@@ -77,6 +85,12 @@ class ScenarioConfig:
             :class:`~regret_search_env.human.FatigueModel`: the slope of ``c_H(n)`` then
             follows the human's recent workload from ``fresh_slope`` toward
             ``tired_slope``, and the observations gain a ``fatigue`` entry.
+        reward: What the rewards sum to (docs/model.md sections 3 and 6): ``"incurred"``
+            (default today: the costs incurred in the steps, no end-of-episode charge) or
+            ``"mission"`` (the final step's rewards also carry the end-of-episode charge,
+            ``c_w`` per object in a non-finalised cell of the robot's region, so the
+            rewards sum to ``metrics()["mission_cost"]``). The specification's default is
+            ``"mission"``, to be switched when the results are regenerated.
     """
 
     n_robots: int = 10
@@ -96,6 +110,7 @@ class ScenarioConfig:
     start_cell: tuple[int, int] = (0, 0)
     max_steps: int | None = None
     fatigue: FatigueModel | None = None
+    reward: str = "incurred"
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 
@@ -198,6 +213,8 @@ class ScenarioConfig:
         steps = 20 * h * w if self.max_steps is None else self.max_steps
         set_(self, "max_steps", check_int("max_steps", steps, low=1))
         check_memory(r, (h, w), layout, self.horizon, self.max_steps)
+        for name, choices in MECHANICS_OPTIONS.items():
+            check_choice(name, getattr(self, name), choices)
 
     # -- derived quantities ----------------------------------------------------------------
     @property
@@ -256,6 +273,8 @@ class ScenarioConfig:
                 # Left out without a fatigue model: the configurations (and the bench
                 # fingerprints, so resumable result directories) of before it stay the same.
                 continue
+            if f.name in MECHANICS_OPTIONS and value == MECHANICS_DEFAULTS[f.name]:
+                continue  # likewise: an option at today's default leaves the dict as before
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)
             elif isinstance(value, FatigueModel):

@@ -115,8 +115,13 @@ class RegretSearchEnv(ParallelEnv):
     Each robot's reward in a step is the cost it incurred in that step: ``c_w`` when a
     detection of its region became final and is wrong (by its own choice, by the station's
     rejection, or by a mistaken human check), ``c_H(n)`` when it is admitted to the line at
-    position ``n``, and ``kappa * dist`` for its move. The rewards of an episode sum to its
-    team cost (``metrics()["team_cost"]``).
+    position ``n``, and ``kappa * dist`` for its move: their sum is the episode's incurred
+    cost (``metrics()["incurred_cost"]``; ``"team_cost"`` is its alias for one release). At
+    the episode's end each robot is also charged ``c_w`` per object in a non-finalised cell
+    of its region (``metrics()["cost_missed"]``); incurred plus that is the mission cost
+    (``metrics()["mission_cost"]``). With ``config.reward = "incurred"`` (today's default)
+    the rewards sum to the incurred cost, with ``"mission"`` the final step's rewards carry
+    the end charge and they sum to the mission cost.
 
     ## Fatigue
 
