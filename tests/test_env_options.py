@@ -125,7 +125,7 @@ def test_rewards_sum_to_the_chosen_cost_on_a_paper_scenario(reward: str) -> None
 
 
 def test_reward_option_is_validated_by_name() -> None:
-    with pytest.raises(ValueError, match="reward.*'incurred', 'mission'"):
+    with pytest.raises(ValueError, match=r"reward.*'incurred', 'mission'"):
         ScenarioConfig(reward="total")
     with pytest.raises(ValueError, match="reward"):
         ScenarioConfig(reward=None)  # type: ignore[arg-type]
@@ -135,3 +135,75 @@ def test_options_at_their_defaults_leave_to_dict_unchanged() -> None:
     d = ScenarioConfig().to_dict()
     assert "reward" not in d
     assert ScenarioConfig(reward="mission").to_dict()["reward"] == "mission"
+
+
+# -- 2. when c_H is charged ------------------------------------------------------------------
+def overtaking_world() -> World:
+    """Four robots on 1 x 3 regions, built so that a waiter is overtaken and rejected.
+
+    Step 1: robots 0 (``p = 0.5``) and 1 (``p ~ 0.83``) ask; the EV station keeps both
+    (``c_H(n) = -2 n``: both willing at position 2), robot 0 at 1 is served, robot 1 waits.
+    Step 2: robots 2 and 3 (``p = 0.5``) ask; only two robots are willing at position 3, so
+    the line keeps two, the newcomers, and robot 1 is turned away. Step 3: the last of them
+    is served and the fourth object declared ends the episode.
+    """
+    q = np.full((4, 1, 3), 0.01)
+    obj = np.zeros((4, 1, 3), dtype=bool)
+    q[0, 0, 0], q[1, 0, 0], q[2, 0, 1], q[3, 0, 1] = 0.3, 0.6766, 0.3, 0.3
+    obj[0, 0, 0] = obj[1, 0, 0] = obj[2, 0, 1] = obj[3, 0, 1] = True
+    return World.from_arrays(q, obj, obj.copy())
+
+
+def play_script(env: RegretSearchEnv, script: list[list[int]]) -> list[list[float]]:
+    """Play ``script[t][r]`` (then 0s); every step's rewards by robot."""
+    env.reset(seed=0)
+    out = []
+    while env.agents:
+        acts = script[len(out)] if len(out) < len(script) else [0] * env.config.n_robots
+        _, rew, *_ = env.step({f"robot_{r}": a for r, a in enumerate(acts)})
+        out.append([rew[f"robot_{r}"] for r in range(env.config.n_robots)])
+    return out
+
+
+def human_part(env: RegretSearchEnv, rewards: list[list[float]]) -> list[list[float]]:
+    """Each step's rewards less the travel and wrong-detection costs of the events."""
+    out = [list(row) for row in rewards]
+    for t, ev in enumerate(env.history):
+        for r, _, _, cost in ev.moves:
+            out[t][r] -= cost
+        for f in ev.finalised:
+            if not f.correct:
+                out[t][f.robot] -= CW
+    return out
+
+
+@pytest.mark.parametrize("at", ["admission", "service"])
+def test_human_cost_at_admission_or_service(at: str) -> None:
+    env = env_of(overtaking_world(), human_cost_at=at, service_rate=1)
+    rewards = play_script(env, [[1, 1, 0, 0], [0, 0, 1, 1]])
+    h = env.history
+    assert env.search is not None
+    ps = env.search.p_correct[:, 0]
+    assert ps[0] == pytest.approx(0.5) and 0.8 < ps[1] < 0.8667  # the line's preconditions
+    assert h[0].admissions == [(0, 1), (1, 2)] and h[0].services == [0]
+    assert h[1].rejections == [1] and h[1].line in ([2, 3], [3, 2])
+    first, second = h[1].line
+    assert sorted(h[1].admissions) == sorted([(first, 1), (second, 2)])
+    assert h[1].services == [first] and h[2].services == [second]
+    assert len(h) == 3 and env.search.terminated
+    paid = human_part(env, rewards)
+    expected = [[0.0] * 4 for _ in range(3)]
+    if at == "admission":
+        expected[0][0], expected[0][1] = -2.0, -4.0  # robot 1 keeps c_H(2) though rejected
+        expected[1][first], expected[1][second] = -2.0, -4.0
+    else:
+        expected[0][0] = -2.0  # served in step 1 at position 1; robot 1 pays nothing
+        expected[1][first] = -2.0
+        expected[2][second] = -4.0  # its admission position 2, though served from 1
+    np.testing.assert_allclose(paid, expected, rtol=0, atol=1e-12)
+    assert env.metrics()["cost_human"] == sum(map(sum, expected))
+
+
+def test_human_cost_at_is_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"human_cost_at.*'admission', 'service'"):
+        ScenarioConfig(human_cost_at="request")

@@ -121,6 +121,7 @@ class Mechanics:
         self._tires = config.fatigue is not None
         self._c_wrong = float(config.c_wrong)
         self._mission_reward = config.reward == "mission"
+        self._charge_at_service = config.human_cost_at == "service"
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
@@ -227,7 +228,11 @@ class Mechanics:
         state.requests += len(s.requests)
 
     def order(self, state: SearchState, s: _Step) -> None:
-        """Phase 2: the station orders waiters and newcomers, rejects, admits at ``c_H(n)``."""
+        """Phase 2: the station orders waiters and newcomers, rejects, admits at ``c_H(n)``.
+
+        A newcomer's ``c_H(n)`` is charged now (``human_cost_at="admission"``) or recorded
+        and charged at its service (``"service"``).
+        """
         status, rewards, cells = s.status, s.rewards, s.cells
         candidates = state.line + s.requests
         order, rejected = self.line_order(state, candidates, cells)
@@ -240,23 +245,36 @@ class Mechanics:
         state.rejections += len(s.rejections)
         fresh = set(s.requests)
         admissions, costs = s.admissions, state.human_costs
+        at_service, admitted = self._charge_at_service, state.admitted_cost
         for pos, r in enumerate(line, start=1):
             if r in fresh:
                 admissions.append((r, pos))
                 cost = costs[pos - 1]
-                rewards[r] += cost
-                state.cost_human += cost
+                if at_service:
+                    admitted[r] = cost
+                else:
+                    rewards[r] += cost
+                    state.cost_human += cost
                 status[r] = _WAITING
             elif admissions:  # a waiting robot behind a newcomer
                 s.overtaken.append(r)
         state.queue_sum += len(line)  # the line length after ordering
 
     def serve(self, state: SearchState, s: _Step) -> None:
-        """Phase 3: the human serves the first ``k`` robots of the line."""
+        """Phase 3: the human serves the first ``k`` robots of the line.
+
+        With ``human_cost_at="service"`` each served robot also pays the ``c_H(n)`` of the
+        position it was admitted at.
+        """
         k = self.config.service_rate
         s.served, state.line = s.line[:k], s.line[k:]
+        at_service, admitted = self._charge_at_service, state.admitted_cost
         for r in s.served:
             s.rewards[r] += self.finalise(state, r, s.cells[r], "human", s.finalised)
+            if at_service:
+                cost = admitted[r]
+                s.rewards[r] += cost
+                state.cost_human += cost
             s.status[r] = _EXCHANGE
         state.services += len(s.served)
 

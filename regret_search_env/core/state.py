@@ -72,6 +72,8 @@ class SearchState:
         line: Robots waiting in the station's line, position 1 first.
         paths: The cells each robot has stood on, in order.
         returns: Each robot's summed rewards.
+        admitted_cost: Each robot's ``c_H(n)`` at the position it was given when last
+            admitted (read at its service with ``human_cost_at="service"``).
         human_costs: ``c_H(1..R)`` now, as floats (the fatigue moves it).
         fatigue: The human's fatigue, ``None`` without a fatigue model.
         t: Steps taken.
@@ -111,6 +113,7 @@ class SearchState:
     line: list[int]
     paths: list[list[int]]
     returns: list[float]
+    admitted_cost: list[float]
     human_costs: list[float]
     fatigue: float | None
     t: int = 0
@@ -181,6 +184,7 @@ class SearchState:
             line=[],
             paths=[[start_cell] for _ in range(n)],
             returns=[0.0] * n,
+            admitted_cost=[0.0] * n,
             human_costs=[float(c) for c in human_costs],
             fatigue=fatigue,
         )

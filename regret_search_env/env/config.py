@@ -38,6 +38,7 @@ from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 #: values, the first being today's default.
 MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
     "reward": ("incurred", "mission"),
+    "human_cost_at": ("admission", "service"),
 }
 #: Today's default of each option of :data:`MECHANICS_OPTIONS`.
 MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
@@ -91,6 +92,12 @@ class ScenarioConfig:
             ``c_w`` per object in a non-finalised cell of the robot's region, so the
             rewards sum to ``metrics()["mission_cost"]``). The specification's default is
             ``"mission"``, to be switched when the results are regenerated.
+        human_cost_at: When ``c_H(n)`` is charged (docs/model.md section 3):
+            ``"admission"`` (default today: in the step a request is admitted at position
+            ``n``; a waiter rejected later keeps it) or ``"service"`` (in the step the human
+            serves the robot, at the position ``n`` it was given when admitted; a robot
+            pushed out of the line, or still waiting when the episode ends, pays no human
+            cost). The specification's default is ``"service"``.
     """
 
     n_robots: int = 10
@@ -111,6 +118,7 @@ class ScenarioConfig:
     max_steps: int | None = None
     fatigue: FatigueModel | None = None
     reward: str = "incurred"
+    human_cost_at: str = "admission"
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 

@@ -121,7 +121,10 @@ class RegretSearchEnv(ParallelEnv):
     of its region (``metrics()["cost_missed"]``); incurred plus that is the mission cost
     (``metrics()["mission_cost"]``). With ``config.reward = "incurred"`` (today's default)
     the rewards sum to the incurred cost, with ``"mission"`` the final step's rewards carry
-    the end charge and they sum to the mission cost.
+    the end charge and they sum to the mission cost. ``config.human_cost_at``:
+    ``"admission"`` (today's default, as above) or ``"service"``: ``c_H(n)`` is charged in
+    the step the human serves the robot, at its admission position ``n``, and a robot turned
+    away after it was admitted pays no human cost.
 
     ## Fatigue
 
