@@ -207,3 +207,48 @@ def test_human_cost_at_admission_or_service(at: str) -> None:
 def test_human_cost_at_is_validated_by_name() -> None:
     with pytest.raises(ValueError, match=r"human_cost_at.*'admission', 'service'"):
         ScenarioConfig(human_cost_at="request")
+
+
+# -- 3. stop rule ----------------------------------------------------------------------------
+def test_all_cells_runs_on_past_k_declared() -> None:
+    # Two false alarms in step 1 reach K = 2; under "all_cells" the robots search on.
+    world = line_world(
+        [[False, False, False, True], [False, False, False, True]],
+        [[True, False, False, True], [True, False, False, True]],
+    )
+    env = env_of(world, reward="mission")
+    _, declared = run(env)
+    assert declared["duration_steps"] == 1 and declared["cells_finalised_pct"] == 25.0
+    env = env_of(world, reward="mission", stop_rule="all_cells")
+    _, m = run(env)
+    assert env.search is not None and env.search.terminated
+    assert m["duration_steps"] == 4 and m["cells_finalised_pct"] == 100.0
+    assert m["objects_found_pct"] == 100.0 and m["cost_missed"] == 0.0
+    # Truncation at max_steps still applies.
+    env = env_of(world, stop_rule="all_cells", max_steps=3)
+    _, m = run(env)
+    assert env.search is not None and env.search.truncated and not env.search.terminated
+    assert m["duration_steps"] == 3 and m["cost_missed"] == 2 * CW
+
+
+def test_all_cells_on_a_paper_scenario_finalises_every_cell() -> None:
+    env, agent = make_team("never", "low_accuracy_high_cost", seed=1)
+    agent.reset(1)
+    m_declared = run_agent(env, agent, 1)
+    env, agent = make_team("never", "low_accuracy_high_cost", seed=1, stop_rule="all_cells")
+    agent.reset(1)
+    m = run_agent(env, agent, 1)
+    assert m_declared["cells_finalised_pct"] < 100.0 == m["cells_finalised_pct"]
+    assert m["duration_steps"] > m_declared["duration_steps"]
+
+
+def run_agent(env: RegretSearchEnv, agent: Any, seed: int) -> dict[str, float]:
+    obs, _ = env.reset(seed=seed)
+    while env.agents:
+        obs, *_ = env.step(agent.act(obs))
+    return env.metrics()
+
+
+def test_stop_rule_is_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"stop_rule.*'declared', 'all_cells'"):
+        ScenarioConfig.from_scenario("path_planning", stop_rule="K")

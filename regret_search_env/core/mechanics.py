@@ -122,6 +122,7 @@ class Mechanics:
         self._c_wrong = float(config.c_wrong)
         self._mission_reward = config.reward == "mission"
         self._charge_at_service = config.human_cost_at == "service"
+        self._stop_declared = config.stop_rule == "declared"
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
@@ -323,7 +324,8 @@ class Mechanics:
         state.status[:] = s.status
         k = state.k_target
         state.terminated = bool(
-            (k >= 1 and state.n_declared >= k) or state.n_final == self._n_total
+            (self._stop_declared and k >= 1 and state.n_declared >= k)
+            or state.n_final == self._n_total
         )
         state.truncated = (not state.terminated) and state.t >= self.config.max_steps
         state.team_cost += numpy_sum(s.rewards)

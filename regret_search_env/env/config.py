@@ -39,6 +39,7 @@ from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
     "reward": ("incurred", "mission"),
     "human_cost_at": ("admission", "service"),
+    "stop_rule": ("declared", "all_cells"),
 }
 #: Today's default of each option of :data:`MECHANICS_OPTIONS`.
 MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
@@ -98,6 +99,10 @@ class ScenarioConfig:
             serves the robot, at the position ``n`` it was given when admitted; a robot
             pushed out of the line, or still waiting when the episode ends, pays no human
             cost). The specification's default is ``"service"``.
+        stop_rule: When the episode terminates (docs/model.md section 6): ``"declared"``
+            (the default, the paper's: the team's "present" declarations, false alarms
+            included, reach ``K``, or every cell is finalised) or ``"all_cells"`` (only when
+            every cell is finalised). Truncation at ``max_steps`` applies under both.
     """
 
     n_robots: int = 10
@@ -119,6 +124,7 @@ class ScenarioConfig:
     fatigue: FatigueModel | None = None
     reward: str = "incurred"
     human_cost_at: str = "admission"
+    stop_rule: str = "declared"
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 

@@ -143,7 +143,9 @@ class RegretSearchEnv(ParallelEnv):
     ## Episode End
 
     Termination (for all agents) when the team has declared ``K`` cells "present" (with
-    ``K >= 1``) or when every cell is finalised. Truncation at ``max_steps``.
+    ``K >= 1``) or when every cell is finalised (``config.stop_rule = "declared"``, the
+    default); with ``stop_rule = "all_cells"`` only when every cell is finalised. Truncation
+    at ``max_steps``.
 
     ## Arguments
 
