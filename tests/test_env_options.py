@@ -252,3 +252,52 @@ def run_agent(env: RegretSearchEnv, agent: Any, seed: int) -> dict[str, float]:
 def test_stop_rule_is_validated_by_name() -> None:
     with pytest.raises(ValueError, match=r"stop_rule.*'declared', 'all_cells'"):
         ScenarioConfig.from_scenario("path_planning", stop_rule="K")
+
+
+# -- 4. decision probability -----------------------------------------------------------------
+def test_prior_predictive_p_is_what_the_decisions_use() -> None:
+    from regret_search_env.beliefs import detection_accuracy
+    from regret_search_env.env.observation import INDEX
+
+    seen = {}
+    for decision_p in ("posterior", "prior_predictive"):
+        env, agent = make_team("ev", "low_accuracy_high_cost", seed=5, decision_p=decision_p)
+        obs, _ = env.reset(seed=5)
+        agent.reset(5)
+        state = env.search
+        assert state is not None and env.world is not None
+        cfg = env.config
+        n = cfg.n_robots
+        a, d = cfg.sensors[:, 0:1], cfg.sensors[:, 1:2]
+        pbar = detection_accuracy(env.world.priors.reshape(n, -1), a, d)
+        asked = 0
+        for _ in range(30):
+            if not env.agents:
+                break
+            actions = agent.act(obs)
+            length = round(float(obs["robot_0"][INDEX["line_length"]]) * n)
+            for r in range(n):
+                o = obs[f"robot_{r}"]
+                if o[INDEX["pending"]] != 1.0:
+                    continue
+                cell = int(state.cell[r])
+                p = float(o[INDEX["p_correct"]])
+                if decision_p == "prior_predictive":
+                    assert p == np.float32(pbar[r, cell])
+                # The EV robot asks iff c_H(L + 1) - (1 - p) c_w > 0, with the p it observed.
+                c_h = cfg.schedule.values(n)[min(length, n - 1)]
+                e = c_h - (1.0 - float(state.p_correct[r, cell])) * cfg.c_wrong
+                assert actions[f"robot_{r}"] == int(e > 0)
+                asked += actions[f"robot_{r}"]
+            obs, *_ = env.step(actions)
+            line = env.history[-1].line
+            if decision_p == "prior_predictive":  # the line's robots have not moved
+                assert env.history[-1].line_p == [float(pbar[r, state.cell[r]]) for r in line]
+        assert asked > 0
+        seen[decision_p] = (env.metrics()["human_services"], env.metrics()["requests"])
+    assert seen["posterior"] != seen["prior_predictive"]
+
+
+def test_decision_p_is_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"decision_p.*'posterior', 'prior_predictive'"):
+        ScenarioConfig(decision_p="prior")

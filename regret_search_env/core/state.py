@@ -55,7 +55,9 @@ class SearchState:
         n_cells: ``H W``, cells per region.
         k_target: The number of "present" declarations that ends the episode.
         priors: ``(R, H W)`` float64 priors ``q`` (a view of the world's).
-        p_correct: ``(R, H W)`` float64 posterior that each cell's detection is right.
+        p_correct: ``(R, H W)`` float64 probability that each cell's detection is right,
+            the ``p_r`` of every decision: the posterior given the reading, or with
+            ``decision_p="prior_predictive"`` the reading-free ``a (1 - q) + d q``.
         local_cost: ``(R, H W)`` float64 expected local cost ``(1 - pbar) c_w`` the planner
             uses.
         observed: ``[r][c]`` the sensor of robot ``r`` reads "present" at cell ``c``.
@@ -143,6 +145,7 @@ class SearchState:
         k_target: int,
         human_costs: NDArray[np.float64],
         fatigue: float | None,
+        decision_p: str = "posterior",
     ) -> SearchState:
         """The state at the start of an episode: every robot on ``start_cell``, observed.
 
@@ -154,6 +157,8 @@ class SearchState:
             k_target: Declarations that end the episode.
             human_costs: ``c_H(1..R)`` at the start.
             fatigue: The human's fatigue at the start (``None`` without a fatigue model).
+            decision_p: ``"posterior"`` or ``"prior_predictive"``: what ``p_correct`` holds
+                (docs/model.md section 2).
         """
         n = world.n_robots
         cells = int(np.prod(world.region_shape))
@@ -168,7 +173,11 @@ class SearchState:
             n_cells=cells,
             k_target=k_target,
             priors=priors,
-            p_correct=posterior_correct(priors, a, d, observed),
+            p_correct=(
+                detection_accuracy(priors, a, d)
+                if decision_p == "prior_predictive"
+                else posterior_correct(priors, a, d, observed)
+            ),
             local_cost=(1.0 - detection_accuracy(priors, a, d)) * c_wrong,
             observed=observed.tolist(),
             human=world.human_observations.reshape(n, cells).tolist(),

@@ -40,6 +40,7 @@ MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
     "reward": ("incurred", "mission"),
     "human_cost_at": ("admission", "service"),
     "stop_rule": ("declared", "all_cells"),
+    "decision_p": ("posterior", "prior_predictive"),
 }
 #: Today's default of each option of :data:`MECHANICS_OPTIONS`.
 MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
@@ -103,6 +104,12 @@ class ScenarioConfig:
             (the default, the paper's: the team's "present" declarations, false alarms
             included, reach ``K``, or every cell is finalised) or ``"all_cells"`` (only when
             every cell is finalised). Truncation at ``max_steps`` applies under both.
+        decision_p: The probability ``p_r`` every decision uses, the robots' and the
+            station's (docs/model.md section 2): ``"posterior"`` (the default: that the
+            detection is right given the reading) or ``"prior_predictive"`` (the reading
+            ignored: ``pbar_r = a_r (1 - q) + d_r q``). The observation's ``p_correct``
+            entry and ``StepEvents.line_p`` then carry that value; the belief map stays the
+            posterior.
     """
 
     n_robots: int = 10
@@ -125,6 +132,7 @@ class ScenarioConfig:
     reward: str = "incurred"
     human_cost_at: str = "admission"
     stop_rule: str = "declared"
+    decision_p: str = "posterior"
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 

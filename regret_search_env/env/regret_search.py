@@ -84,7 +84,9 @@ class RegretSearchEnv(ParallelEnv):
     idx   name                range      meaning
     ====  ==================  =========  =====================================================
     0     p_correct           [0, 1]     ``p_r``: posterior that the pending detection is
-                                         correct (0 when nothing is pending)
+                                         correct (0 when nothing is pending); with
+                                         ``decision_p="prior_predictive"`` the
+                                         ``pbar_r = a (1 - q) + d q`` decisions use
     1     observed_present    {0, 1}     the pending observation is ``o_p`` ("present")
     2     cell_prior          [0, 1]     prior ``q`` of the robot's current cell
     3     pending             {0, 1}     the robot must decide this step
@@ -305,7 +307,14 @@ class RegretSearchEnv(ParallelEnv):
         )
         k_target = int(np.count_nonzero(world.objects)) if self._fixed_world else cfg.n_objects
         state = SearchState.start(
-            world, cfg.sensors, cfg.c_wrong, cfg.start_index, k_target, costs, fatigue
+            world,
+            cfg.sensors,
+            cfg.c_wrong,
+            cfg.start_index,
+            k_target,
+            costs,
+            fatigue,
+            decision_p=cfg.decision_p,
         )
         self.search = state
         self.history = self._log = self.mechanics.reset(state)
