@@ -301,3 +301,47 @@ def test_prior_predictive_p_is_what_the_decisions_use() -> None:
 def test_decision_p_is_validated_by_name() -> None:
     with pytest.raises(ValueError, match=r"decision_p.*'posterior', 'prior_predictive'"):
         ScenarioConfig(decision_p="prior")
+
+
+# -- 5. exchange -----------------------------------------------------------------------------
+@pytest.mark.parametrize("exchange", ["next_step", "same_step"])
+def test_exchange_moves_served_and_rejected_robots_now_or_next(exchange: str) -> None:
+    env = env_of(overtaking_world(), service_rate=1, exchange=exchange)
+    play_script(env, [[1, 1, 0, 0], [0, 0, 1, 1]])
+    h = env.history
+    assert h[0].services == [0] and h[1].rejections == [1]  # as in the human-cost test
+
+    def moved(t: int) -> set[int]:
+        return {r for r, *_ in h[t].moves}
+
+    if exchange == "next_step":
+        assert 0 not in moved(0) and 0 in moved(1)  # served in step 1, moves in step 2
+        assert 0 not in h[1].accepted  # in EXCHANGE during step 2: no decision
+        assert 1 not in moved(1) and 1 in moved(2)  # rejected in step 2, moves in step 3
+    else:
+        assert 0 in moved(0) and 0 in h[1].accepted  # moved, so it decided in step 2
+        assert 1 in moved(1)
+        assert h[2].services[0] in moved(2)  # the last service moves in its step too
+    # Either way a robot moves at most once per step, and every robot's path is distinct.
+    for ev in h:
+        robots = [r for r, *_ in ev.moves]
+        assert len(robots) == len(set(robots))
+    for r in range(4):
+        assert len(set(env.path_cells(r))) == len(env.path_cells(r))
+
+
+def test_same_step_exchange_on_a_paper_scenario_never_leaves_a_robot_in_exchange() -> None:
+    from regret_search_env.core.state import RobotStatus
+
+    env, agent = make_team("regret", "high_accuracy_low_cost", seed=2, exchange="same_step")
+    obs, _ = env.reset(seed=2)
+    agent.reset(2)
+    while env.agents:
+        obs, *_ = env.step(agent.act(obs))
+        assert RobotStatus.EXCHANGE not in env.search.status  # type: ignore[union-attr]
+    assert env.metrics()["human_services"] > 0
+
+
+def test_exchange_is_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"exchange.*'next_step', 'same_step'"):
+        ScenarioConfig(exchange=1)  # type: ignore[arg-type]

@@ -123,6 +123,7 @@ class Mechanics:
         self._mission_reward = config.reward == "mission"
         self._charge_at_service = config.human_cost_at == "service"
         self._stop_declared = config.stop_rule == "declared"
+        self._same_step = config.exchange == "same_step"
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
@@ -243,6 +244,8 @@ class Mechanics:
             s.rejections.append(r)
             rewards[r] += self.finalise(state, r, cells[r], "rejected", s.finalised)
             status[r] = _EXCHANGE
+            if self._same_step:
+                s.moving.append(r)
         state.rejections += len(s.rejections)
         fresh = set(s.requests)
         admissions, costs = s.admissions, state.human_costs
@@ -277,6 +280,8 @@ class Mechanics:
                 s.rewards[r] += cost
                 state.cost_human += cost
             s.status[r] = _EXCHANGE
+            if self._same_step:
+                s.moving.append(r)
         state.services += len(s.served)
 
     def tire(self, state: SearchState, served: int) -> None:
@@ -293,7 +298,11 @@ class Mechanics:
         state.fatigue_sum += f  # for metrics()["fatigue_mean"]
 
     def move(self, state: SearchState, s: _Step) -> None:
-        """Phase 5: robots that accepted now or left the line last step move and observe."""
+        """Phase 5: robots that accepted now or left the line last step move and observe.
+
+        With ``exchange="same_step"`` the robots that left the line in this step (served
+        or rejected) move now instead.
+        """
         robots = sorted(s.moving)
         if not robots:
             return

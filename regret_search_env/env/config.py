@@ -41,6 +41,7 @@ MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
     "human_cost_at": ("admission", "service"),
     "stop_rule": ("declared", "all_cells"),
     "decision_p": ("posterior", "prior_predictive"),
+    "exchange": ("next_step", "same_step"),
 }
 #: Today's default of each option of :data:`MECHANICS_OPTIONS`.
 MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
@@ -110,6 +111,11 @@ class ScenarioConfig:
             ignored: ``pbar_r = a_r (1 - q) + d_r q``). The observation's ``p_correct``
             entry and ``StepEvents.line_p`` then carry that value; the belief map stays the
             posterior.
+        exchange: When a robot that leaves the line (served or rejected) moves
+            (docs/model.md section 6): ``"next_step"`` (the default: it spends that step on
+            the exchange, status ``EXCHANGE``, and moves in the next) or ``"same_step"``
+            (it moves in the step it leaves the line; no robot is then ever in
+            ``EXCHANGE`` at the start of a step).
     """
 
     n_robots: int = 10
@@ -133,6 +139,7 @@ class ScenarioConfig:
     human_cost_at: str = "admission"
     stop_rule: str = "declared"
     decision_p: str = "posterior"
+    exchange: str = "next_step"
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 

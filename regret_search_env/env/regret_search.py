@@ -144,6 +144,10 @@ class RegretSearchEnv(ParallelEnv):
 
     ## Episode End
 
+    A robot that leaves the line (served or rejected) spends that step on the exchange and
+    moves in the next (``config.exchange = "next_step"``, the default); with
+    ``"same_step"`` it moves in the step it leaves the line.
+
     Termination (for all agents) when the team has declared ``K`` cells "present" (with
     ``K >= 1``) or when every cell is finalised (``config.stop_rule = "declared"``, the
     default); with ``stop_rule = "all_cells"`` only when every cell is finalised. Truncation
