@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from regret_search_env._validation import (
     COST_LIMIT,
+    MEMORY_LIMIT_BYTES,
     check_choice,
     check_int,
     check_real,
@@ -70,6 +71,7 @@ except ImportError:  # pragma: no cover - numba is a core dependency
 
 __all__ = [
     "COUNTER_NAMES",
+    "DISTINCT_BYTES_PER_PAIR",
     "HAVE_KERNEL",
     "MATRIX_LIMIT_BYTES",
     "MAX_HORIZON",
@@ -81,6 +83,7 @@ __all__ = [
     "LawnmowerPlanner",
     "Planner",
     "RegionDistances",
+    "check_distinct_memory",
     "distance_table",
     "make_planner",
     "region_distances",
@@ -321,17 +324,37 @@ class DPPlanner(Planner):
     :meth:`next_cells` run the compiled kernel of the module docstring (same choices, bit
     for bit). :meth:`plan` (for plots) uses the numpy DP.
 
+    **Without revisits** (``revisits=False``, an option; docs/model.md section 7): the
+    look-ahead's planned cells are distinct (and differ from the current cell). The exact
+    programme would carry the set of planned cells in its state, exponential in ``h``; this
+    is a documented approximation, a *greedy-distinct rollout*: each first move ``j`` is
+    valued ``c_ij + l_j`` plus ``h - 1`` further steps, each to the cell maximising
+    ``c + l`` among the unvisited cells not yet in that plan (ties to the lowest index, with
+    the tolerance above); the robot takes the best-valued first move. It is exact for
+    ``h <= 2`` (one step of completion is a maximum over the remaining cells) and a lower
+    bound on the exact distinct value beyond (the rollout is one distinct plan). It runs in
+    numpy, ``O(h |A|^2)`` per move, never the compiled kernel.
+
     Args:
         region_shape: ``(H, W)``, each ``>= 1``.
         horizon: Planning horizon ``h``, an integer in ``[1, MAX_HORIZON]``.
         kappa: Transition cost per unit distance, in ``[-COST_LIMIT, 0]`` (``COST_LIMIT = 1e12``).
+        revisits: ``True`` (the recursion as written, the default) or ``False`` (distinct
+            planned cells, the rollout above).
     """
 
-    def __init__(self, region_shape: Sequence[int], horizon: int, kappa: float) -> None:
+    def __init__(
+        self, region_shape: Sequence[int], horizon: int, kappa: float, revisits: bool = True
+    ) -> None:
         """Validate the parameters and precompute the transition costs ``c_ij``."""
         super().__init__(region_shape)
         self.horizon: int = check_int("horizon", horizon, low=1, high=MAX_HORIZON)
         self.kappa: float = check_real("kappa", kappa, low=-COST_LIMIT, high=0.0)
+        if not isinstance(revisits, (bool, np.bool_)):
+            raise fail("revisits", revisits, "True or False")
+        check_distinct_memory(self.n_cells, bool(revisits))
+        #: Whether the look-ahead may revisit a planned cell (the recursion as written).
+        self.revisits: bool = bool(revisits)
         #: ``(H, W)`` distances by cell offset ``(|dr|, |dc|)`` (:func:`distance_table`).
         self.distance_table: NDArray[np.float64] = distance_table(self.region_shape)
         self.distance_table.setflags(write=False)
@@ -450,6 +473,8 @@ class DPPlanner(Planner):
             cell other than ``current``.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
+        if not self.revisits:
+            return self._distinct_choice(cur, mask, cost)
         if not self.kernel_applies(cost):
             return self._reference_choice(cur, mask, cost)
         if self._scratch is None:
@@ -519,10 +544,11 @@ class DPPlanner(Planner):
         if memo is None:
             memo = self.memo(visited.shape[0])
         if memo.safe is None:  # once per episode: the costs do not change within one
-            memo.safe = self.kernel_applies(local_cost)
+            memo.safe = self.revisits and self.kernel_applies(local_cost)
         if not memo.safe:
+            choose = self._reference_choice if self.revisits else self._distinct_choice
             for q, r in enumerate(rob.tolist()):
-                nxt = self._reference_choice(int(cells[r]), ~visited[r], local_cost[r])
+                nxt = choose(int(cells[r]), ~visited[r], local_cost[r])
                 out[q] = -1 if nxt is None else nxt
                 if move and nxt is not None:
                     cells[r] = nxt
@@ -638,7 +664,8 @@ class DPPlanner(Planner):
         The first cell is :meth:`next_cell`; the ``t``-th is the maximiser of
         ``c_ij + l_j + V_(h-t)(j)`` from the previous one. The path holds at most ``h``
         cells (fewer when it ends early), and its summed cost equals ``V_h(current)`` (up
-        to the tie tolerance). It may repeat cells (see the class docstring).
+        to the tie tolerance). It may repeat cells (see the class docstring); with
+        ``revisits=False`` it is the rollout of the chosen first move, distinct cells.
 
         Args:
             current: The robot's cell, in ``[0, H*W)``.
@@ -649,6 +676,8 @@ class DPPlanner(Planner):
             The planned cells, ``current`` excluded.
         """
         cur, mask, cost = self._check_inputs(current, unvisited, local_cost)
+        if not self.revisits:
+            return self._distinct_rollout(cur, mask, cost)[1]
         idx, top, values = self._restricted(cur, mask, cost)
         path: list[int] = []
         if idx.size == 0:
@@ -661,6 +690,48 @@ class DPPlanner(Planner):
             path.append(int(idx[nxt]))
             row = self._sub_gain(idx, cost, nxt, nxt + 1)[0]
         return path
+
+    def _distinct_choice(
+        self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
+    ) -> int | None:
+        """The first move of the greedy-distinct rollout (inputs already validated)."""
+        path = self._distinct_rollout(cur, mask, cost)[1]
+        return path[0] if path else None
+
+    def _distinct_rollout(
+        self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
+    ) -> tuple[float, list[int]]:
+        """The look-ahead without revisits (class docstring): its value and planned cells.
+
+        Every first move ``j`` of ``A`` is rolled out at once: row ``j`` of the working
+        arrays is the plan that starts with ``j``, extended ``h - 1`` times to its best cell
+        not yet used (``-inf`` gains mark used cells; a plan with no cell left stops).
+        """
+        idx = np.flatnonzero(mask & (np.arange(mask.size) != cur))
+        m = idx.size
+        if m == 0:
+            return 0.0, []
+        top = self.transition_costs(cur, idx)[0] + cost[idx]
+        value = top.copy()
+        rows = np.arange(m)
+        used = np.zeros((m, m), dtype=bool)
+        used[rows, rows] = True
+        pos = rows.copy()
+        steps = [pos.copy()]
+        sub = self._sub_gain(idx, cost) if m >= 2 else None
+        for _ in range(min(self.horizon, m) - 1):
+            assert sub is not None
+            gain = np.where(used, -np.inf, sub[pos])
+            best = gain.max(axis=1)
+            tol = TIE_RTOL * np.maximum(1.0, np.abs(best))
+            nxt = np.argmax(gain >= (best - tol)[:, None], axis=1)  # lowest index in tol
+            value += best
+            used[rows, nxt] = True
+            pos = nxt
+            steps.append(pos.copy())
+        first = _argmax_or_none(value)
+        assert first is not None  # every value is finite: m >= 1 and h >= 1
+        return float(value[first]), [int(idx[step[first]]) for step in steps]
 
     def _sub_gain(
         self, idx: NDArray[np.int64], cost: NDArray[np.float64], lo: int = 0, hi: int | None = None
@@ -1099,7 +1170,33 @@ class LawnmowerPlanner(Planner):
         return [int(c) for c in self.order[keep]]
 
 
-def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: float) -> Planner:
+#: Bytes per pair of cells of the look-ahead without revisits: its ``|A| x |A|`` gains,
+#: the masked gains of a step, the used flags and the comparison.
+DISTINCT_BYTES_PER_PAIR = 26
+
+
+def check_distinct_memory(n_cells: int, revisits: bool) -> None:
+    """Refuse ``revisits=False`` on a region whose rollout's tables exceed the memory limit.
+
+    The greedy-distinct rollout holds about :data:`DISTINCT_BYTES_PER_PAIR` bytes per pair
+    of cells of a region (it is not blocked like the recursion with revisits).
+
+    Raises:
+        ValueError: Naming ``revisits``, the region's cells and the estimate.
+    """
+    need = DISTINCT_BYTES_PER_PAIR * n_cells * n_cells
+    if not revisits and need > MEMORY_LIMIT_BYTES:
+        raise fail(
+            "revisits",
+            revisits,
+            f"True on a region of {n_cells} cells: the look-ahead without revisits needs "
+            f"about {need / 2**30:.3g} GiB, over {MEMORY_LIMIT_BYTES / 2**30:g} GiB",
+        )
+
+
+def make_planner(
+    name: str, region_shape: Sequence[int], horizon: int, kappa: float, revisits: bool = True
+) -> Planner:
     """Build a planner by name.
 
     Every argument is validated, including those the chosen planner ignores (``horizon``
@@ -1112,6 +1209,8 @@ def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: fl
         horizon: Planning horizon, an integer in ``[1, MAX_HORIZON]`` (used by ``"dp"``).
         kappa: Transition cost per unit distance, in ``[-COST_LIMIT, 0]`` (used by ``"dp"`` and
             ``"greedy"``).
+        revisits: Whether the DP's look-ahead may revisit planned cells (``"dp"`` only;
+            :class:`DPPlanner`); ``True`` or ``False``.
 
     Returns:
         The planner.
@@ -1123,8 +1222,10 @@ def make_planner(name: str, region_shape: Sequence[int], horizon: int, kappa: fl
     shape = check_region_shape(region_shape)
     h = check_int("horizon", horizon, low=1, high=MAX_HORIZON)
     k = check_real("kappa", kappa, low=-COST_LIMIT, high=0.0)
+    if not isinstance(revisits, (bool, np.bool_)):
+        raise fail("revisits", revisits, "True or False")
     if name == "dp":
-        return DPPlanner(shape, h, k)
+        return DPPlanner(shape, h, k, revisits=bool(revisits))
     if name == "greedy":
         return GreedyPlanner(shape, k)
     return LawnmowerPlanner(shape)

@@ -345,3 +345,108 @@ def test_same_step_exchange_on_a_paper_scenario_never_leaves_a_robot_in_exchange
 def test_exchange_is_validated_by_name() -> None:
     with pytest.raises(ValueError, match=r"exchange.*'next_step', 'same_step'"):
         ScenarioConfig(exchange=1)  # type: ignore[arg-type]
+
+
+# -- 6. DP without revisits ------------------------------------------------------------------
+def exact_distinct(planner: Any, cur: int, mask: np.ndarray, cost: np.ndarray) -> float:
+    """The best ``h``-step plan of distinct unvisited cells, by enumeration (small cases)."""
+    from itertools import permutations
+
+    cells = [int(c) for c in np.flatnonzero(mask) if c != cur]
+    best = -np.inf
+    for plan in permutations(cells, min(planner.horizon, len(cells))):
+        value, here = 0.0, cur
+        for c in plan:
+            value += float(planner.transition_costs(here, c)[0, 0]) + cost[c]
+            here = c
+        best = max(best, value)
+    return best
+
+
+def test_distinct_look_ahead_is_exact_for_horizon_two_and_plans_distinct_cells() -> None:
+    from regret_search_env.planners import DPPlanner
+
+    rng = np.random.default_rng(7)
+    for trial in range(30):
+        h = 2 if trial < 20 else 4
+        planner = DPPlanner((3, 3), h, -2.0, revisits=False)
+        mask = rng.random(9) < 0.8
+        cur = int(rng.integers(9))
+        mask[cur] = False
+        cost = -30.0 * rng.random(9)
+        value, plan = planner._distinct_rollout(cur, mask, cost)
+        assert len(plan) == len(set(plan)) == min(h, int(mask.sum()))
+        assert cur not in plan and all(mask[c] for c in plan)
+        assert planner.plan(cur, mask, cost) == plan
+        assert planner.next_cell(cur, mask, cost) == (plan[0] if plan else None)
+        exact = exact_distinct(planner, cur, mask, cost)
+        if h == 2:
+            assert value == pytest.approx(exact, rel=1e-12, abs=1e-12)
+        else:
+            assert value <= exact + 1e-9  # a lower bound: the rollout is one distinct plan
+
+
+def test_revisiting_look_ahead_bounces_where_the_distinct_one_does_not() -> None:
+    from regret_search_env.planners import DPPlanner
+
+    # Two cheap neighbours and far expensive cells: the recursion as written plans to bounce.
+    cost = np.full(9, -20.0)
+    cost[[1, 3]] = -1.0
+    mask = np.ones(9, dtype=bool)
+    mask[0] = False
+    with_revisits = DPPlanner((3, 3), 4, -2.0).plan(0, mask, cost)
+    assert len(set(with_revisits)) < len(with_revisits)
+    distinct = DPPlanner((3, 3), 4, -2.0, revisits=False).plan(0, mask, cost)
+    assert len(set(distinct)) == len(distinct) == 4
+
+
+def test_distinct_look_ahead_on_path_planning_compared() -> None:
+    """Both look-aheads on a path_planning world: plans, paths and the section 9 measures."""
+    from regret_search_env.experiments.bench import episode_extras
+    from regret_search_env.planners import DPPlanner
+
+    out = {}
+    for revisits in (True, False):
+        env, agent = make_team("ev", "path_planning", seed=0, horizon=8, revisits=revisits)
+        agent.reset(0)
+        obs, _ = env.reset(seed=0)
+        if revisits:  # the first plan, before any move, under both look-aheads
+            mask, cost = ~env.search.visited[0], env.search.local_cost[0]  # type: ignore[union-attr]
+            cur = int(env.search.cell[0])  # type: ignore[union-attr]
+            rev = DPPlanner((20, 20), 8, -2.0)
+            dis = DPPlanner((20, 20), 8, -2.0, revisits=False)
+            plan_dis = dis.plan(cur, mask, cost)
+            assert len(set(plan_dis)) == len(plan_dis) == 8
+            value_rev = rev.values(mask, cost)[8, cur]
+            assert dis._distinct_rollout(cur, mask, cost)[0] <= value_rev + 1e-9
+        while env.agents:
+            obs, *_ = env.step(agent.act(obs))
+        path = env.path_cells(0)
+        assert len(path) == len(set(path))  # the walked path never repeats a cell
+        if not revisits:
+            assert env.mechanics.memo is None  # the numpy rollout, not the compiled kernel
+        out[revisits] = (env.metrics(), path, episode_extras(env))
+    assert out[True][1] != out[False][1]  # the look-ahead changes the path
+    for _, _, extras in out.values():  # the path_planning claim holds under both
+        assert extras["path_step_distance"] < extras["path_random_distance"]
+        assert extras["path_early_cost_gain"] > 0.0
+
+
+def test_revisits_is_validated_by_name() -> None:
+    from regret_search_env.planners import DPPlanner, make_planner
+
+    for bad in ("no", 0, None):
+        with pytest.raises(ValueError, match="revisits"):
+            ScenarioConfig(revisits=bad)  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="revisits"):
+            DPPlanner((2, 2), 2, -1.0, revisits=bad)  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="revisits"):
+            make_planner("dp", (2, 2), 2, -1.0, revisits=bad)  # type: ignore[arg-type]
+    # A region whose rollout tables would not fit in memory is refused, by name.
+    with pytest.raises(ValueError, match=r"revisits.*GiB"):
+        ScenarioConfig(n_robots=1, region_shape=(120, 120), revisits=False)
+    with pytest.raises(ValueError, match=r"revisits.*GiB"):
+        DPPlanner((120, 120), 2, -1.0, revisits=False)
+    assert ScenarioConfig(n_robots=1, region_shape=(120, 120), planner="greedy", revisits=False)
+    assert "revisits" not in ScenarioConfig().to_dict()
+    assert ScenarioConfig(revisits=False).to_dict()["revisits"] is False

@@ -106,6 +106,19 @@ FIELDS: dict[str, tuple[st.SearchStrategy, st.SearchStrategy]] = {
         ),
         st.sampled_from(["tired", 0.5]),
     ),
+    # The accounting and mechanics options (docs/model.md sections 3, 6, 7).
+    "reward": (st.sampled_from(["incurred", "mission"]), st.sampled_from(["total", None, 1])),
+    "human_cost_at": (
+        st.sampled_from(["admission", "service"]),
+        st.sampled_from(["request", "", b"service"]),
+    ),
+    "stop_rule": (st.sampled_from(["declared", "all_cells"]), st.sampled_from(["K", 0, None])),
+    "decision_p": (
+        st.sampled_from(["posterior", "prior_predictive"]),
+        st.sampled_from(["prior", 0.5, None]),
+    ),
+    "exchange": (st.sampled_from(["next_step", "same_step"]), st.sampled_from(["now", 1])),
+    "revisits": (st.booleans(), st.sampled_from(["no", 0, None, 1.0])),
 }
 CALL_ARGS = {
     "station": st.sampled_from(["regret", "ev", "regret", "ev", "oracle", 3]),

@@ -124,7 +124,9 @@ class Mechanics:
         self._charge_at_service = config.human_cost_at == "service"
         self._stop_declared = config.stop_rule == "declared"
         self._same_step = config.exchange == "same_step"
-        self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
+        # The compiled DP kernel plans with revisits; without them the planner's numpy
+        # rollout runs, robot by robot (planners.DPPlanner, revisits=False).
+        self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner) and planner.revisits
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
         # Only the two models whose net advantage the compiled ordering mirrors exactly; a

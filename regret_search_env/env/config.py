@@ -31,7 +31,11 @@ from regret_search_env.decision.schedules import (
     as_human_cost,
 )
 from regret_search_env.human import FatigueModel
-from regret_search_env.planners import MAX_HORIZON, SCAN_TABLE_LIMIT_BYTES
+from regret_search_env.planners import (
+    MAX_HORIZON,
+    SCAN_TABLE_LIMIT_BYTES,
+    check_distinct_memory,
+)
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 
 #: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
@@ -116,6 +120,12 @@ class ScenarioConfig:
             the exchange, status ``EXCHANGE``, and moves in the next) or ``"same_step"``
             (it moves in the step it leaves the line; no robot is then ever in
             ``EXCHANGE`` at the start of a step).
+        revisits: Whether the DP planner's look-ahead may revisit a planned cell
+            (docs/model.md section 7): ``True`` (the default, the recursion as written) or
+            ``False`` (distinct planned cells: the greedy-distinct rollout of
+            :class:`~regret_search_env.planners.DPPlanner`, exact for ``horizon <= 2``, an
+            approximation beyond; numpy, not the compiled kernel). Only ``planner="dp"``
+            reads it.
     """
 
     n_robots: int = 10
@@ -140,6 +150,7 @@ class ScenarioConfig:
     stop_rule: str = "declared"
     decision_p: str = "posterior"
     exchange: str = "next_step"
+    revisits: bool = True
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 
@@ -244,6 +255,11 @@ class ScenarioConfig:
         check_memory(r, (h, w), layout, self.horizon, self.max_steps)
         for name, choices in MECHANICS_OPTIONS.items():
             check_choice(name, getattr(self, name), choices)
+        if not isinstance(self.revisits, (bool, np.bool_)):
+            raise fail("revisits", self.revisits, "True or False")
+        set_(self, "revisits", bool(self.revisits))
+        if self.planner == "dp":
+            check_distinct_memory(h * w, self.revisits)
 
     # -- derived quantities ----------------------------------------------------------------
     @property
@@ -304,6 +320,8 @@ class ScenarioConfig:
                 continue
             if f.name in MECHANICS_OPTIONS and value == MECHANICS_DEFAULTS[f.name]:
                 continue  # likewise: an option at today's default leaves the dict as before
+            if f.name == "revisits" and value is True:
+                continue
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)
             elif isinstance(value, FatigueModel):

@@ -243,7 +243,9 @@ class RegretSearchEnv(ParallelEnv):
         self.state_space = spaces.Box(
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )
-        self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
+        self.planner = make_planner(
+            cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa, revisits=cfg.revisits
+        )
         #: The step, with its compiled pieces (one instance for every episode).
         self.mechanics = Mechanics(
             cfg, self.station_model, self.ordering, self.planner, self.layout.c_scale
