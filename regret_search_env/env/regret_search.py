@@ -155,7 +155,15 @@ class RegretSearchEnv(ParallelEnv):
 
     ## Arguments
 
-    ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`), ``station``
+    ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`; besides the task
+    it holds the accounting and mechanics options, each at today's behaviour by default:
+    ``reward`` (``"incurred"`` | ``"mission"``: what the rewards sum to), ``human_cost_at``
+    (``"admission"`` | ``"service"``: when ``c_H`` is charged), ``stop_rule``
+    (``"declared"`` | ``"all_cells"``), ``decision_p`` (``"posterior"`` |
+    ``"prior_predictive"``: the ``p_r`` of every decision), ``exchange`` (``"next_step"`` |
+    ``"same_step"``: when a robot leaving the line moves) and ``revisits`` (``True`` |
+    ``False``: whether the DP's look-ahead may revisit planned cells); docs/model.md
+    sections 2, 3, 6 and 7), ``station``
     (``"regret"``, ``"ev"`` or a :class:`~regret_search_env.decision.DecisionModel`),
     ``regret_preset`` (the preset of a ``"regret"`` station), ``ordering`` (a method of
     :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
