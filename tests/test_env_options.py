@@ -450,3 +450,37 @@ def test_revisits_is_validated_by_name() -> None:
     assert ScenarioConfig(n_robots=1, region_shape=(120, 120), planner="greedy", revisits=False)
     assert "revisits" not in ScenarioConfig().to_dict()
     assert ScenarioConfig(revisits=False).to_dict()["revisits"] is False
+
+
+# -- the options with the compiled pieces -----------------------------------------------------
+@pytest.mark.parametrize(
+    "over",
+    [
+        {"decision_p": "prior_predictive"},
+        {"exchange": "same_step", "human_cost_at": "service"},
+        {"decision_p": "prior_predictive", "exchange": "same_step", "stop_rule": "all_cells"},
+    ],
+)
+def test_compiled_line_kernel_and_numpy_path_agree_under_the_options(over: dict) -> None:
+    from regret_search_env.decision.models import RegretModel
+    from regret_search_env.station import HAVE_LINE_KERNEL
+
+    class Subclass(RegretModel):  # not the exact type: the station takes the numpy path
+        pass
+
+    base = RegretModel.preset("calibrated")
+    sub = Subclass(**{f: getattr(base, f) for f in ("alpha1", "alpha2", "alpha3", "beta1",
+                                                     "beta2", "gamma0", "gamma1")})  # fmt: skip
+    out = []
+    for station in (base, sub):
+        env = RegretSearchEnv(
+            ScenarioConfig.from_scenario("high_accuracy_low_cost", **over), station=station
+        )
+        assert env.mechanics._line_method == (0 if station is base and HAVE_LINE_KERNEL else -1)
+        env.reset(seed=4)
+        rng = np.random.default_rng(0)
+        while env.agents:
+            env.step({a: int(rng.integers(2)) for a in env.agents})
+        out.append(([(e.line, e.rejections, e.services) for e in env.history], env.metrics()))
+    assert out[0] == out[1]
+    assert out[0][1]["human_services"] > 0  # the station had lines to order
