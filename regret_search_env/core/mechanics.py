@@ -120,7 +120,13 @@ class Mechanics:
         self._kappa = float(config.kappa)
         self._tires = config.fatigue is not None
         self._c_wrong = float(config.c_wrong)
-        self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
+        self._mission_reward = config.reward == "mission"
+        self._charge_at_service = config.human_cost_at == "service"
+        self._stop_declared = config.stop_rule == "declared"
+        self._same_step = config.exchange == "same_step"
+        # The compiled DP kernel plans with revisits; without them the planner's numpy
+        # rollout runs, robot by robot (planners.DPPlanner, revisits=False).
+        self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner) and planner.revisits
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
         # Only the two models whose net advantage the compiled ordering mirrors exactly; a
@@ -226,7 +232,11 @@ class Mechanics:
         state.requests += len(s.requests)
 
     def order(self, state: SearchState, s: _Step) -> None:
-        """Phase 2: the station orders waiters and newcomers, rejects, admits at ``c_H(n)``."""
+        """Phase 2: the station orders waiters and newcomers, rejects, admits at ``c_H(n)``.
+
+        A newcomer's ``c_H(n)`` is charged now (``human_cost_at="admission"``) or recorded
+        and charged at its service (``"service"``).
+        """
         status, rewards, cells = s.status, s.rewards, s.cells
         candidates = state.line + s.requests
         order, rejected = self.line_order(state, candidates, cells)
@@ -236,27 +246,44 @@ class Mechanics:
             s.rejections.append(r)
             rewards[r] += self.finalise(state, r, cells[r], "rejected", s.finalised)
             status[r] = _EXCHANGE
+            if self._same_step:
+                s.moving.append(r)
         state.rejections += len(s.rejections)
         fresh = set(s.requests)
         admissions, costs = s.admissions, state.human_costs
+        at_service, admitted = self._charge_at_service, state.admitted_cost
         for pos, r in enumerate(line, start=1):
             if r in fresh:
                 admissions.append((r, pos))
                 cost = costs[pos - 1]
-                rewards[r] += cost
-                state.cost_human += cost
+                if at_service:
+                    admitted[r] = cost
+                else:
+                    rewards[r] += cost
+                    state.cost_human += cost
                 status[r] = _WAITING
             elif admissions:  # a waiting robot behind a newcomer
                 s.overtaken.append(r)
         state.queue_sum += len(line)  # the line length after ordering
 
     def serve(self, state: SearchState, s: _Step) -> None:
-        """Phase 3: the human serves the first ``k`` robots of the line."""
+        """Phase 3: the human serves the first ``k`` robots of the line.
+
+        With ``human_cost_at="service"`` each served robot also pays the ``c_H(n)`` of the
+        position it was admitted at.
+        """
         k = self.config.service_rate
         s.served, state.line = s.line[:k], s.line[k:]
+        at_service, admitted = self._charge_at_service, state.admitted_cost
         for r in s.served:
             s.rewards[r] += self.finalise(state, r, s.cells[r], "human", s.finalised)
+            if at_service:
+                cost = admitted[r]
+                s.rewards[r] += cost
+                state.cost_human += cost
             s.status[r] = _EXCHANGE
+            if self._same_step:
+                s.moving.append(r)
         state.services += len(s.served)
 
     def tire(self, state: SearchState, served: int) -> None:
@@ -273,7 +300,11 @@ class Mechanics:
         state.fatigue_sum += f  # for metrics()["fatigue_mean"]
 
     def move(self, state: SearchState, s: _Step) -> None:
-        """Phase 5: robots that accepted now or left the line last step move and observe."""
+        """Phase 5: robots that accepted now or left the line last step move and observe.
+
+        With ``exchange="same_step"`` the robots that left the line in this step (served
+        or rejected) move now instead.
+        """
         robots = sorted(s.moving)
         if not robots:
             return
@@ -295,17 +326,31 @@ class Mechanics:
         state.cost_travel = travel
 
     def end(self, state: SearchState, s: _Step, history: EventLog) -> None:
-        """Phase 6: statuses, termination, truncation, returns, team cost and the events."""
+        """Phase 6: statuses, termination, truncation, end charges, returns and the events.
+
+        At the episode's end (termination or truncation) each robot's end-of-episode
+        charge is computed (:meth:`end_charges`); with ``reward="mission"`` it is added to
+        its reward of this final step. ``state.team_cost`` stays the incurred cost.
+        """
         state.status[:] = s.status
         k = state.k_target
         state.terminated = bool(
-            (k >= 1 and state.n_declared >= k) or state.n_final == self._n_total
+            (self._stop_declared and k >= 1 and state.n_declared >= k)
+            or state.n_final == self._n_total
         )
         state.truncated = (not state.terminated) and state.t >= self.config.max_steps
+        state.team_cost += numpy_sum(s.rewards)
+        if state.terminated or state.truncated:
+            charges = self.end_charges(state)
+            state.end_charges = tuple(charges)
+            state.cost_missed = numpy_sum(charges)
+            if self._mission_reward:
+                rewards = s.rewards
+                for r, c in enumerate(charges):
+                    rewards[r] += c
         returns = state.returns
         for r, x in enumerate(s.rewards):
             returns[r] += x
-        state.team_cost += numpy_sum(s.rewards)
         cells = s.cells
         history.append_record((
             state.t, tuple(s.requests), tuple(s.accepted), tuple(s.line),
@@ -315,6 +360,17 @@ class Mechanics:
         ))  # fmt: skip
 
     # -- the pieces ---------------------------------------------------------------------------
+    def end_charges(self, state: SearchState) -> list[float]:
+        """Each robot's end-of-episode charge: ``c_w`` per object in a non-finalised cell.
+
+        An object in a finalised cell is not charged again: if it was finalised as absent
+        it was already charged as a wrong detection (docs/model.md section 3).
+        """
+        objects = state.world.objects.reshape(state.n_robots, state.n_cells)
+        unfound = np.count_nonzero(objects & ~state.final, axis=1).tolist()
+        cw = self._c_wrong
+        return [cw * n if n else 0.0 for n in unfound]
+
     def finalise(
         self, state: SearchState, r: int, c: int, by: str, finalised: list[FinalRecord]
     ) -> float:

@@ -55,7 +55,9 @@ class SearchState:
         n_cells: ``H W``, cells per region.
         k_target: The number of "present" declarations that ends the episode.
         priors: ``(R, H W)`` float64 priors ``q`` (a view of the world's).
-        p_correct: ``(R, H W)`` float64 posterior that each cell's detection is right.
+        p_correct: ``(R, H W)`` float64 probability that each cell's detection is right,
+            the ``p_r`` of every decision: the posterior given the reading, or with
+            ``decision_p="prior_predictive"`` the reading-free ``a (1 - q) + d q``.
         local_cost: ``(R, H W)`` float64 expected local cost ``(1 - pbar) c_w`` the planner
             uses.
         observed: ``[r][c]`` the sensor of robot ``r`` reads "present" at cell ``c``.
@@ -72,6 +74,8 @@ class SearchState:
         line: Robots waiting in the station's line, position 1 first.
         paths: The cells each robot has stood on, in order.
         returns: Each robot's summed rewards.
+        admitted_cost: Each robot's ``c_H(n)`` at the position it was given when last
+            admitted (read at its service with ``human_cost_at="service"``).
         human_costs: ``c_H(1..R)`` now, as floats (the fatigue moves it).
         fatigue: The human's fatigue, ``None`` without a fatigue model.
         t: Steps taken.
@@ -80,8 +84,13 @@ class SearchState:
         services, requests, rejections: Counts of the episode so far.
         queue_sum: Sum over steps of the line length after ordering.
         fatigue_sum: Sum over steps of the fatigue after each step.
-        team_cost: Sum of all rewards (numpy's summation order per step).
-        cost_wrong, cost_human, cost_travel: The team cost's three parts.
+        team_cost: The incurred cost: the sum of the costs charged in the steps (numpy's
+            summation order per step), without the end-of-episode charge.
+        cost_wrong, cost_human, cost_travel: The incurred cost's three parts.
+        end_charges: Each robot's end-of-episode charge, ``c_w`` per object in a
+            non-finalised cell of its region (docs/model.md section 3); empty until the
+            episode ends.
+        cost_missed: The sum of ``end_charges`` (0 until the episode ends).
         terminated, truncated: How the episode ended (both False while it runs).
     """
 
@@ -106,6 +115,7 @@ class SearchState:
     line: list[int]
     paths: list[list[int]]
     returns: list[float]
+    admitted_cost: list[float]
     human_costs: list[float]
     fatigue: float | None
     t: int = 0
@@ -120,6 +130,8 @@ class SearchState:
     cost_wrong: float = 0.0
     cost_human: float = 0.0
     cost_travel: float = 0.0
+    end_charges: tuple[float, ...] = ()
+    cost_missed: float = 0.0
     terminated: bool = False
     truncated: bool = False
 
@@ -133,6 +145,7 @@ class SearchState:
         k_target: int,
         human_costs: NDArray[np.float64],
         fatigue: float | None,
+        decision_p: str = "posterior",
     ) -> SearchState:
         """The state at the start of an episode: every robot on ``start_cell``, observed.
 
@@ -144,6 +157,8 @@ class SearchState:
             k_target: Declarations that end the episode.
             human_costs: ``c_H(1..R)`` at the start.
             fatigue: The human's fatigue at the start (``None`` without a fatigue model).
+            decision_p: ``"posterior"`` or ``"prior_predictive"``: what ``p_correct`` holds
+                (docs/model.md section 2).
         """
         n = world.n_robots
         cells = int(np.prod(world.region_shape))
@@ -158,7 +173,11 @@ class SearchState:
             n_cells=cells,
             k_target=k_target,
             priors=priors,
-            p_correct=posterior_correct(priors, a, d, observed),
+            p_correct=(
+                detection_accuracy(priors, a, d)
+                if decision_p == "prior_predictive"
+                else posterior_correct(priors, a, d, observed)
+            ),
             local_cost=(1.0 - detection_accuracy(priors, a, d)) * c_wrong,
             observed=observed.tolist(),
             human=world.human_observations.reshape(n, cells).tolist(),
@@ -174,6 +193,7 @@ class SearchState:
             line=[],
             paths=[[start_cell] for _ in range(n)],
             returns=[0.0] * n,
+            admitted_cost=[0.0] * n,
             human_costs=[float(c) for c in human_costs],
             fatigue=fatigue,
         )

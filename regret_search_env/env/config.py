@@ -31,8 +31,24 @@ from regret_search_env.decision.schedules import (
     as_human_cost,
 )
 from regret_search_env.human import FatigueModel
-from regret_search_env.planners import MAX_HORIZON, SCAN_TABLE_LIMIT_BYTES
+from regret_search_env.planners import (
+    MAX_HORIZON,
+    SCAN_TABLE_LIMIT_BYTES,
+    check_distinct_memory,
+)
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
+
+#: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
+#: values, the first being today's default.
+MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
+    "reward": ("incurred", "mission"),
+    "human_cost_at": ("admission", "service"),
+    "stop_rule": ("declared", "all_cells"),
+    "decision_p": ("posterior", "prior_predictive"),
+    "exchange": ("next_step", "same_step"),
+}
+#: Today's default of each option of :data:`MECHANICS_OPTIONS`.
+MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
 
 #: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
 #: with ``tracemalloc``: about 3.4 KiB).
@@ -77,6 +93,39 @@ class ScenarioConfig:
             :class:`~regret_search_env.human.FatigueModel`: the slope of ``c_H(n)`` then
             follows the human's recent workload from ``fresh_slope`` toward
             ``tired_slope``, and the observations gain a ``fatigue`` entry.
+        reward: What the rewards sum to (docs/model.md sections 3 and 6): ``"incurred"``
+            (default today: the costs incurred in the steps, no end-of-episode charge) or
+            ``"mission"`` (the final step's rewards also carry the end-of-episode charge,
+            ``c_w`` per object in a non-finalised cell of the robot's region, so the
+            rewards sum to ``metrics()["mission_cost"]``). The specification's default is
+            ``"mission"``, to be switched when the results are regenerated.
+        human_cost_at: When ``c_H(n)`` is charged (docs/model.md section 3):
+            ``"admission"`` (default today: in the step a request is admitted at position
+            ``n``; a waiter rejected later keeps it) or ``"service"`` (in the step the human
+            serves the robot, at the position ``n`` it was given when admitted; a robot
+            pushed out of the line, or still waiting when the episode ends, pays no human
+            cost). The specification's default is ``"service"``.
+        stop_rule: When the episode terminates (docs/model.md section 6): ``"declared"``
+            (the default, the paper's: the team's "present" declarations, false alarms
+            included, reach ``K``, or every cell is finalised) or ``"all_cells"`` (only when
+            every cell is finalised). Truncation at ``max_steps`` applies under both.
+        decision_p: The probability ``p_r`` every decision uses, the robots' and the
+            station's (docs/model.md section 2): ``"posterior"`` (the default: that the
+            detection is right given the reading) or ``"prior_predictive"`` (the reading
+            ignored: ``pbar_r = a_r (1 - q) + d_r q``). The observation's ``p_correct``
+            entry and ``StepEvents.line_p`` then carry that value; the belief map stays the
+            posterior.
+        exchange: When a robot that leaves the line (served or rejected) moves
+            (docs/model.md section 6): ``"next_step"`` (the default: it spends that step on
+            the exchange, status ``EXCHANGE``, and moves in the next) or ``"same_step"``
+            (it moves in the step it leaves the line; no robot is then ever in
+            ``EXCHANGE`` at the start of a step).
+        revisits: Whether the DP planner's look-ahead may revisit a planned cell
+            (docs/model.md section 7): ``True`` (the default, the recursion as written) or
+            ``False`` (distinct planned cells: the greedy-distinct rollout of
+            :class:`~regret_search_env.planners.DPPlanner`, exact for ``horizon <= 2``, an
+            approximation beyond; numpy, not the compiled kernel). Only ``planner="dp"``
+            reads it.
     """
 
     n_robots: int = 10
@@ -96,6 +145,12 @@ class ScenarioConfig:
     start_cell: tuple[int, int] = (0, 0)
     max_steps: int | None = None
     fatigue: FatigueModel | None = None
+    reward: str = "incurred"
+    human_cost_at: str = "admission"
+    stop_rule: str = "declared"
+    decision_p: str = "posterior"
+    exchange: str = "next_step"
+    revisits: bool = True
     #: Name of the scenario this configuration came from (informational).
     name: str = field(default="custom", compare=False)
 
@@ -198,6 +253,13 @@ class ScenarioConfig:
         steps = 20 * h * w if self.max_steps is None else self.max_steps
         set_(self, "max_steps", check_int("max_steps", steps, low=1))
         check_memory(r, (h, w), layout, self.horizon, self.max_steps)
+        for name, choices in MECHANICS_OPTIONS.items():
+            check_choice(name, getattr(self, name), choices)
+        if not isinstance(self.revisits, (bool, np.bool_)):
+            raise fail("revisits", self.revisits, "True or False")
+        set_(self, "revisits", bool(self.revisits))
+        if self.planner == "dp":
+            check_distinct_memory(h * w, self.revisits)
 
     # -- derived quantities ----------------------------------------------------------------
     @property
@@ -255,6 +317,10 @@ class ScenarioConfig:
             if f.name == "fatigue" and value is None:
                 # Left out without a fatigue model: the configurations (and the bench
                 # fingerprints, so resumable result directories) of before it stay the same.
+                continue
+            if f.name in MECHANICS_OPTIONS and value == MECHANICS_DEFAULTS[f.name]:
+                continue  # likewise: an option at today's default leaves the dict as before
+            if f.name == "revisits" and value is True:
                 continue
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)

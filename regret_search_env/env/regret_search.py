@@ -84,7 +84,9 @@ class RegretSearchEnv(ParallelEnv):
     idx   name                range      meaning
     ====  ==================  =========  =====================================================
     0     p_correct           [0, 1]     ``p_r``: posterior that the pending detection is
-                                         correct (0 when nothing is pending)
+                                         correct (0 when nothing is pending); with
+                                         ``decision_p="prior_predictive"`` the
+                                         ``pbar_r = a (1 - q) + d q`` decisions use
     1     observed_present    {0, 1}     the pending observation is ``o_p`` ("present")
     2     cell_prior          [0, 1]     prior ``q`` of the robot's current cell
     3     pending             {0, 1}     the robot must decide this step
@@ -115,8 +117,16 @@ class RegretSearchEnv(ParallelEnv):
     Each robot's reward in a step is the cost it incurred in that step: ``c_w`` when a
     detection of its region became final and is wrong (by its own choice, by the station's
     rejection, or by a mistaken human check), ``c_H(n)`` when it is admitted to the line at
-    position ``n``, and ``kappa * dist`` for its move. The rewards of an episode sum to its
-    team cost (``metrics()["team_cost"]``).
+    position ``n``, and ``kappa * dist`` for its move: their sum is the episode's incurred
+    cost (``metrics()["incurred_cost"]``; ``"team_cost"`` is its alias for one release). At
+    the episode's end each robot is also charged ``c_w`` per object in a non-finalised cell
+    of its region (``metrics()["cost_missed"]``); incurred plus that is the mission cost
+    (``metrics()["mission_cost"]``). With ``config.reward = "incurred"`` (today's default)
+    the rewards sum to the incurred cost, with ``"mission"`` the final step's rewards carry
+    the end charge and they sum to the mission cost. ``config.human_cost_at``:
+    ``"admission"`` (today's default, as above) or ``"service"``: ``c_H(n)`` is charged in
+    the step the human serves the robot, at its admission position ``n``, and a robot turned
+    away after it was admitted pays no human cost.
 
     ## Fatigue
 
@@ -134,12 +144,26 @@ class RegretSearchEnv(ParallelEnv):
 
     ## Episode End
 
+    A robot that leaves the line (served or rejected) spends that step on the exchange and
+    moves in the next (``config.exchange = "next_step"``, the default); with
+    ``"same_step"`` it moves in the step it leaves the line.
+
     Termination (for all agents) when the team has declared ``K`` cells "present" (with
-    ``K >= 1``) or when every cell is finalised. Truncation at ``max_steps``.
+    ``K >= 1``) or when every cell is finalised (``config.stop_rule = "declared"``, the
+    default); with ``stop_rule = "all_cells"`` only when every cell is finalised. Truncation
+    at ``max_steps``.
 
     ## Arguments
 
-    ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`), ``station``
+    ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`; besides the task
+    it holds the accounting and mechanics options, each at today's behaviour by default:
+    ``reward`` (``"incurred"`` | ``"mission"``: what the rewards sum to), ``human_cost_at``
+    (``"admission"`` | ``"service"``: when ``c_H`` is charged), ``stop_rule``
+    (``"declared"`` | ``"all_cells"``), ``decision_p`` (``"posterior"`` |
+    ``"prior_predictive"``: the ``p_r`` of every decision), ``exchange`` (``"next_step"`` |
+    ``"same_step"``: when a robot leaving the line moves) and ``revisits`` (``True`` |
+    ``False``: whether the DP's look-ahead may revisit planned cells); docs/model.md
+    sections 2, 3, 6 and 7), ``station``
     (``"regret"``, ``"ev"`` or a :class:`~regret_search_env.decision.DecisionModel`),
     ``regret_preset`` (the preset of a ``"regret"`` station), ``ordering`` (a method of
     :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
@@ -227,7 +251,9 @@ class RegretSearchEnv(ParallelEnv):
         self.state_space = spaces.Box(
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )
-        self.planner = make_planner(cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa)
+        self.planner = make_planner(
+            cfg.planner, cfg.region_shape, cfg.horizon, cfg.kappa, revisits=cfg.revisits
+        )
         #: The step, with its compiled pieces (one instance for every episode).
         self.mechanics = Mechanics(
             cfg, self.station_model, self.ordering, self.planner, self.layout.c_scale
@@ -295,7 +321,14 @@ class RegretSearchEnv(ParallelEnv):
         )
         k_target = int(np.count_nonzero(world.objects)) if self._fixed_world else cfg.n_objects
         state = SearchState.start(
-            world, cfg.sensors, cfg.c_wrong, cfg.start_index, k_target, costs, fatigue
+            world,
+            cfg.sensors,
+            cfg.c_wrong,
+            cfg.start_index,
+            k_target,
+            costs,
+            fatigue,
+            decision_p=cfg.decision_p,
         )
         self.search = state
         self.history = self._log = self.mechanics.reset(state)
