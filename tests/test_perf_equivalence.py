@@ -238,7 +238,7 @@ def test_action_masks_are_shared_read_only():
 
 def test_compiled_tie_check_equals_numpy():
     """The station's swap test (used by "optimal" and "sorted"), compiled and in numpy."""
-    from regret_search_env.station import _has_ties, _has_ties_numpy
+    from regret_search_env.station.orderings import has_ties, has_ties_numpy
 
     rng = np.random.default_rng(11)
     for _ in range(600):
@@ -248,4 +248,4 @@ def test_compiled_tie_check_equals_numpy():
         perm = rng.permutation(n)
         line, rejected = perm[:m], np.sort(perm[m:])
         tol = float(rng.choice([0.0, 1e-12, 0.05, 0.5]))
-        assert _has_ties(e, line, rejected, tol) == _has_ties_numpy(e, line, rejected, tol)
+        assert has_ties(e, line, rejected, tol) == has_ties_numpy(e, line, rejected, tol)

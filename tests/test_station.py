@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-import regret_search_env.station as station
 from regret_search_env.decision import (
     DEFAULT_PRESET,
     ExpectedValueModel,
@@ -13,11 +12,15 @@ from regret_search_env.decision import (
 )
 from regret_search_env.station import (
     METHODS,
+    api,
     assign_optimal,
+    kernels,
     net_advantage_matrix,
     order_from_matrix,
     order_line,
+    orderings,
 )
+from regret_search_env.station import ties as tie_rule
 
 EV = ExpectedValueModel()
 YG = RegretModel.preset("yg")
@@ -195,7 +198,7 @@ def test_invalid_arguments_are_named(kwargs, pattern):
 
 def test_small_and_large_tie_passes_agree(monkeypatch):
     """The pure-Python tie pass for short lines equals the vectorised one, line for line."""
-    monkeypatch.setattr(station, "_COMPILED_LINE", 0)  # both on the numpy "optimal" path
+    monkeypatch.setattr(orderings, "COMPILED_LINE", 0)  # both on the numpy "optimal" path
     rng = np.random.default_rng(99)
     cases = []
     for _ in range(400):
@@ -203,21 +206,21 @@ def test_small_and_large_tie_passes_agree(monkeypatch):
         for model in MODELS:
             cases.append((p, model, sched, c_w))
     small = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
-    monkeypatch.setattr(station, "_SMALL_LINE", -1)
+    monkeypatch.setattr(orderings, "SMALL_LINE", -1)
     large = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
     assert small == large
 
 
 needs_numba = pytest.mark.skipif(
-    station._optimal_prepare_kernel is None, reason="numba is not installed"
+    kernels.optimal_prepare_kernel is None, reason="numba is not installed"
 )
 
 
 def compiled_and_reference(e, p):
     """``"optimal"`` from ``e`` on the compiled path and on the numpy reference path."""
-    assert station._order_optimal_compiled(e, p) is not None  # the compiled path applies
+    assert orderings.order_optimal_compiled(e, p) is not None  # the compiled path applies
     compiled = order_from_matrix(e, p, "optimal")
-    reference = station._line_order(e, p.size, station._order_optimal(e, p), "optimal")
+    reference = api.line_order(e, p.size, orderings.order_optimal(e, p), "optimal")
     return compiled, reference
 
 
@@ -270,9 +273,9 @@ def test_compiled_optimal_equals_reference_bit_for_bit():
         checked += 1
         empty += compiled.length == 0
         long_lines += compiled.length >= 8
-        tol = station._usable_tol(e)
+        tol = tie_rule.usable_tolerance(e)
         line = compiled.line
-        ties += compiled.length > 0 and station._has_ties(e, line, compiled.rejected, tol)
+        ties += compiled.length > 0 and orderings.has_ties(e, line, compiled.rejected, tol)
     assert checked == 3000
     # The draws exercise what they claim to: empty lines, long sums, real ties.
     assert empty > 100 and long_lines > 100 and ties > 300
@@ -299,29 +302,29 @@ def test_compiled_line_sum_rounds_as_numpy():
     """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms."""
     rng = np.random.default_rng(5)
     for _ in range(3000):
-        m = int(rng.integers(0, station._COMPILED_LINE + 1))
+        m = int(rng.integers(0, orderings.COMPILED_LINE + 1))
         terms = rng.standard_normal(m) * 10.0 ** rng.integers(-8, 14, m)  # cancellations
         e = np.zeros((m, m))
         line = rng.permutation(m).astype(np.int64)
         e[line, np.arange(m)] = terms
         expected = float(e[line, np.arange(m)].sum()) if m else 0.0
-        assert station._line_sum_kernel(e, line, m) == expected
-    assert station._COMPILED_LINE <= 128
+        assert kernels.line_sum_kernel(e, line, m) == expected
+    assert orderings.COMPILED_LINE <= 128
 
 
 @needs_numba
 def test_compiled_optimal_steps_aside():
     """Long lines, non-float64 input and non-finite entries take the numpy path."""
     rng = np.random.default_rng(8)
-    n = station._COMPILED_LINE + 1
+    n = orderings.COMPILED_LINE + 1
     p = rng.uniform(0.0, 1.0, n)
     e = net_advantage_matrix(p, YG, -0.2, -30.0)
-    assert station._order_optimal_compiled(e, p) is None
+    assert orderings.order_optimal_compiled(e, p) is None
     p = rng.uniform(0.0, 1.0, 4)
     e = net_advantage_matrix(p, YG, -1.5, -30.0)
-    assert station._order_optimal_compiled(e.astype(np.float32), p) is None
+    assert orderings.order_optimal_compiled(e.astype(np.float32), p) is None
     bad = e.copy()
     bad[2, 3] = np.inf
-    assert station._order_optimal_compiled(bad, p) is None
-    assert station._order_optimal_compiled(e, np.array([0.1, np.nan, 0.3, 0.4])) is None
-    assert station._order_optimal_compiled(e, p) is not None
+    assert orderings.order_optimal_compiled(bad, p) is None
+    assert orderings.order_optimal_compiled(e, np.array([0.1, np.nan, 0.3, 0.4])) is None
+    assert orderings.order_optimal_compiled(e, p) is not None

@@ -22,12 +22,12 @@ from regret_search_env.decision import (
     TabularHumanCost,
 )
 from regret_search_env.station import (
-    _sorted_line,
     assign_optimal,
     net_advantage_matrix,
     order_from_matrix,
     order_line,
 )
+from regret_search_env.station.orderings import _sorted_line
 
 EV = ExpectedValueModel()
 YG = RegretModel.preset("yg")
