@@ -165,11 +165,12 @@ def test_kernel_is_not_used_near_overflow():
 
 
 # -- the station -----------------------------------------------------------------------------
-def line_matrix(kind, w_or_p, qx, qy, c_w):
+def line_matrix(kind, w_or_p, qx, qy):
+    """The two rules written out here, independently of decision.combine_terms."""
     if kind == 0:
         w = w_or_p[:, None]
         return w * qx[None, :] + (1.0 - w) * qy[None, :]
-    return qx[None, :] - (1.0 - w_or_p[:, None]) * c_w
+    return qx[None, :] - (1.0 - w_or_p[:, None]) * qy[None, :]
 
 
 @pytest.mark.parametrize("method", ["paper", "fifo"])
@@ -189,8 +190,8 @@ def test_line_kernel_orders_as_order_from_matrix(method):
             kind, weights = 0, model.weight_unchecked(p)
             qx, qy = model.regrets_unchecked(costs, np.float64(c_w), np.float64(30.0))
         else:
-            kind, weights, qx, qy = 1, p, costs, costs
-        e = line_matrix(kind, weights, qx, qy, c_w)
+            kind, weights, qx, qy = 1, p, costs, np.full(m, c_w)
+        e = line_matrix(kind, weights, qx, qy)
         if kind == 1:
             e_ref = ExpectedValueModel()._net_advantage(
                 p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
@@ -206,7 +207,7 @@ def test_line_kernel_orders_as_order_from_matrix(method):
         for monotone in (False, True):
             size = line_kernel(
                 kind, 0 if method == "paper" else 1, cand, np.zeros(m, dtype=np.int64),
-                weights[:, None], p[:, None], qx, qy, c_w, monotone, out,
+                weights[:, None], p[:, None], qx, qy, monotone, out,
             )  # fmt: skip
             assert out[:size].tolist() == want.line.tolist()
             assert out[size:m].tolist() == want.rejected.tolist()

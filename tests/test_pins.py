@@ -187,7 +187,7 @@ def test_paper_step_three_on_the_compiled_kernel(p, slope, want, monotone):
     out = np.full(m, -1, dtype=np.int64)
     size = line_kernel(
         1, 0, np.arange(m, dtype=np.int64), np.zeros(m, dtype=np.int64),
-        probs[:, None], probs[:, None], costs, costs, C_W, monotone, out,
+        probs[:, None], probs[:, None], costs, np.full(m, C_W), monotone, out,
     )  # fmt: skip
     assert size == m and out.tolist() == want
 
@@ -203,7 +203,7 @@ def test_kernel_paper_tie_rule_through_the_environment_cells():
     costs = -0.5 * np.arange(1, 6, dtype=np.float64)
     out = np.full(5, -1, dtype=np.int64)
     size = line_kernel(
-        1, 0, cand, np.full(5, 2, dtype=np.int64), p_map, p_map, costs, costs, C_W, True, out
+        1, 0, cand, np.full(5, 2, dtype=np.int64), p_map, p_map, costs, np.full(5, C_W), True, out
     )
     robots = [int(cand[i]) for i in out[:size]]
     # Robot ids as in the five-distinct case; the tie rule's "lower index" is the

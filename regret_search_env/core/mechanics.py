@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from regret_search_env.core.events import EventLog
 from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.core.state import RobotStatus, SearchState
-from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.models import DecisionModel, SeparableModel, combine_terms
 from regret_search_env.planners import HAVE_KERNEL, DPPlanner, Planner, RegionDistances
 from regret_search_env.station import HAVE_LINE_KERNEL, line_kernel, order_from_matrix
 
@@ -123,11 +123,12 @@ class Mechanics:
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner)
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None
-        # Only the two models whose net advantage the compiled ordering mirrors exactly; a
-        # subclass (or any other model) is evaluated by its own net advantage every step.
-        self._kind = {RegretModel: "regret", ExpectedValueModel: "ev"}.get(type(model))
+        # The model's separable form (decision/models.py), if it declares one: weights per
+        # cell, terms per position, combined by the rule the compiled ordering is told. A
+        # model without it (None) is evaluated by its own net advantage every step.
+        self._rule = model.separable_rule()
         self._line_method = {"paper": 0, "fifo": 1}.get(ordering, -1)
-        if self._kind is None or not HAVE_LINE_KERNEL:
+        if self._rule is None or not HAVE_LINE_KERNEL:
             self._line_method = -1
         self._buffer = np.zeros(n, dtype=np.int64)  # robots handed to a kernel
         self._line_out = np.zeros(n, dtype=np.int64)
@@ -141,15 +142,11 @@ class Mechanics:
         """Prepare the per-episode tables of ``state`` (a new episode); its empty history."""
         self.timings = {"planner": 0.0, "station": 0.0, "total": 0.0}
         self.set_human_costs(state.human_costs)
-        if self._kind == "regret":
-            assert isinstance(self.model, RegretModel)
+        if self._rule is not None:
+            assert isinstance(self.model, SeparableModel)
             self._w_map = self.model.weight_unchecked(state.p_correct)
         # The compiled ordering's arguments that are fixed for the episode.
-        self._line_args = (
-            0 if self._kind == "regret" else 1,
-            self._line_method,
-            self._w_map if self._kind == "regret" else state.p_correct,
-        )
+        self._line_args = (self._rule, self._line_method, self._w_map)
         self._n_total = state.n_robots * state.n_cells
         self._plan_args = None
         memo = self.memo
@@ -174,14 +171,14 @@ class Mechanics:
         cw, cr = np.float64(self.config.c_wrong), np.float64(self.config.cost_range)
         self._monotone = False
         x = y = costs
-        if self._kind == "regret":
-            assert isinstance(self.model, RegretModel)
-            x, y = self.model.regrets_unchecked(costs, cw, cr)
-            # e = w x + (1 - w) y with w, 1 - w >= 0 is non-increasing along the line, in
-            # floating point too, whenever both regrets are.
+        if self._rule is not None:
+            assert isinstance(self.model, SeparableModel)
+            x, y = self.model.terms_unchecked(costs, cw, cr)
+            x = np.ascontiguousarray(np.broadcast_to(x, costs.shape), dtype=np.float64)
+            y = np.ascontiguousarray(np.broadcast_to(y, costs.shape), dtype=np.float64)
+            # Either rule, with w and 1 - w >= 0, is non-increasing along the line, in
+            # floating point too, whenever both terms are (expected value: qy = c_w).
             self._monotone = bool((np.diff(x) <= 0.0).all() and (np.diff(y) <= 0.0).all())
-        elif self._kind == "ev":
-            self._monotone = bool((np.diff(costs) <= 0.0).all())
         self._line_x, self._line_y = x, y
         self._costs = costs
 
@@ -353,8 +350,7 @@ class Mechanics:
             kind, method, weights = self._line_args
             size = line_kernel(
                 kind, method, buffer[:m], state.cell, weights, state.p_correct,
-                self._line_x, self._line_y,
-                self._c_wrong, self._monotone, self._line_out,
+                self._line_x, self._line_y, self._monotone, self._line_out,
             )  # fmt: skip
             both = self._line_out[:m].tolist()
             return both[:size], both[size:]
@@ -368,12 +364,10 @@ class Mechanics:
     ) -> NDArray[np.float64]:
         """The candidates' ``(m, m)`` net advantages at line positions ``1..m``."""
         m = idx.size
-        if self._kind == "regret":
+        if self._rule is not None:  # the model's separable form (the kernel's floats)
             assert self._w_map is not None
             wp = self._w_map[idx, state.cell[idx]][:, None]
-            return wp * self._line_x[None, :m] + (1.0 - wp) * self._line_y[None, :m]
-        if self._kind == "ev":
-            return self._costs[None, :m] - (1.0 - p[:, None]) * np.float64(self.config.c_wrong)
+            return combine_terms(self._rule, wp, self._line_x[None, :m], self._line_y[None, :m])
         cfg = self.config
         return self.model.net_advantage_unchecked(
             p[:, None],

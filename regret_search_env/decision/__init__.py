@@ -2,7 +2,8 @@
 
 * :func:`regret_q` and :func:`probability_weight`: the Q and w functions of regret theory;
 * :class:`RegretModel` (with :meth:`RegretModel.preset`) and :class:`ExpectedValueModel`:
-  the net advantage ``e(n)`` of asking the human at line position ``n``;
+  the net advantage ``e(n)`` of asking the human at line position ``n``, both in the
+  separable form of :class:`SeparableModel` (:func:`combine_terms`);
 * :func:`fit` and :class:`FitResult`: maximum-likelihood fits of either model to choices;
 * human-cost schedules ``c_H(n)``: :class:`LinearHumanCost`, :class:`TabularHumanCost` and
   :func:`as_human_cost`.
@@ -18,7 +19,16 @@ from regret_search_env.decision.functions import (
     probability_weight,
     regret_q,
 )
-from regret_search_env.decision.models import DecisionModel, ExpectedValueModel, RegretModel
+from regret_search_env.decision.models import (
+    COMBINE_RULES,
+    COMBINE_SHIFTED,
+    COMBINE_WEIGHTED,
+    DecisionModel,
+    ExpectedValueModel,
+    RegretModel,
+    SeparableModel,
+    combine_terms,
+)
 from regret_search_env.decision.presets import DEFAULT_PRESET, PRESETS
 from regret_search_env.decision.schedules import (
     CallableHumanCost,
@@ -31,6 +41,9 @@ from regret_search_env.decision.schedules import (
 
 __all__ = [
     "ALPHA_MAX",
+    "COMBINE_RULES",
+    "COMBINE_SHIFTED",
+    "COMBINE_WEIGHTED",
     "DEFAULT_PRESET",
     "D_CAP",
     "PRESETS",
@@ -43,8 +56,10 @@ __all__ = [
     "HumanCostSchedule",
     "LinearHumanCost",
     "RegretModel",
+    "SeparableModel",
     "TabularHumanCost",
     "as_human_cost",
+    "combine_terms",
     "fit",
     "probability_weight",
     "regret_q",

@@ -8,6 +8,27 @@ means indifference and is treated as R). docs/model.md section 4.
 
 Both models are vectorised: every argument broadcasts, so one call evaluates a whole
 ``robots x positions`` matrix for the station.
+
+**The separable form.** Both models say their net advantage once, as a
+:class:`SeparableModel`: a per-robot *weight* ``w(p)`` (:meth:`~SeparableModel.weight_unchecked`),
+two per-position *terms* ``qx(c_H), qy(c_H)`` (:meth:`~SeparableModel.terms_unchecked`) and a
+*combination rule* (:attr:`~SeparableModel.combine_rule`) that :func:`combine_terms` applies:
+
+* :data:`COMBINE_WEIGHTED` (regret): ``e = w qx + (1 - w) qy``, with ``w = w(p)``,
+  ``qx = Q(c_H / c_range)`` and ``qy = Q((c_H - c_w) / c_range)``;
+* :data:`COMBINE_SHIFTED` (expected value): ``e = qx - (1 - w) qy``, with ``w = p``,
+  ``qx = c_H`` and ``qy = c_w``.
+
+Every path evaluates the same expression on the same floats: the model's own
+:meth:`~DecisionModel.net_advantage`, the station's matrix, the environment's step (which
+evaluates the weight once per cell and the terms once per line position) and the compiled
+line kernel, which is handed the weights, the terms and the rule (the kernel compiles
+:func:`combine_terms` itself). Hence the two rules: ``p qx + (1 - p) (qx - c_w)`` equals the
+expected value in real arithmetic but not in floating point, and the environment's results
+are pinned to the floats of ``c_H - (1 - p) c_w``. A model written as a :class:`SeparableModel`
+takes the compiled paths; one that only defines ``_net_advantage`` (or overrides it in a
+subclass of a separable model) is evaluated by its own method on the numpy paths
+(:meth:`DecisionModel.separable_rule` says which, docs/model.md section 4).
 """
 
 from __future__ import annotations
@@ -28,6 +49,32 @@ from regret_search_env.decision.functions import (
     probability_weight_unchecked,
     regret_q_unchecked,
 )
+
+#: Combination rule ``e = w qx + (1 - w) qy`` of the separable form (the regret model).
+COMBINE_WEIGHTED = 0
+#: Combination rule ``e = qx - (1 - w) qy`` of the separable form (expected value).
+COMBINE_SHIFTED = 1
+#: The combination rules a :class:`SeparableModel` may declare (the compiled kernel knows each).
+COMBINE_RULES: tuple[int, ...] = (COMBINE_WEIGHTED, COMBINE_SHIFTED)
+
+
+def combine_terms(rule: int, w: Any, qx: Any, qy: Any) -> Any:
+    """The net advantage from the separable form: ``rule`` applied to ``w``, ``qx``, ``qy``.
+
+    Written once for every path: numpy evaluates it on broadcast arrays (the models, the
+    environment's matrix), and the station's compiled kernel compiles this very function
+    for scalars, so all paths compute the same float64 expression.
+
+    Args:
+        rule: :data:`COMBINE_WEIGHTED` or :data:`COMBINE_SHIFTED` (not checked: a hot path;
+            :class:`SeparableModel` checks the rule a class declares).
+        w: The robots' weights (see :meth:`SeparableModel.weight_unchecked`).
+        qx: The first term of each position.
+        qy: The second term of each position.
+    """
+    if rule == COMBINE_WEIGHTED:
+        return w * qx + (1.0 - w) * qy
+    return qx - (1.0 - w) * qy
 
 
 class DecisionModel(ABC):
@@ -92,9 +139,89 @@ class DecisionModel(ABC):
     ) -> NDArray[np.float64]:
         """Unchecked net advantage, arguments already validated (used in hot paths)."""
 
+    def separable_rule(self) -> int | None:
+        """The combination rule under which the fast paths may evaluate this model, or None.
+
+        ``None`` (the default, and the documented fallback): the station and the
+        environment evaluate the model by :meth:`net_advantage_unchecked` on a numpy matrix,
+        whatever the model computes. :class:`SeparableModel` returns its declared rule, so
+        the environment hands its weights and terms to the compiled line kernel.
+        """
+        return None
+
+
+class SeparableModel(DecisionModel):
+    """A model whose net advantage is ``combine_terms(rule, w(p), qx(c_H), qy(c_H))``.
+
+    A new model of this form is one class: declare :attr:`combine_rule` and define
+    :meth:`weight_unchecked` and :meth:`terms_unchecked`; ``_net_advantage`` (and so
+    :meth:`~DecisionModel.net_advantage`) follows, and the station's compiled paths take it.
+    A subclass that overrides ``_net_advantage`` (or :meth:`combine`) no longer says its
+    net advantage in this form: :meth:`separable_rule` then returns ``None`` and it is
+    evaluated by its own method, never silently by the parent's terms. (To keep a model off
+    the compiled paths, write it as a plain :class:`DecisionModel`.)
+
+    Raises:
+        TypeError: When a class declares a ``combine_rule`` that is not one of
+            :data:`COMBINE_RULES`; when a model whose class declares none is evaluated.
+    """
+
+    #: The rule of :func:`combine_terms`: one of :data:`COMBINE_RULES` (``None`` only on
+    #: this abstract base).
+    combine_rule: ClassVar[int | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Refuse a class whose declared rule no kernel knows."""
+        super().__init_subclass__(**kwargs)
+        rule = cls.__dict__.get("combine_rule", COMBINE_RULES[0])
+        if type(rule) is not int or rule not in COMBINE_RULES:
+            raise TypeError(
+                f"{cls.__name__}.combine_rule = {rule!r}: expected one of "
+                f"{', '.join(map(str, COMBINE_RULES))} (COMBINE_WEIGHTED, COMBINE_SHIFTED)"
+            )
+
+    @abstractmethod
+    def weight_unchecked(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The weight ``w`` of each probability ``p`` (elementwise, ``p`` already valid).
+
+        Must lie in ``[0, 1]`` for the station's shortcuts (rows that do not increase
+        along the line) to hold.
+        """
+
+    @abstractmethod
+    def terms_unchecked(
+        self, c_h: NDArray[np.float64], c_w: NDArray[np.float64], c_range: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The two terms ``qx``, ``qy`` of each cost ``c_h`` (elementwise, costs valid).
+
+        They may broadcast (expected value returns ``c_w`` itself as ``qy``).
+        """
+
+    def combine(self, w: Any, qx: Any, qy: Any) -> Any:
+        """:func:`combine_terms` with this model's rule."""
+        return combine_terms(self.combine_rule, w, qx, qy)
+
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        rule = self.combine_rule
+        if rule is None:
+            raise TypeError(f"{type(self).__name__} declares no combine_rule")
+        qx, qy = self.terms_unchecked(c_h, c_w, c_range)
+        return combine_terms(rule, self.weight_unchecked(p), qx, qy)
+
+    def separable_rule(self) -> int | None:
+        """:attr:`combine_rule`, unless a subclass replaced the net advantage (then None)."""
+        cls = type(self)
+        if (
+            cls._net_advantage is not SeparableModel._net_advantage
+            or cls.combine is not SeparableModel.combine
+            or cls.net_advantage_unchecked is not DecisionModel.net_advantage_unchecked
+        ):
+            return None
+        return self.combine_rule
+
 
 @dataclass(frozen=True)
-class ExpectedValueModel(DecisionModel):
+class ExpectedValueModel(SeparableModel):
     """Expected value: ``e_v(n) = c_H(n) - (1 - p) c_w``; choose H iff ``e_v(n) > 0``.
 
     The risk-neutral baseline of the paper: the human is worth asking whenever the expected
@@ -102,13 +229,21 @@ class ExpectedValueModel(DecisionModel):
     """
 
     name: ClassVar[str] = "ev"
+    combine_rule: ClassVar[int | None] = COMBINE_SHIFTED
 
-    def _net_advantage(self, p, c_h, c_w, c_range):
-        return c_h - (1.0 - p) * c_w
+    def weight_unchecked(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``w = p`` itself (the same array, not a copy)."""
+        return p
+
+    def terms_unchecked(
+        self, c_h: NDArray[np.float64], c_w: NDArray[np.float64], c_range: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``qx = c_H`` and ``qy = c_w`` (as given): ``e = c_H - (1 - p) c_w``."""
+        return c_h, c_w
 
 
 @dataclass(frozen=True)
-class RegretModel(DecisionModel):
+class RegretModel(SeparableModel):
     """Extended regret theory (docs/model.md section 4).
 
     ``e_r(n) = w(p) Q(c_H(n) / c_range) + (1 - w(p)) Q((c_H(n) - c_w) / c_range)``
@@ -135,6 +270,7 @@ class RegretModel(DecisionModel):
     gamma1: float = 1.0
 
     name: ClassVar[str] = "regret"
+    combine_rule: ClassVar[int | None] = COMBINE_WEIGHTED
 
     def __post_init__(self) -> None:
         a1, a2, a3 = check_q_parameters(self.alpha1, self.alpha2, self.alpha3)
@@ -160,20 +296,17 @@ class RegretModel(DecisionModel):
             check_probabilities("p", p), self.beta1, self.beta2, self.gamma0, self.gamma1
         )
 
-    def _net_advantage(self, p, c_h, c_w, c_range):
-        wp = self.weight_unchecked(p)
-        q_right, q_wrong = self.regrets_unchecked(c_h, c_w, c_range)
-        return wp * q_right + (1.0 - wp) * q_wrong
-
-    # The two halves of _net_advantage, elementwise: the environment evaluates ``w`` once
-    # per cell and the regrets once per line position, and combines them as above.
+    # The separable form (module docstring): e = w q_right + (1 - w) q_wrong. The
+    # environment evaluates ``w`` once per cell and the regrets once per line position.
     def weight_unchecked(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``w(p)`` without validating ``p`` (a hot path's already valid probabilities).
-
-        With :meth:`regrets_unchecked` it gives the net advantage as
-        ``w q_right + (1 - w) q_wrong``, the same floats as :meth:`net_advantage`.
-        """
+        """``w(p)`` without validating ``p`` (a hot path's already valid probabilities)."""
         return probability_weight_unchecked(p, self.beta1, self.beta2, self.gamma0, self.gamma1)
+
+    def terms_unchecked(
+        self, c_h: NDArray[np.float64], c_w: NDArray[np.float64], c_range: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The two regrets ``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)``."""
+        return self.regrets_unchecked(c_h, c_w, c_range)
 
     def regrets_unchecked(
         self, c_h: NDArray[np.float64], c_w: np.float64, c_range: np.float64
@@ -181,7 +314,7 @@ class RegretModel(DecisionModel):
         """``Q(c_H / c_range)`` and ``Q((c_H - c_w) / c_range)`` without validation.
 
         The regret of a service when the robot is right, and the rejoicing when it is
-        wrong, elementwise over the costs ``c_h`` (see :meth:`weight_unchecked`).
+        wrong, elementwise over the costs ``c_h`` (the terms of :meth:`terms_unchecked`).
         """
         with np.errstate(over="ignore"):  # huge costs over a tiny range: clipped in Q
             d_right = c_h / c_range

@@ -16,23 +16,29 @@ try:  # the compiled kernels
 except ImportError:  # pragma: no cover - numba is a core dependency
     _numba = None
 
+from regret_search_env.decision.models import combine_terms
 from regret_search_env.station.ties import TIE_RTOL
 
+# The models' own combination rule, compiled for scalars (inlined: no call in the loops).
+# numba's cache does not see edits to combine_terms (another file): clear __pycache__ then.
+_combine = _numba.njit(inline="always")(combine_terms) if _numba is not None else None
 
-def line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, monotone, out):
+
+def line_kernel(rule, method, cand, cells, weight_map, p_map, qx, qy, monotone, out):
     """``"paper"`` (``method`` 0) or ``"fifo"`` (1) for the environment, compiled.
 
     The same comparisons and the same float64 arithmetic as :func:`order_paper` and
     :func:`order_fifo` on the matrix ``e`` the environment would build (a test compares
-    them), without building it in numpy. Robot ``cand[i]`` stands on
-    ``cells[cand[i]]``; its net advantage at position ``c + 1`` is
-    ``w qx[c] + (1 - w) qy[c]`` with ``w = weight_map[robot, cell]`` (``kind`` 0, regret:
-    ``qx``, ``qy`` the two regrets) or ``qx[c] - (1 - p) c_w`` (``kind`` 1, expected value:
-    ``qx`` the human costs). With ``monotone`` (rows non-increasing along the line) only
-    the positions up to the last one at which someone is willing are evaluated: beyond
-    them nobody is, so neither ordering looks there. Writes the line (indices into ``cand``)
-    to ``out``, followed by the rejected candidates in ascending order, and returns the
-    line's length.
+    them), without building it in numpy. Robot ``cand[i]`` stands on ``cells[cand[i]]``;
+    its net advantage at position ``c + 1`` is the model's separable form
+    ``combine_terms(rule, w, qx[c], qy[c])`` with ``w = weight_map[robot, cell]`` and
+    ``rule`` the model's :attr:`~regret_search_env.decision.SeparableModel.combine_rule`
+    (:func:`~regret_search_env.decision.combine_terms` is compiled into this kernel, so it
+    is the very expression numpy evaluates); ``p_map`` gives the tie keys ``p``. With
+    ``monotone`` (rows non-increasing along the line) only the positions up to the last one
+    at which someone is willing are evaluated: beyond them nobody is, so neither ordering
+    looks there. Writes the line (indices into ``cand``) to ``out``, followed by the rejected
+    candidates in ascending order, and returns the line's length.
     """
     m = cand.shape[0]
     a = np.empty(m)
@@ -41,28 +47,20 @@ def line_kernel(kind, method, cand, cells, weight_map, p_map, qx, qy, c_w, monot
         r = cand[i]
         a[i] = weight_map[r, cells[r]]
         p[i] = p_map[r, cells[r]]
-    # e[i, c]: the models' own arithmetic, w qx + (1 - w) qy or qx - (1 - p) c_w.
     width = m
     if monotone:  # the leading positive entries of each row, at most
         width = 0
         for i in range(m):
             c = 0
             while c < m:
-                if kind == 0:
-                    x = a[i] * qx[c] + (1.0 - a[i]) * qy[c]
-                else:
-                    x = qx[c] - (1.0 - a[i]) * c_w
-                if not x > 0.0:
+                if not _combine(rule, a[i], qx[c], qy[c]) > 0.0:
                     break
                 c += 1
             width = max(width, c)
     e = np.empty((m, width))
     for i in range(m):
         for c in range(width):
-            if kind == 0:
-                e[i, c] = a[i] * qx[c] + (1.0 - a[i]) * qy[c]
-            else:
-                e[i, c] = qx[c] - (1.0 - a[i]) * c_w
+            e[i, c] = _combine(rule, a[i], qx[c], qy[c])
     kept = np.zeros(m, dtype=np.bool_)
     length = 0
     if method == 1:  # fifo: a robot is rejected iff e <= 0 where it would stand
