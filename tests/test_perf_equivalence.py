@@ -237,16 +237,40 @@ def test_action_masks_are_shared_read_only():
     assert mask.dtype == np.int8 and not mask.flags.writeable
 
 
-def test_compiled_tie_check_equals_numpy():
-    """The station's swap test (used by "optimal" and "sorted"), compiled and in numpy."""
-    from regret_search_env.station.orderings import has_ties, has_ties_numpy
+def test_compiled_tie_pass_equals_numpy():
+    """The station's tie pass ("optimal", "sorted"), compiled and in numpy, on rounded
+    matrices (many exact ties), every tolerance from none to coarse, any line."""
+    from regret_search_env.station.kernels import canonical_ties_kernel
+    from regret_search_env.station.orderings import canonical_ties
+    from regret_search_env.station.ties import canonical_ties_reference
 
+    if canonical_ties_kernel is None:
+        pytest.skip("numba is not installed")
     rng = np.random.default_rng(11)
-    for _ in range(600):
+    changed = 0
+    for trial in range(1500):
         n = int(rng.integers(1, 30))
         e = np.round(rng.normal(size=(n, n)), int(rng.integers(0, 3)))
-        m = int(rng.integers(1, n + 1))
-        perm = rng.permutation(n)
-        line, rejected = perm[:m], np.sort(perm[m:])
+        p = rng.random(n) if trial % 2 else rng.choice([0.2, 0.5, 0.7], n)
+        m = int(rng.integers(0, n + 1))
+        line = rng.permutation(n)[:m].astype(np.int64)
         tol = float(rng.choice([0.0, 1e-12, 0.05, 0.5]))
-        assert has_ties(e, line, rejected, tol) == has_ties_numpy(e, line, rejected, tol)
+        want = canonical_ties_reference(e, p, line, tol)
+        got = canonical_ties(e, p, line, tol)
+        assert got.dtype == want.dtype == np.int64
+        assert got.tolist() == want.tolist()
+        changed += want.tolist() != line.tolist()
+    assert changed > 300  # the draws do exercise swaps, takeovers and trims
+    # A NaN key, float32 input: the numpy reference serves (and agrees with itself).
+    e = np.round(rng.normal(size=(5, 5)), 0)
+    line = np.arange(3, dtype=np.int64)
+    p = np.array([0.5, np.nan, 0.5, 0.1, 0.1])
+    assert (
+        canonical_ties(e, p, line, 0.5).tolist()
+        == canonical_ties_reference(e, p, line, 0.5).tolist()
+    )
+    e32 = e.astype(np.float32)
+    assert (
+        canonical_ties(e32, p, line, 0.5).tolist()
+        == canonical_ties_reference(e32, p, line, 0.5).tolist()
+    )

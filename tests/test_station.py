@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.decision import (
     DEFAULT_PRESET,
     ExpectedValueModel,
@@ -196,8 +197,8 @@ def test_invalid_arguments_are_named(kwargs, pattern):
         order_line(**args)
 
 
-def test_small_and_large_tie_passes_agree(monkeypatch):
-    """The pure-Python tie pass for short lines equals the vectorised one, line for line."""
+def test_compiled_and_numpy_tie_passes_agree(monkeypatch):
+    """The compiled tie pass equals its numpy reference, line for line (numpy "optimal")."""
     monkeypatch.setattr(orderings, "COMPILED_LINE", 0)  # both on the numpy "optimal" path
     rng = np.random.default_rng(99)
     cases = []
@@ -205,10 +206,21 @@ def test_small_and_large_tie_passes_agree(monkeypatch):
         p, sched, c_w = random_instance(rng)
         for model in MODELS:
             cases.append((p, model, sched, c_w))
-    small = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
-    monkeypatch.setattr(orderings, "SMALL_LINE", -1)
-    large = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
-    assert small == large
+    compiled = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    monkeypatch.setattr(orderings, "canonical_ties_kernel", None)
+    reference = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    assert compiled == reference
+
+
+def has_ties(e, line, rejected, tol):
+    """Whether a swap of two kept robots, or of a kept and a rejected one, keeps ``G``."""
+    m = line.size
+    cross = e[line, :m]  # cross[i, j] = e[line[i], j]
+    diag = cross.diagonal()
+    swap = cross.T + cross - diag[:, None] - diag[None, :]
+    if np.count_nonzero(np.abs(swap) <= tol) > m:  # the diagonal is always 0
+        return True
+    return bool(rejected.size) and bool((np.abs(e[rejected, :m] - diag) <= tol).any())
 
 
 needs_numba = pytest.mark.skipif(
@@ -275,7 +287,7 @@ def test_compiled_optimal_equals_reference_bit_for_bit():
         long_lines += compiled.length >= 8
         tol = tie_rule.usable_tolerance(e)
         line = compiled.line
-        ties += compiled.length > 0 and orderings.has_ties(e, line, compiled.rejected, tol)
+        ties += compiled.length > 0 and has_ties(e, line, compiled.rejected, tol)
     assert checked == 3000
     # The draws exercise what they claim to: empty lines, long sums, real ties.
     assert empty > 100 and long_lines > 100 and ties > 300
@@ -299,7 +311,10 @@ def test_compiled_optimal_on_handmade_ties():
 
 @needs_numba
 def test_compiled_line_sum_rounds_as_numpy():
-    """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms."""
+    """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms.
+
+    So is core.metrics.numpy_sum, its twin on Python lists.
+    """
     rng = np.random.default_rng(5)
     for _ in range(3000):
         m = int(rng.integers(0, orderings.COMPILED_LINE + 1))
@@ -309,6 +324,7 @@ def test_compiled_line_sum_rounds_as_numpy():
         e[line, np.arange(m)] = terms
         expected = float(e[line, np.arange(m)].sum()) if m else 0.0
         assert kernels.line_sum_kernel(e, line, m) == expected
+        assert numpy_sum(e[line, np.arange(m)].tolist()) == expected  # the Python twin
     assert orderings.COMPILED_LINE <= 128
 
 

@@ -2,7 +2,8 @@
 
 :func:`line_kernel` orders the environment's lines (``"paper"``, ``"fifo"``) from the model's
 terms; :func:`optimal_prepare_kernel`, :func:`optimal_finish_kernel` and
-:func:`line_sum_kernel` are the compiled parts of ``"optimal"`` on short lines. Tests compare
+:func:`line_sum_kernel` are the compiled parts of ``"optimal"`` on short lines, and
+:func:`canonical_ties_kernel` is the tie pass of ``"optimal"`` and ``"sorted"``. Tests compare
 each with its reference (tests/test_station.py, tests/test_perf_equivalence.py,
 tests/test_pins.py). Without numba the kernels are ``None`` and the references serve.
 """
@@ -170,30 +171,6 @@ if _numba is not None:
     line_kernel = _numba.njit(cache=True, nogil=True)(line_kernel)
 
 
-def has_ties_kernel(e, line, rejected, tol):
-    """:func:`has_ties`, compiled: the same float expressions, evaluated in place."""
-    m = line.shape[0]
-    zeros = 0
-    for i in range(m):
-        for j in range(m):
-            # numpy: (cross.T + cross - diag[:, None]) - diag[None, :]
-            x = ((e[line[j], i] + e[line[i], j]) - e[line[i], i]) - e[line[j], j]
-            if abs(x) <= tol:
-                zeros += 1
-    if zeros > m:
-        return True
-    for q in range(rejected.shape[0]):
-        for j in range(m):
-            if abs(e[rejected[q], j] - e[line[j], j]) <= tol:
-                return True
-    return False
-
-
-if _numba is not None:
-    has_ties_kernel = _numba.njit(cache=True, nogil=True)(has_ties_kernel)
-else:  # pragma: no cover - numba is a core dependency
-    has_ties_kernel = None
-
 #: Whether :func:`line_kernel` is compiled (numba installed).
 HAVE_LINE_KERNEL: bool = _numba is not None
 
@@ -270,7 +247,11 @@ def line_sum_kernel(e, line, m):
     running sums (term ``i`` into sum ``i % 8``) over the whole blocks of eight, combined
     ``((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))``, then the remaining terms in turn;
     the result is added to the reduction's initial 0. Longer lines are not summed here
-    (:data:`COMPILED_LINE`); a test compares this with numpy on adversarial terms.
+    (:data:`~regret_search_env.station.orderings.COMPILED_LINE`). Its twin on Python lists
+    is :func:`regret_search_env.core.metrics.numpy_sum` (the step's team cost, where a
+    compiled call would cost more than the sum): two implementations because one runs
+    inside compiled code and the other on lists; a test compares both with numpy's sum on
+    adversarial terms.
     """
     total = 0.0
     if m < 8:
@@ -303,28 +284,19 @@ def line_sum_kernel(e, line, m):
     return total + block
 
 
-def optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
-    """Compiled second half of :func:`order_optimal_compiled`: from the assignment on.
+def canonical_ties_kernel(e, p, line, where, m, tol):
+    """The station's tie pass, compiled: the tie rule applied to an optimal line in place.
 
-    In the order of :func:`order_optimal`: the served robots ordered by position, the tie
-    pass of :func:`canonical_ties_small` (the same float expressions, evaluated in the same
-    order; the smallest key ``(p, index)`` wins), the trailing trim of
-    :func:`canonical_ties`; then, as :func:`line_order`, the rejected robots (ascending)
-    and ``G`` (:func:`line_sum_kernel`).
+    ``line[:m]`` is the line (robot indices, position 1 first) and ``where[r]`` the position
+    of robot ``r`` or ``-1`` if it is rejected; both are updated, and the new length is
+    returned. Position by position from the front, the robot placed there becomes the one
+    with the smallest key ``(p, index)`` among those that can trade places with it (a later
+    robot) or take it (a rejected robot) with ``|change of G| <= tol``; then trailing robots
+    whose net advantage is ``<= tol`` leave (ties are R). The numpy reference is
+    :func:`~regret_search_env.station.ties.canonical_ties_reference`: the same float
+    expressions, evaluated in the same order (a test compares them).
     """
     n = e.shape[0]
-    at = np.full(value.shape[1], -1, dtype=np.int64)  # robot served at each position
-    for q in range(rows.shape[0]):
-        if value[rows[q], slots[q]] > 0.0:
-            at[slots[q]] = cand[rows[q]]
-    line = np.empty(n, dtype=np.int64)
-    where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
-    m = 0
-    for c in range(at.shape[0]):
-        if at[c] >= 0:
-            line[m] = at[c]
-            where[at[c]] = m
-            m += 1
     for i in range(m):
         a = line[i]
         own = e[a, i]
@@ -352,6 +324,30 @@ def optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
     while m > 0 and e[line[m - 1], m - 1] <= tol:
         where[line[m - 1]] = -1
         m -= 1
+    return m
+
+
+def optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
+    """Compiled second half of :func:`order_optimal_compiled`: from the assignment on.
+
+    In the order of :func:`order_optimal`: the served robots ordered by position, the tie
+    pass (:func:`canonical_ties_kernel`); then, as :func:`line_order`, the rejected robots
+    (ascending) and ``G`` (:func:`line_sum_kernel`).
+    """
+    n = e.shape[0]
+    at = np.full(value.shape[1], -1, dtype=np.int64)  # robot served at each position
+    for q in range(rows.shape[0]):
+        if value[rows[q], slots[q]] > 0.0:
+            at[slots[q]] = cand[rows[q]]
+    line = np.empty(n, dtype=np.int64)
+    where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
+    m = 0
+    for c in range(at.shape[0]):
+        if at[c] >= 0:
+            line[m] = at[c]
+            where[at[c]] = m
+            m += 1
+    m = canonical_ties_kernel(e, p, line, where, m, tol)
     rejected = np.empty(n - m, dtype=np.int64)
     q = 0
     for r in range(n):
@@ -364,14 +360,16 @@ def optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
 if _numba is not None:
     line_sum_kernel = _numba.njit(cache=True, nogil=True)(line_sum_kernel)
     optimal_prepare_kernel = _numba.njit(cache=True, nogil=True)(optimal_prepare_kernel)
+    canonical_ties_kernel = _numba.njit(cache=True, nogil=True)(canonical_ties_kernel)
     optimal_finish_kernel = _numba.njit(cache=True, nogil=True)(optimal_finish_kernel)
 else:  # pragma: no cover - numba is a core dependency
     line_sum_kernel = optimal_prepare_kernel = optimal_finish_kernel = None
+    canonical_ties_kernel = None
 
 
 __all__ = [
     "HAVE_LINE_KERNEL",
-    "has_ties_kernel",
+    "canonical_ties_kernel",
     "line_kernel",
     "line_sum_kernel",
     "optimal_finish_kernel",

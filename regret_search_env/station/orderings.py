@@ -34,12 +34,13 @@ from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from regret_search_env.station.kernels import (
-    has_ties_kernel,
+    canonical_ties_kernel,
     optimal_finish_kernel,
     optimal_prepare_kernel,
 )
 from regret_search_env.station.ties import (
     TIE_RTOL,
+    canonical_ties_reference,
     key_order,
     pick_best,
     rank_tolerant,
@@ -137,129 +138,28 @@ def canonical_ties(
 ) -> NDArray[np.int64]:
     """Apply the documented tie rule to an optimal line without changing ``G`` (beyond noise).
 
-    Position by position from the front, the robot placed there is the one with the smallest
-    key ``(p, index)`` among those that can be swapped into it (from a later position or from
-    the rejected set) without changing ``G``. Such ties are real, not only numerical: robots
-    with equal ``p``; a weight ``w`` saturated at ``gamma0`` (the ``yg`` preset below
-    ``p ~ 0.3``); every pair under expected value, whose ``G`` ignores the order of the kept
-    robots; and, under regret, pairs of positions whose cost differences mirror each other
-    (``c_H(n) = -10 n`` with ``c_w = -30`` makes ``e(1) - e(2)`` independent of ``w``).
-    Finally ties are R: trailing robots whose net advantage is within tolerance of 0 leave.
+    The station's one tie pass (see
+    :func:`~regret_search_env.station.ties.canonical_ties_reference` for the rule and why
+    the ties are real): :func:`~regret_search_env.station.kernels.canonical_ties_kernel`,
+    or its numpy reference without numba, for float64 input other than float64, or when a
+    ``p`` is not finite (the kernel's comparisons do not order a NaN as numpy's sort does).
+    ``tol`` defaults to :func:`~regret_search_env.station.ties.usable_tolerance` of ``e``.
     """
-    n = p.size
     tol = usable_tolerance(e) if tol is None else tol  # "sorted" passes the same value
-    line = line.copy()
-    m = line.size
-    out = np.ones(n, dtype=bool)
-    out[line] = False
-    if m and m * n <= SMALL_LINE:
-        line = np.asarray(canonical_ties_small(e, p, line, out, tol), dtype=np.int64)
-    elif m and has_ties(e, line, np.flatnonzero(out), tol):
-        where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
-        where[line] = np.arange(m)
-        for i in range(m):
-            a = line[i]
-            later = line[i + 1 :]
-            j = np.arange(i + 1, m)
-            rejected = np.flatnonzero(out)
-            # G change when a (at i) and a later robot b (at j) trade places, or when an
-            # outsider c takes position i and a leaves.
-            swap = e[later, i] + e[a, j] - e[a, i] - e[later, j]
-            trade = e[rejected, i] - e[a, i]
-            cands = np.concatenate(
-                [[a], later[np.abs(swap) <= tol], rejected[np.abs(trade) <= tol]]
-            ).astype(np.int64)
-            if cands.size == 1:
-                continue
-            b = int(key_order(cands, p)[0])
-            if b == a:
-                continue
-            if where[b] >= 0:
-                k = int(where[b])
-                line[i], line[k] = b, a
-                where[a], where[b] = k, i
-            else:
-                line[i] = b
-                out[b], out[a] = False, True
-                where[a], where[b] = -1, i
-    while line.size and e[line[-1], line.size - 1] <= tol:
-        line = line[:-1]
-    return line
-
-
-#: Lines with ``m * N`` at most this go through the pure-Python tie pass (numpy's per-call
-#: overhead dominates on the station's usual lines of a few robots).
-SMALL_LINE = 256
-
-
-def canonical_ties_small(
-    e: NDArray[np.float64],
-    p: NDArray[np.float64],
-    line: NDArray[np.int64],
-    out: NDArray[np.bool_],
-    tol: float,
-) -> list[int]:
-    """The tie pass of :func:`canonical_ties` on Python lists: same arithmetic, same result.
-
-    Each sum is evaluated in the same order as the numpy version, in float64, so both give
-    bit-identical decisions (a test compares them).
-    """
-    rows = e.tolist()
-    keys = p.tolist()
-    order = line.tolist()
-    rejected = [int(r) for r in np.flatnonzero(out)]
-    where = {r: i for i, r in enumerate(order)}
-    m = len(order)
-    for i in range(m):
-        a = order[i]
-        row_a = rows[a]
-        own = row_a[i]
-        cands = [a]
-        for j in range(i + 1, m):
-            row_b = rows[order[j]]
-            if abs(row_b[i] + row_a[j] - own - row_b[j]) <= tol:
-                cands.append(order[j])
-        cands.extend(c for c in rejected if abs(rows[c][i] - own) <= tol)
-        if len(cands) == 1:
-            continue
-        b = min(cands, key=lambda r: (keys[r], r))
-        if b == a:
-            continue
-        if b in where:
-            k = where[b]
-            order[i], order[k] = b, a
-            where[a], where[b] = k, i
-        else:
-            order[i] = b
-            rejected.remove(b)
-            rejected.append(a)
-            rejected.sort()
-            del where[a]
-            where[b] = i
-    return order
-
-
-def has_ties(
-    e: NDArray[np.float64], line: NDArray[np.int64], rejected: NDArray[np.int64], tol: float
-) -> bool:
-    """Whether any swap of two kept robots, or of a kept and a rejected one, keeps ``G``."""
-    if has_ties_kernel is not None:  # the same sums, without the m x m temporaries
-        return bool(has_ties_kernel(e, line, rejected, tol))
-    return has_ties_numpy(e, line, rejected, tol)
-
-
-def has_ties_numpy(
-    e: NDArray[np.float64], line: NDArray[np.int64], rejected: NDArray[np.int64], tol: float
-) -> bool:
-    """:func:`has_ties` in numpy (the reference of the compiled one)."""
-    m = line.size
-    cross = e[line, :m]  # cross[i, j] = e[line[i], j]
-    diag = cross.diagonal()
-    swap = cross.T + cross - diag[:, None] - diag[None, :]
-    # The diagonal (a robot swapped with itself) is always 0: more than m zeros is a tie.
-    if np.count_nonzero(np.abs(swap) <= tol) > m:
-        return True
-    return bool(rejected.size) and bool((np.abs(e[rejected, :m] - diag) <= tol).any())
+    if (
+        canonical_ties_kernel is None
+        or e.dtype != np.float64
+        or p.dtype != np.float64
+        or not np.isfinite(p).all()
+    ):
+        return canonical_ties_reference(e, p, line, tol)
+    n, m = p.size, line.size
+    buffer = np.empty(n, dtype=np.int64)
+    buffer[:m] = line
+    where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
+    where[line] = np.arange(m)
+    m = canonical_ties_kernel(e, p, buffer, where, m, float(tol))
+    return buffer[:m].copy()
 
 
 # -- "optimal" on short lines, compiled ------------------------------------------------------

@@ -9,7 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-#: Relative tolerance under which two values count as a tie.
+#: Relative tolerance under which two net advantages (or sums of them, ``G``) count as a
+#: tie, relative to the largest ``|e|`` a line can use. It is not the planner's
+#: :data:`regret_search_env.planners.TIE_RTOL` (``1e-9``), which compares the values of
+#: moves (sums of many more terms over a region); the two mean different things and are
+#: tuned separately. All of the station (numpy and compiled) uses this one.
 TIE_RTOL = 1e-10
 
 
@@ -66,4 +70,66 @@ def rank_tolerant(
     return out
 
 
-__all__ = ["TIE_RTOL", "key_order", "pick_best", "rank_tolerant", "tolerance", "usable_tolerance"]
+def canonical_ties_reference(
+    e: NDArray[np.float64], p: NDArray[np.float64], line: NDArray[np.int64], tol: float
+) -> NDArray[np.int64]:
+    """The tie pass in numpy: the documented tie rule applied to an optimal line.
+
+    The reference of :func:`~regret_search_env.station.kernels.canonical_ties_kernel`
+    (which the orderings call; this one serves without numba) and its documentation.
+    Position by position from the front, the robot placed there is the one with the smallest
+    key ``(p, index)`` among those that can be swapped into it (from a later position or from
+    the rejected set) without changing ``G`` by more than ``tol``. Such ties are real, not
+    only numerical: robots with equal ``p``; a weight ``w`` saturated at ``gamma0`` (the
+    ``yg`` preset below ``p ~ 0.3``); every pair under expected value, whose ``G`` ignores the
+    order of the kept robots; and, under regret, pairs of positions whose cost differences
+    mirror each other (``c_H(n) = -10 n`` with ``c_w = -30`` makes ``e(1) - e(2)``
+    independent of ``w``). Finally ties are R: trailing robots whose net advantage is within
+    ``tol`` of 0 leave.
+    """
+    n = p.size
+    line = line.copy()
+    m = line.size
+    out = np.ones(n, dtype=bool)
+    out[line] = False
+    where = np.full(n, -1, dtype=np.int64)  # position of each robot, -1 if rejected
+    where[line] = np.arange(m)
+    for i in range(m):
+        a = line[i]
+        later = line[i + 1 :]
+        j = np.arange(i + 1, m)
+        rejected = np.flatnonzero(out)
+        # G change when a (at i) and a later robot b (at j) trade places, or when an
+        # outsider c takes position i and a leaves.
+        swap = e[later, i] + e[a, j] - e[a, i] - e[later, j]
+        trade = e[rejected, i] - e[a, i]
+        cands = np.concatenate(
+            [[a], later[np.abs(swap) <= tol], rejected[np.abs(trade) <= tol]]
+        ).astype(np.int64)
+        if cands.size == 1:
+            continue
+        b = int(key_order(cands, p)[0])
+        if b == a:
+            continue
+        if where[b] >= 0:
+            k = int(where[b])
+            line[i], line[k] = b, a
+            where[a], where[b] = k, i
+        else:
+            line[i] = b
+            out[b], out[a] = False, True
+            where[a], where[b] = -1, i
+    while line.size and e[line[-1], line.size - 1] <= tol:
+        line = line[:-1]
+    return line
+
+
+__all__ = [
+    "TIE_RTOL",
+    "canonical_ties_reference",
+    "key_order",
+    "pick_best",
+    "rank_tolerant",
+    "tolerance",
+    "usable_tolerance",
+]
