@@ -27,7 +27,8 @@ from regret_search_env.planners import (
     DPPlanner,
     GreedyPlanner,
 )
-from regret_search_env.station import line_kernel, order_from_matrix
+from regret_search_env.station import line_kernel, order_from_matrix, orderings
+from regret_search_env.station.api import line_order
 
 pytestmark = pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
 
@@ -201,7 +202,10 @@ def test_line_kernel_orders_as_order_from_matrix(method):
                 p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
             )
         assert np.array_equal(e, e_ref)
-        want = order_from_matrix(e_ref, p, method)
+        reference = orderings.order_paper(e_ref, p) if method == "paper" else None
+        reference = orderings.order_fifo(e_ref) if reference is None else reference
+        want = line_order(e_ref, m, reference, method)  # the numpy reference
+        assert order_from_matrix(e_ref, p, method) == want  # the compiled matrix path
         cand = np.arange(m, dtype=np.int64)
         out = np.zeros(m, dtype=np.int64)
         for monotone in (False, True):
@@ -215,6 +219,10 @@ def test_line_kernel_orders_as_order_from_matrix(method):
         width = max(int((e_ref > 0).sum(axis=1).max()), 1)
         cut = order_from_matrix(e_ref[:, :width], p, method)
         assert cut.line.tolist() == want.line.tolist()
+        cut_reference = orderings.order_paper(e_ref[:, :width], p)
+        if method == "fifo":
+            cut_reference = orderings.order_fifo(e_ref[:, :width])
+        assert cut_reference == want.line.tolist()
 
 
 def test_numpy_sum_order():

@@ -37,6 +37,7 @@ from regret_search_env.station import (
     order_from_matrix,
     order_line,
 )
+from regret_search_env.station.orderings import order_paper
 from regret_search_env.world import World
 
 EV = ExpectedValueModel()
@@ -173,7 +174,8 @@ def test_paper_step_three_on_the_numpy_path(p, slope, want):
     res = order_line(p, EV, slope, C_W, "paper")
     assert res.line.tolist() == want and res.rejected.tolist() == []
     res = order_from_matrix(e, np.asarray(p, dtype=np.float64), "paper")
-    assert res.line.tolist() == want
+    assert res.line.tolist() == want  # the compiled matrix kernel, where numba is there
+    assert order_paper(e, np.asarray(p, dtype=np.float64)) == want  # the numpy reference
 
 
 @pytest.mark.skipif(not HAVE_LINE_KERNEL, reason="the compiled line kernel needs numba")

@@ -294,6 +294,41 @@ def test_compiled_optimal_equals_reference_bit_for_bit():
 
 
 @needs_numba
+@pytest.mark.parametrize("method", ["paper", "fifo"])
+def test_compiled_paper_and_fifo_equal_their_numpy_references(method):
+    """order_from_matrix's compiled "paper"/"fifo" against orderings.order_paper/order_fifo.
+
+    Random lines with exact ties (duplicated p, the EV model, yg's saturated weight, rounded
+    matrices), matrices narrower and wider than N; non-finite entries take the numpy path.
+    """
+    rng = np.random.default_rng(77)
+    models = [*MODELS, RegretModel.preset(DEFAULT_PRESET)]
+    shortened = 0
+    for trial in range(2000):
+        n = int(rng.integers(1, 14))
+        p = rng.uniform(0.0, 1.0, n)
+        if trial % 3 == 0:
+            p = rng.choice(np.round(rng.uniform(0.0, 1.0, 3), 2), n)
+        if trial % 4 == 0:  # a rounded matrix: many exact ties of values and differences
+            e = np.round(rng.normal(0.5, 1.0, (n, int(rng.integers(1, n + 3)))), 1)
+            e = -np.sort(-e, axis=1)  # rows decrease (Theorem 1)
+        else:
+            slope = float(rng.choice([0.05, 0.5, 1.5, 3.0, 10.0]))
+            width = n if trial % 5 else int(rng.integers(1, n + 3))
+            e = net_advantage_matrix(p, models[trial % 4], -slope, -30.0, n_positions=width)
+        assert orderings.order_compiled(e, p, method) is not None  # the compiled path applies
+        got = order_from_matrix(e, p, method)
+        line = orderings.order_paper(e, p) if method == "paper" else orderings.order_fifo(e)
+        assert got == api.line_order(e, n, line, method)
+        shortened += got.length < n
+    assert shortened > 300
+    bad = np.array([[1.0, np.nan], [2.0, 1.0]])
+    assert orderings.order_compiled(bad, np.array([0.1, 0.2]), method) is None
+    assert orderings.order_compiled(bad[:, :1], np.array([0.1, np.inf]), method) is None
+    assert order_from_matrix(bad, np.array([0.1, 0.2]), method).method == method  # numpy
+
+
+@needs_numba
 def test_compiled_optimal_on_handmade_ties():
     """Equal rows, a robot tied with a rejected one, ties within rounding, one robot."""
     cases = [

@@ -23,6 +23,7 @@ from regret_search_env.decision.models import (
 from regret_search_env.decision.schedules import HumanCostLike, as_human_cost
 from regret_search_env.station.orderings import (
     order_brute_force,
+    order_compiled,
     order_fifo,
     order_optimal,
     order_optimal_compiled,
@@ -144,6 +145,9 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
     """Order a line from a precomputed net-advantage matrix (see :func:`order_line`).
 
     ``e`` has one row per robot and one column per position; ``p`` gives the tie keys.
+    ``"paper"``, ``"fifo"`` and ``"optimal"`` on short lines run compiled
+    (:mod:`~regret_search_env.station.kernels`), with the same results as their numpy
+    references in :mod:`~regret_search_env.station.orderings`, which serve otherwise.
     """
     n = p.size
     if n == 0:
@@ -155,11 +159,15 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
             return LineOrder(compiled[0], compiled[1], compiled[2], method)
         line = order_optimal(e, p)
     elif method == "paper":
-        line = order_paper(e, p)
+        line = order_compiled(e, p, method)
+        if line is None:
+            line = order_paper(e, p)
     elif method == "brute_force":
         line = order_brute_force(e, p)
     elif method == "fifo":
-        line = order_fifo(e)
+        line = order_compiled(e, p, method)
+        if line is None:
+            line = order_fifo(e)
     elif method == "sorted":
         line = order_sorted(e, p)
     else:  # pragma: no cover - guarded by check_choice in order_line

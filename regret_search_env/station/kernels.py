@@ -28,9 +28,8 @@ _combine = _numba.njit(inline="always")(combine_terms) if _numba is not None els
 def line_kernel(rule, method, cand, cells, weight_map, p_map, qx, qy, monotone, out):
     """``"paper"`` (``method`` 0) or ``"fifo"`` (1) for the environment, compiled.
 
-    The same comparisons and the same float64 arithmetic as :func:`order_paper` and
-    :func:`order_fifo` on the matrix ``e`` the environment would build (a test compares
-    them), without building it in numpy. Robot ``cand[i]`` stands on ``cells[cand[i]]``;
+    :func:`matrix_order_kernel` on the matrix ``e`` the environment would build (a test
+    compares them), built here rather than in numpy. Robot ``cand[i]`` stands on ``cells[cand[i]]``;
     its net advantage at position ``c + 1`` is the model's separable form
     ``combine_terms(rule, w, qx[c], qy[c])`` with ``w = weight_map[robot, cell]`` and
     ``rule`` the model's :attr:`~regret_search_env.decision.SeparableModel.combine_rule`
@@ -62,6 +61,20 @@ def line_kernel(rule, method, cand, cells, weight_map, p_map, qx, qy, monotone, 
     for i in range(m):
         for c in range(width):
             e[i, c] = _combine(rule, a[i], qx[c], qy[c])
+    return matrix_order_kernel(method, e, p, out)
+
+
+def matrix_order_kernel(method, e, p, out):
+    """``"paper"`` (``method`` 0) or ``"fifo"`` (1) on a net-advantage matrix, compiled.
+
+    ``e`` has one row per robot and one column per position, ``p`` the tie keys; the rules
+    and the float64 comparisons are those of the numpy references
+    :func:`~regret_search_env.station.orderings.order_paper` and
+    :func:`~regret_search_env.station.orderings.order_fifo` (tests compare them). Writes the
+    line (row indices) to ``out``, followed by the rejected rows in ascending order, and
+    returns the line's length. ``e`` and ``p`` must be finite.
+    """
+    m, width = e.shape
     kept = np.zeros(m, dtype=np.bool_)
     length = 0
     if method == 1:  # fifo: a robot is rejected iff e <= 0 where it would stand
@@ -80,36 +93,11 @@ def line_kernel(rule, method, cand, cells, weight_map, p_map, qx, qy, monotone, 
                 length = c + 1
         alive = np.arange(m)
         if 0 < length < m:
-            # rank_tolerant on e(length): lexsort((index, p, -value)), a strict order
-            # (any sort gives it: a bottom-up merge sort), then runs of values within the
-            # tolerance of their first re-sorted by (p, index).
+            # rank_tolerant on e(length): robots by decreasing value, then runs of values
+            # within the tolerance of their first re-sorted by (p, index). Which of several
+            # exactly equal values comes first changes no run, so any sort by value will do.
             col = e[:, length - 1]
-            order = np.arange(m)
-            spare = np.empty(m, dtype=np.int64)
-            step = 1
-            while step < m:
-                for lo in range(0, m, 2 * step):
-                    mid = min(lo + step, m)
-                    hi = min(lo + 2 * step, m)
-                    x, y, k = lo, mid, lo
-                    while x < mid or y < hi:
-                        take_y = False
-                        if x >= mid:
-                            take_y = True
-                        elif y < hi:
-                            u, v = order[y], order[x]
-                            take_y = col[u] > col[v] or (
-                                col[u] == col[v] and (p[u] < p[v] or (p[u] == p[v] and u < v))
-                            )
-                        if take_y:
-                            spare[k] = order[y]
-                            y += 1
-                        else:
-                            spare[k] = order[x]
-                            x += 1
-                        k += 1
-                order, spare = spare, order
-                step *= 2
+            order = np.argsort(-col, kind="mergesort")
             scale = 0.0
             for i in range(m):
                 scale = max(scale, abs(col[i]))
@@ -168,7 +156,10 @@ def line_kernel(rule, method, cand, cells, weight_map, p_map, qx, qy, monotone, 
 
 
 if _numba is not None:
+    matrix_order_kernel = _numba.njit(cache=True, nogil=True)(matrix_order_kernel)
     line_kernel = _numba.njit(cache=True, nogil=True)(line_kernel)
+else:  # pragma: no cover - numba is a core dependency
+    matrix_order_kernel = None
 
 
 #: Whether :func:`line_kernel` is compiled (numba installed).
@@ -372,6 +363,7 @@ __all__ = [
     "canonical_ties_kernel",
     "line_kernel",
     "line_sum_kernel",
+    "matrix_order_kernel",
     "optimal_finish_kernel",
     "optimal_prepare_kernel",
 ]

@@ -35,6 +35,7 @@ from scipy.optimize import linear_sum_assignment
 
 from regret_search_env.station.kernels import (
     canonical_ties_kernel,
+    matrix_order_kernel,
     optimal_finish_kernel,
     optimal_prepare_kernel,
 )
@@ -46,6 +47,31 @@ from regret_search_env.station.ties import (
     rank_tolerant,
     usable_tolerance,
 )
+
+
+def order_compiled(e: NDArray[np.float64], p: NDArray[np.float64], method: str) -> list[int] | None:
+    """``"paper"`` or ``"fifo"``'s line by the compiled kernel, or ``None`` (numpy serves).
+
+    :func:`~regret_search_env.station.kernels.matrix_order_kernel` runs the rules of
+    :func:`order_paper` and :func:`order_fifo` (their numpy references, which serve when
+    this returns ``None``: numba missing, arrays other than a float64 matrix and vector of
+    matching size, or a NaN or an infinity in ``e`` or ``p``, whose ordering the kernel's
+    comparisons do not mimic).
+    """
+    n = p.shape[0]
+    if (
+        matrix_order_kernel is None
+        or e.dtype != np.float64
+        or p.dtype != np.float64
+        or e.ndim != 2
+        or p.ndim != 1
+        or e.shape[0] != n
+        or not (np.isfinite(e).all() and np.isfinite(p).all())
+    ):
+        return None
+    out = np.empty(n, dtype=np.int64)
+    size = matrix_order_kernel(0 if method == "paper" else 1, e, p, out)
+    return out[:size].tolist()
 
 
 def order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
