@@ -182,6 +182,37 @@ def test_a_subclass_that_overrides_the_net_advantage_takes_the_numpy_path(monkey
     assert shifted != plain  # its own (shifted) net advantage decided
 
 
+class InfiniteTail(SeparableModel):
+    """Separable, but its terms are -inf beyond the third position (the kernel steps aside)."""
+
+    combine_rule = COMBINE_WEIGHTED
+
+    def weight_unchecked(self, p):
+        return 0.5 * p + 0.25
+
+    def terms_unchecked(self, c_h, c_w, c_range):
+        qx = np.where(c_h < -4.0, -np.inf, c_h / c_range)
+        return qx, (c_h - c_w) / c_range
+
+
+class InfiniteTailByHand(DecisionModel):
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        w = 0.5 * p + 0.25
+        return w * np.where(c_h < -4.0, -np.inf, c_h / c_range) + (1.0 - w) * (
+            (c_h - c_w) / c_range
+        )
+
+
+@needs_kernel
+def test_non_finite_terms_are_ordered_in_numpy(monkeypatch):
+    model = InfiniteTail()
+    assert model.separable_rule() == COMBINE_WEIGHTED
+    rewards, history, calls = play(model, monkeypatch)
+    assert calls["kernel"] == 0 and calls["numpy"] > 20
+    by_hand, by_hand_history, _ = play(InfiniteTailByHand(), monkeypatch)
+    assert rewards == by_hand and history == by_hand_history
+
+
 def test_a_separable_class_must_declare_its_rule():
     class Undeclared(SeparableModel):
         def weight_unchecked(self, p):

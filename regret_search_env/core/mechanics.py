@@ -133,6 +133,7 @@ class Mechanics:
         self._buffer = np.zeros(n, dtype=np.int64)  # robots handed to a kernel
         self._line_out = np.zeros(n, dtype=np.int64)
         self._w_map: NDArray[np.float64] | None = None
+        self._finite_weights = self._finite_terms = False
         self._line_args: tuple[Any, ...] = ()  # set by reset()
         self._n_total = n * config.cells_per_region
         self.set_human_costs(config.schedule.values(n).tolist())
@@ -144,7 +145,10 @@ class Mechanics:
         self.set_human_costs(state.human_costs)
         if self._rule is not None:
             assert isinstance(self.model, SeparableModel)
-            self._w_map = self.model.weight_unchecked(state.p_correct)
+            w = self.model.weight_unchecked(state.p_correct)  # float64 for the built-in models
+            w = np.ascontiguousarray(np.broadcast_to(w, state.p_correct.shape), np.float64)
+            self._w_map = w
+            self._finite_weights = bool(np.isfinite(w).all())
         # The compiled ordering's arguments that are fixed for the episode.
         self._line_args = (self._rule, self._line_method, self._w_map)
         self._n_total = state.n_robots * state.n_cells
@@ -176,9 +180,14 @@ class Mechanics:
             x, y = self.model.terms_unchecked(costs, cw, cr)
             x = np.ascontiguousarray(np.broadcast_to(x, costs.shape), dtype=np.float64)
             y = np.ascontiguousarray(np.broadcast_to(y, costs.shape), dtype=np.float64)
+            # The kernel's comparisons are numpy's on finite values only (a user's model may
+            # give NaN or inf terms: those schedules are ordered in numpy).
+            self._finite_terms = bool(np.isfinite(x).all() and np.isfinite(y).all())
             # Either rule, with w and 1 - w >= 0, is non-increasing along the line, in
             # floating point too, whenever both terms are (expected value: qy = c_w).
-            self._monotone = bool((np.diff(x) <= 0.0).all() and (np.diff(y) <= 0.0).all())
+            self._monotone = self._finite_terms and bool(
+                (np.diff(x) <= 0.0).all() and (np.diff(y) <= 0.0).all()
+            )
         self._line_x, self._line_y = x, y
         self._costs = costs
 
@@ -343,7 +352,7 @@ class Mechanics:
         m = len(candidates)
         if m == 0:
             return [], []
-        if self._line_method >= 0:
+        if self._line_method >= 0 and self._finite_terms and self._finite_weights:
             buffer = self._buffer
             for q, r in enumerate(candidates):
                 buffer[q] = r
