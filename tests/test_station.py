@@ -322,10 +322,16 @@ def test_compiled_paper_and_fifo_equal_their_numpy_references(method):
         assert got == api.line_order(e, n, line, method)
         shortened += got.length < n
     assert shortened > 300
-    bad = np.array([[1.0, np.nan], [2.0, 1.0]])
-    assert orderings.order_compiled(bad, np.array([0.1, 0.2]), method) is None
-    assert orderings.order_compiled(bad[:, :1], np.array([0.1, np.inf]), method) is None
-    assert order_from_matrix(bad, np.array([0.1, 0.2]), method).method == method  # numpy
+    bad = np.array([[np.nan, 1.0, -np.inf], [2.0, 1.0, np.inf], [np.inf, -1.0, 0.0]])
+    keys = np.array([0.1, np.nan, 0.2])
+    if method == "paper":  # non-finite values: the numpy reference serves
+        assert orderings.order_compiled(bad, np.array([0.1, 0.2, 0.3]), method) is None
+        assert orderings.order_compiled(bad[:, 1:2], keys, method) is None
+    else:  # fifo compares e > 0 only, as numpy does, whatever the values
+        assert orderings.order_compiled(bad, keys, method) == orderings.order_fifo(bad)
+    assert order_from_matrix(bad, keys, method).line.tolist() == (
+        orderings.order_paper(bad, keys) if method == "paper" else orderings.order_fifo(bad)
+    )
 
 
 @needs_numba

@@ -55,8 +55,8 @@ def order_compiled(e: NDArray[np.float64], p: NDArray[np.float64], method: str) 
     :func:`~regret_search_env.station.kernels.matrix_order_kernel` runs the rules of
     :func:`order_paper` and :func:`order_fifo` (their numpy references, which serve when
     this returns ``None``: numba missing, arrays other than a float64 matrix and vector of
-    matching size, or a NaN or an infinity in ``e`` or ``p``, whose ordering the kernel's
-    comparisons do not mimic).
+    matching size, or, for ``"paper"``, a NaN or an infinity in ``e`` or ``p``, whose
+    ordering the kernel's comparisons do not mimic; ``"fifo"`` only compares ``e > 0``).
     """
     n = p.shape[0]
     if (
@@ -66,8 +66,10 @@ def order_compiled(e: NDArray[np.float64], p: NDArray[np.float64], method: str) 
         or e.ndim != 2
         or p.ndim != 1
         or e.shape[0] != n
-        or not (np.isfinite(e).all() and np.isfinite(p).all())
     ):
+        return None
+    # "fifo" only asks e > 0, which a NaN fails in both; "paper" needs finite values.
+    if method == "paper" and not (np.isfinite(e).all() and np.isfinite(p).all()):
         return None
     out = np.empty(n, dtype=np.int64)
     size = matrix_order_kernel(0 if method == "paper" else 1, e, p, out)
