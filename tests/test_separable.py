@@ -223,8 +223,30 @@ def test_a_separable_class_must_declare_its_rule():
 
     model = Undeclared()
     assert model.separable_rule() is None
-    with pytest.raises(TypeError, match="Undeclared declares no combine_rule"):
+    with pytest.raises(TypeError, match=r"Undeclared\.combine_rule = None: expected one of"):
         model.net_advantage(0.5, -1.0, -30.0)
+
+    class SelfDeclared(LinearWeight):
+        def __init__(self):
+            self.combine_rule = 5  # past the class check: caught when used
+
+    model = SelfDeclared()
+    for use in (model.separable_rule, lambda: model.net_advantage(0.5, -1.0, -30.0)):
+        with pytest.raises(TypeError, match=r"SelfDeclared\.combine_rule = 5: expected one of"):
+            use()
+    with pytest.raises(TypeError, match=r"SelfDeclared\.combine_rule = 5"):
+        regret_search_v0.parallel_env(station=model)
+
+
+def test_overriding_combine_gives_up_the_form():
+    class OtherCombine(ExpectedValueModel):
+        def combine(self, w, qx, qy):
+            return qx - (1.0 - w) ** 2 * qy
+
+    model = OtherCombine()
+    assert model.separable_rule() is None
+    e = model.net_advantage([[0.2], [0.6]], [-1.0, -5.0], -30.0)
+    assert np.array_equal(e, np.array([-1.0, -5.0]) + (1.0 - np.array([[0.2], [0.6]])) ** 2 * 30)
 
 
 @pytest.mark.parametrize("ordering", ["optimal", "sorted"])

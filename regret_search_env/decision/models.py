@@ -163,7 +163,8 @@ class SeparableModel(DecisionModel):
 
     Raises:
         TypeError: When a class declares a ``combine_rule`` that is not one of
-            :data:`COMBINE_RULES`; when a model whose class declares none is evaluated.
+            :data:`COMBINE_RULES`; when a model whose rule is none of them (none declared,
+            or an instance's own) is evaluated or asked for its rule.
     """
 
     #: The rule of :func:`combine_terms`: one of :data:`COMBINE_RULES` (``None`` only on
@@ -201,12 +202,20 @@ class SeparableModel(DecisionModel):
         """:func:`combine_terms` with this model's rule."""
         return combine_terms(self.combine_rule, w, qx, qy)
 
-    def _net_advantage(self, p, c_h, c_w, c_range):
+    def _declared_rule(self) -> int:
+        """:attr:`combine_rule`, checked (an instance may have set its own)."""
         rule = self.combine_rule
-        if rule is None:
-            raise TypeError(f"{type(self).__name__} declares no combine_rule")
+        if type(rule) is not int or rule not in COMBINE_RULES:
+            raise TypeError(
+                f"{type(self).__name__}.combine_rule = {rule!r}: expected one of "
+                f"{', '.join(map(str, COMBINE_RULES))} (COMBINE_WEIGHTED, COMBINE_SHIFTED)"
+            )
+        return rule
+
+    def _net_advantage(self, p, c_h, c_w, c_range):
+        self._declared_rule()
         qx, qy = self.terms_unchecked(c_h, c_w, c_range)
-        return combine_terms(rule, self.weight_unchecked(p), qx, qy)
+        return self.combine(self.weight_unchecked(p), qx, qy)
 
     def separable_rule(self) -> int | None:
         """:attr:`combine_rule`, unless a subclass replaced the net advantage (then None)."""
@@ -215,9 +224,10 @@ class SeparableModel(DecisionModel):
             cls._net_advantage is not SeparableModel._net_advantage
             or cls.combine is not SeparableModel.combine
             or cls.net_advantage_unchecked is not DecisionModel.net_advantage_unchecked
+            or self.combine_rule is None
         ):
             return None
-        return self.combine_rule
+        return self._declared_rule()
 
 
 @dataclass(frozen=True)
