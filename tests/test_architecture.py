@@ -32,7 +32,7 @@ LAYERS = {
     f"{PACKAGE}.decision": "decision",
     f"{PACKAGE}.world": "core",
     f"{PACKAGE}.beliefs": "core",
-    f"{PACKAGE}.station": "core",
+    f"{PACKAGE}.station": "core",  # the package: api, orderings, ties, kernels
     f"{PACKAGE}.planners": "core",
     f"{PACKAGE}.human": "core",
     f"{PACKAGE}.core": "core",
@@ -192,6 +192,7 @@ def _private_reads(module: str) -> list[tuple[str, int, str]]:
 def test_the_walk_sees_the_package():
     assert f"{PACKAGE}.env.regret_search" in MODULES
     assert f"{PACKAGE}.cli.main" in MODULES and f"{PACKAGE}.training.common" in MODULES
+    assert f"{PACKAGE}.station.kernels" in MODULES and _layer(f"{PACKAGE}.station.ties") == "core"
     assert all(_layer(m) in ALLOWED for m in MODULES)
 
 

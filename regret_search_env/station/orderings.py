@@ -4,7 +4,8 @@
 line (robot indices, position 1 first). :func:`regret_search_env.station.order_from_matrix`
 dispatches to them.
 
-The structure behind ``"sorted"``. Both models have the form
+The structure behind ``"sorted"``. Both models (in their separable form, see
+:mod:`regret_search_env.decision.models`) have the form
 ``e(p_r, c_H(n)) = B_n - x_r D_n`` with ``x_r`` non-decreasing in ``p_r`` and ``D_n > 0``:
 expected value with ``x_r = p_r``, ``D_n = |c_w|``; regret with ``x_r = w(p_r)``,
 ``B_n = Q((c_H(n) - c_w) / c_range)`` and ``D_n = B_n - Q(c_H(n) / c_range)``. For a line of
