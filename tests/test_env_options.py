@@ -465,8 +465,9 @@ def test_compiled_line_kernel_and_numpy_path_agree_under_the_options(over: dict)
     from regret_search_env.decision.models import RegretModel
     from regret_search_env.station import HAVE_LINE_KERNEL
 
-    class Subclass(RegretModel):  # not the exact type: the station takes the numpy path
-        pass
+    class Subclass(RegretModel):  # overrides the net advantage: the station takes numpy
+        def _net_advantage(self, *args):
+            return super()._net_advantage(*args)
 
     base = RegretModel.preset("calibrated")
     sub = Subclass(**{f: getattr(base, f) for f in ("alpha1", "alpha2", "alpha3", "beta1",

@@ -27,7 +27,8 @@ from regret_search_env.planners import (
     DPPlanner,
     GreedyPlanner,
 )
-from regret_search_env.station import line_kernel, order_from_matrix
+from regret_search_env.station import line_kernel, order_from_matrix, orderings
+from regret_search_env.station.api import line_order
 
 pytestmark = pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
 
@@ -165,11 +166,12 @@ def test_kernel_is_not_used_near_overflow():
 
 
 # -- the station -----------------------------------------------------------------------------
-def line_matrix(kind, w_or_p, qx, qy, c_w):
+def line_matrix(kind, w_or_p, qx, qy):
+    """The two rules written out here, independently of decision.combine_terms."""
     if kind == 0:
         w = w_or_p[:, None]
         return w * qx[None, :] + (1.0 - w) * qy[None, :]
-    return qx[None, :] - (1.0 - w_or_p[:, None]) * c_w
+    return qx[None, :] - (1.0 - w_or_p[:, None]) * qy[None, :]
 
 
 @pytest.mark.parametrize("method", ["paper", "fifo"])
@@ -189,8 +191,8 @@ def test_line_kernel_orders_as_order_from_matrix(method):
             kind, weights = 0, model.weight_unchecked(p)
             qx, qy = model.regrets_unchecked(costs, np.float64(c_w), np.float64(30.0))
         else:
-            kind, weights, qx, qy = 1, p, costs, costs
-        e = line_matrix(kind, weights, qx, qy, c_w)
+            kind, weights, qx, qy = 1, p, costs, np.full(m, c_w)
+        e = line_matrix(kind, weights, qx, qy)
         if kind == 1:
             e_ref = ExpectedValueModel()._net_advantage(
                 p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
@@ -200,13 +202,16 @@ def test_line_kernel_orders_as_order_from_matrix(method):
                 p[:, None], costs[None, :], np.float64(c_w), np.float64(30.0)
             )
         assert np.array_equal(e, e_ref)
-        want = order_from_matrix(e_ref, p, method)
+        reference = orderings.order_paper(e_ref, p) if method == "paper" else None
+        reference = orderings.order_fifo(e_ref) if reference is None else reference
+        want = line_order(e_ref, m, reference, method)  # the numpy reference
+        assert order_from_matrix(e_ref, p, method) == want  # the compiled matrix path
         cand = np.arange(m, dtype=np.int64)
         out = np.zeros(m, dtype=np.int64)
         for monotone in (False, True):
             size = line_kernel(
                 kind, 0 if method == "paper" else 1, cand, np.zeros(m, dtype=np.int64),
-                weights[:, None], p[:, None], qx, qy, c_w, monotone, out,
+                weights[:, None], p[:, None], qx, qy, monotone, out,
             )  # fmt: skip
             assert out[:size].tolist() == want.line.tolist()
             assert out[size:m].tolist() == want.rejected.tolist()
@@ -214,6 +219,10 @@ def test_line_kernel_orders_as_order_from_matrix(method):
         width = max(int((e_ref > 0).sum(axis=1).max()), 1)
         cut = order_from_matrix(e_ref[:, :width], p, method)
         assert cut.line.tolist() == want.line.tolist()
+        cut_reference = orderings.order_paper(e_ref[:, :width], p)
+        if method == "fifo":
+            cut_reference = orderings.order_fifo(e_ref[:, :width])
+        assert cut_reference == want.line.tolist()
 
 
 def test_numpy_sum_order():
@@ -236,16 +245,40 @@ def test_action_masks_are_shared_read_only():
     assert mask.dtype == np.int8 and not mask.flags.writeable
 
 
-def test_compiled_tie_check_equals_numpy():
-    """The station's swap test (used by "optimal" and "sorted"), compiled and in numpy."""
-    from regret_search_env.station import _has_ties, _has_ties_numpy
+def test_compiled_tie_pass_equals_numpy():
+    """The station's tie pass ("optimal", "sorted"), compiled and in numpy, on rounded
+    matrices (many exact ties), every tolerance from none to coarse, any line."""
+    from regret_search_env.station.kernels import canonical_ties_kernel
+    from regret_search_env.station.orderings import canonical_ties
+    from regret_search_env.station.ties import canonical_ties_reference
 
+    if canonical_ties_kernel is None:
+        pytest.skip("numba is not installed")
     rng = np.random.default_rng(11)
-    for _ in range(600):
+    changed = 0
+    for trial in range(1500):
         n = int(rng.integers(1, 30))
         e = np.round(rng.normal(size=(n, n)), int(rng.integers(0, 3)))
-        m = int(rng.integers(1, n + 1))
-        perm = rng.permutation(n)
-        line, rejected = perm[:m], np.sort(perm[m:])
+        p = rng.random(n) if trial % 2 else rng.choice([0.2, 0.5, 0.7], n)
+        m = int(rng.integers(0, n + 1))
+        line = rng.permutation(n)[:m].astype(np.int64)
         tol = float(rng.choice([0.0, 1e-12, 0.05, 0.5]))
-        assert _has_ties(e, line, rejected, tol) == _has_ties_numpy(e, line, rejected, tol)
+        want = canonical_ties_reference(e, p, line, tol)
+        got = canonical_ties(e, p, line, tol)
+        assert got.dtype == want.dtype == np.int64
+        assert got.tolist() == want.tolist()
+        changed += want.tolist() != line.tolist()
+    assert changed > 300  # the draws do exercise swaps, takeovers and trims
+    # A NaN key, float32 input: the numpy reference serves (and agrees with itself).
+    e = np.round(rng.normal(size=(5, 5)), 0)
+    line = np.arange(3, dtype=np.int64)
+    p = np.array([0.5, np.nan, 0.5, 0.1, 0.1])
+    assert (
+        canonical_ties(e, p, line, 0.5).tolist()
+        == canonical_ties_reference(e, p, line, 0.5).tolist()
+    )
+    e32 = e.astype(np.float32)
+    assert (
+        canonical_ties(e32, p, line, 0.5).tolist()
+        == canonical_ties_reference(e32, p, line, 0.5).tolist()
+    )

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import regret_search_env.station as station
+from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.decision import (
     DEFAULT_PRESET,
     ExpectedValueModel,
@@ -13,11 +13,15 @@ from regret_search_env.decision import (
 )
 from regret_search_env.station import (
     METHODS,
+    api,
     assign_optimal,
+    kernels,
     net_advantage_matrix,
     order_from_matrix,
     order_line,
+    orderings,
 )
+from regret_search_env.station import ties as tie_rule
 
 EV = ExpectedValueModel()
 YG = RegretModel.preset("yg")
@@ -193,31 +197,42 @@ def test_invalid_arguments_are_named(kwargs, pattern):
         order_line(**args)
 
 
-def test_small_and_large_tie_passes_agree(monkeypatch):
-    """The pure-Python tie pass for short lines equals the vectorised one, line for line."""
-    monkeypatch.setattr(station, "_COMPILED_LINE", 0)  # both on the numpy "optimal" path
+def test_compiled_and_numpy_tie_passes_agree(monkeypatch):
+    """The compiled tie pass equals its numpy reference, line for line (numpy "optimal")."""
+    monkeypatch.setattr(orderings, "COMPILED_LINE", 0)  # both on the numpy "optimal" path
     rng = np.random.default_rng(99)
     cases = []
     for _ in range(400):
         p, sched, c_w = random_instance(rng)
         for model in MODELS:
             cases.append((p, model, sched, c_w))
-    small = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
-    monkeypatch.setattr(station, "_SMALL_LINE", -1)
-    large = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
-    assert small == large
+    compiled = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    monkeypatch.setattr(orderings, "canonical_ties_kernel", None)
+    reference = [order_line(p, m, s, c, "optimal") for p, m, s, c in cases]
+    assert compiled == reference
+
+
+def has_ties(e, line, rejected, tol):
+    """Whether a swap of two kept robots, or of a kept and a rejected one, keeps ``G``."""
+    m = line.size
+    cross = e[line, :m]  # cross[i, j] = e[line[i], j]
+    diag = cross.diagonal()
+    swap = cross.T + cross - diag[:, None] - diag[None, :]
+    if np.count_nonzero(np.abs(swap) <= tol) > m:  # the diagonal is always 0
+        return True
+    return bool(rejected.size) and bool((np.abs(e[rejected, :m] - diag) <= tol).any())
 
 
 needs_numba = pytest.mark.skipif(
-    station._optimal_prepare_kernel is None, reason="numba is not installed"
+    kernels.optimal_prepare_kernel is None, reason="numba is not installed"
 )
 
 
 def compiled_and_reference(e, p):
     """``"optimal"`` from ``e`` on the compiled path and on the numpy reference path."""
-    assert station._order_optimal_compiled(e, p) is not None  # the compiled path applies
+    assert orderings.order_optimal_compiled(e, p) is not None  # the compiled path applies
     compiled = order_from_matrix(e, p, "optimal")
-    reference = station._line_order(e, p.size, station._order_optimal(e, p), "optimal")
+    reference = api.line_order(e, p.size, orderings.order_optimal(e, p), "optimal")
     return compiled, reference
 
 
@@ -270,12 +285,53 @@ def test_compiled_optimal_equals_reference_bit_for_bit():
         checked += 1
         empty += compiled.length == 0
         long_lines += compiled.length >= 8
-        tol = station._usable_tol(e)
+        tol = tie_rule.usable_tolerance(e)
         line = compiled.line
-        ties += compiled.length > 0 and station._has_ties(e, line, compiled.rejected, tol)
+        ties += compiled.length > 0 and has_ties(e, line, compiled.rejected, tol)
     assert checked == 3000
     # The draws exercise what they claim to: empty lines, long sums, real ties.
     assert empty > 100 and long_lines > 100 and ties > 300
+
+
+@needs_numba
+@pytest.mark.parametrize("method", ["paper", "fifo"])
+def test_compiled_paper_and_fifo_equal_their_numpy_references(method):
+    """order_from_matrix's compiled "paper"/"fifo" against orderings.order_paper/order_fifo.
+
+    Random lines with exact ties (duplicated p, the EV model, yg's saturated weight, rounded
+    matrices), matrices narrower and wider than N; non-finite entries take the numpy path.
+    """
+    rng = np.random.default_rng(77)
+    models = [*MODELS, RegretModel.preset(DEFAULT_PRESET)]
+    shortened = 0
+    for trial in range(2000):
+        n = int(rng.integers(1, 14))
+        p = rng.uniform(0.0, 1.0, n)
+        if trial % 3 == 0:
+            p = rng.choice(np.round(rng.uniform(0.0, 1.0, 3), 2), n)
+        if trial % 4 == 0:  # a rounded matrix: many exact ties of values and differences
+            e = np.round(rng.normal(0.5, 1.0, (n, int(rng.integers(1, n + 3)))), 1)
+            e = -np.sort(-e, axis=1)  # rows decrease (Theorem 1)
+        else:
+            slope = float(rng.choice([0.05, 0.5, 1.5, 3.0, 10.0]))
+            width = n if trial % 5 else int(rng.integers(1, n + 3))
+            e = net_advantage_matrix(p, models[trial % 4], -slope, -30.0, n_positions=width)
+        assert orderings.order_compiled(e, p, method) is not None  # the compiled path applies
+        got = order_from_matrix(e, p, method)
+        line = orderings.order_paper(e, p) if method == "paper" else orderings.order_fifo(e)
+        assert got == api.line_order(e, n, line, method)
+        shortened += got.length < n
+    assert shortened > 300
+    bad = np.array([[np.nan, 1.0, -np.inf], [2.0, 1.0, np.inf], [np.inf, -1.0, 0.0]])
+    keys = np.array([0.1, np.nan, 0.2])
+    if method == "paper":  # non-finite values: the numpy reference serves
+        assert orderings.order_compiled(bad, np.array([0.1, 0.2, 0.3]), method) is None
+        assert orderings.order_compiled(bad[:, 1:2], keys, method) is None
+    else:  # fifo compares e > 0 only, as numpy does, whatever the values
+        assert orderings.order_compiled(bad, keys, method) == orderings.order_fifo(bad)
+    assert order_from_matrix(bad, keys, method).line.tolist() == (
+        orderings.order_paper(bad, keys) if method == "paper" else orderings.order_fifo(bad)
+    )
 
 
 @needs_numba
@@ -296,32 +352,36 @@ def test_compiled_optimal_on_handmade_ties():
 
 @needs_numba
 def test_compiled_line_sum_rounds_as_numpy():
-    """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms."""
+    """G of the compiled path is numpy's pairwise sum, bit for bit, up to 128 terms.
+
+    So is core.metrics.numpy_sum, its twin on Python lists.
+    """
     rng = np.random.default_rng(5)
     for _ in range(3000):
-        m = int(rng.integers(0, station._COMPILED_LINE + 1))
+        m = int(rng.integers(0, orderings.COMPILED_LINE + 1))
         terms = rng.standard_normal(m) * 10.0 ** rng.integers(-8, 14, m)  # cancellations
         e = np.zeros((m, m))
         line = rng.permutation(m).astype(np.int64)
         e[line, np.arange(m)] = terms
         expected = float(e[line, np.arange(m)].sum()) if m else 0.0
-        assert station._line_sum_kernel(e, line, m) == expected
-    assert station._COMPILED_LINE <= 128
+        assert kernels.line_sum_kernel(e, line, m) == expected
+        assert numpy_sum(e[line, np.arange(m)].tolist()) == expected  # the Python twin
+    assert orderings.COMPILED_LINE <= 128
 
 
 @needs_numba
 def test_compiled_optimal_steps_aside():
     """Long lines, non-float64 input and non-finite entries take the numpy path."""
     rng = np.random.default_rng(8)
-    n = station._COMPILED_LINE + 1
+    n = orderings.COMPILED_LINE + 1
     p = rng.uniform(0.0, 1.0, n)
     e = net_advantage_matrix(p, YG, -0.2, -30.0)
-    assert station._order_optimal_compiled(e, p) is None
+    assert orderings.order_optimal_compiled(e, p) is None
     p = rng.uniform(0.0, 1.0, 4)
     e = net_advantage_matrix(p, YG, -1.5, -30.0)
-    assert station._order_optimal_compiled(e.astype(np.float32), p) is None
+    assert orderings.order_optimal_compiled(e.astype(np.float32), p) is None
     bad = e.copy()
     bad[2, 3] = np.inf
-    assert station._order_optimal_compiled(bad, p) is None
-    assert station._order_optimal_compiled(e, np.array([0.1, np.nan, 0.3, 0.4])) is None
-    assert station._order_optimal_compiled(e, p) is not None
+    assert orderings.order_optimal_compiled(bad, p) is None
+    assert orderings.order_optimal_compiled(e, np.array([0.1, np.nan, 0.3, 0.4])) is None
+    assert orderings.order_optimal_compiled(e, p) is not None
