@@ -295,3 +295,14 @@ def test_step_before_reset_or_after_the_end_says_call_reset():
     env.step(dict.fromkeys(env.agents, 0))  # max_steps = 1: the episode ends
     with pytest.raises(ResetNeededError, match="ended"):
         env.step({})
+
+
+@pytest.mark.parametrize(
+    "value", [b"x", bytearray(b"ab"), ["a", "b"], [[1.0, 2.0], [3.0]], [-1.0, None]]
+)
+def test_a_human_cost_that_is_no_sequence_of_numbers_is_refused_by_name(value):
+    """Bytes are a Sequence and strings convert badly: both once escaped as numpy's words."""
+    from regret_search_env import regret_search_v0
+
+    with pytest.raises(ValueError, match=r"^human_cost = "):
+        regret_search_v0.parallel_env(human_cost=value)

@@ -90,7 +90,7 @@ class TabularHumanCost(HumanCostSchedule):
     table: tuple[float, ...]
 
     def __init__(self, table: Sequence[float] | ArrayLike) -> None:
-        arr = check_decreasing("human_cost", np.asarray(table, dtype=np.float64).ravel())
+        arr = check_decreasing("human_cost", table).ravel()
         if arr.size == 0:
             raise fail("human_cost", table, "a non-empty strictly decreasing sequence")
         object.__setattr__(self, "table", tuple(float(v) for v in arr))
@@ -139,7 +139,7 @@ def as_human_cost(value: HumanCostLike) -> HumanCostSchedule:
         return LinearHumanCost(float(value))
     if callable(value):
         return CallableHumanCost(value)
-    if isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, str):
+    if isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes, bytearray)):
         return TabularHumanCost(value)
     raise fail(
         "human_cost", value, "a negative slope, a strictly decreasing sequence, or a callable"
@@ -148,7 +148,10 @@ def as_human_cost(value: HumanCostLike) -> HumanCostSchedule:
 
 def check_decreasing(name: str, values: ArrayLike) -> NDArray[np.float64]:
     """Check that a schedule's values are finite, ``<= 0`` and strictly decreasing."""
-    arr = np.asarray(values, dtype=np.float64)
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise fail(name, values, "a sequence of numbers") from None
     if arr.size and not np.isfinite(arr).all():
         raise fail(name, arr, "finite costs")
     if arr.size and arr.max() > 0.0:
