@@ -292,8 +292,17 @@ class ScenarioConfig:
         """A copy with some fields replaced (validated again).
 
         ``layout`` and ``max_steps``, when they were left at their derived default, are
-        derived again from the new fields unless they are overridden too.
+        derived again from the new fields unless they are overridden too. ``max_cycles``
+        (PettingZoo's name, read by its ``max_cycles_test``) is an alias of ``max_steps``.
         """
+        if "max_cycles" in overrides:
+            cycles = overrides.pop("max_cycles")
+            cycles = None if cycles is None else check_int("max_cycles", cycles, low=1)
+            steps = overrides.get("max_steps", cycles)
+            steps = None if steps is None else check_int("max_steps", steps, low=1)
+            if steps != cycles:
+                raise fail("max_cycles", cycles, f"the same as max_steps = {steps} (an alias)")
+            overrides["max_steps"] = cycles
         unknown = set(overrides) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise fail("override", sorted(unknown)[0], "a field of ScenarioConfig: " + FIELDS)
