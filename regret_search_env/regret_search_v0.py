@@ -40,6 +40,7 @@ def parallel_env(
     *,
     regret_preset: str | None = None,
     world: World | None = None,
+    observation_mode: str = "box",
     **overrides: Any,
 ) -> RegretSearchEnv:
     """Build the environment as a PettingZoo ``ParallelEnv``.
@@ -52,7 +53,11 @@ def parallel_env(
         render_mode: ``None``, ``"ansi"``, ``"rgb_array"`` or ``"human"``.
         regret_preset: Preset of a ``"regret"`` station (default: the library's default).
         world: An explicit world used at every reset instead of drawing one from the seed.
-        **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`.
+        observation_mode: ``"box"`` (the observation vectors, for SB3, SuperSuit and RLlib)
+            or ``"dict"`` (``{"observation": vector, "action_mask": int8 mask}``, PettingZoo
+            Classic's form, for clients that read masks from the observation).
+        **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`;
+            ``max_cycles`` (PettingZoo's name) is an alias of ``max_steps``.
     """
     config = ScenarioConfig.from_scenario(scenario, **overrides)
     return RegretSearchEnv(
@@ -62,6 +67,7 @@ def parallel_env(
         render_mode=render_mode,
         regret_preset=regret_preset,
         world=world,
+        observation_mode=observation_mode,
     )
 
 

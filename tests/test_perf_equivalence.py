@@ -227,13 +227,19 @@ def test_numpy_sum_order():
 
 
 # -- the environment ------------------------------------------------------------------------
-def test_action_masks_are_shared_read_only():
-    """The step hands out two constant, read-only masks."""
+def test_action_masks_are_fresh_writable_int8():
+    """The step hands out int8 masks a client may write without touching the next ones."""
     env, agent = make_team("regret")
     obs, _ = env.reset(seed=0)
+    _, _, _, _, first = env.step(agent.act(obs))
+    mask = first["robot_0"]["action_mask"]
+    assert mask.dtype == np.int8 and mask.flags.writeable
+    want = mask.copy()
+    mask[:] = 7
     _, _, _, _, infos = env.step(agent.act(obs))
-    mask = infos["robot_0"]["action_mask"]
-    assert mask.dtype == np.int8 and not mask.flags.writeable
+    assert not np.shares_memory(infos["robot_0"]["action_mask"], mask)
+    assert infos["robot_0"]["action_mask"].tolist() in ([1, 0], [1, 1])
+    assert first["robot_1"]["action_mask"].tolist() in ([1, 0], [1, 1]) and want[0] == 1
 
 
 def test_compiled_tie_check_equals_numpy():

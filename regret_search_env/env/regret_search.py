@@ -72,8 +72,9 @@ class RegretSearchEnv(ParallelEnv):
     ``Discrete(2)`` per robot: ``0`` = option R (accept own detection), ``1`` = option H
     (request the human). Only a robot with a pending detection acts; every other robot's
     action is ignored, which ``infos[agent]["action_mask"]`` says (``[1, 0]``: only the
-    no-op ``0`` is meaningful; ``[1, 1]`` when the robot decides). An action must be given
-    for every live agent.
+    no-op ``0`` is meaningful; ``[1, 1]`` when the robot decides). The masks are int8, like
+    PettingZoo Classic's, and fresh writable arrays after every ``reset()`` and ``step()``
+    (a client may keep or change one). An action must be given for every live agent.
 
     ## Observation Space
 
@@ -105,6 +106,12 @@ class RegretSearchEnv(ParallelEnv):
     16    fatigue             [0, 1]     only with a fatigue model: the human's fatigue ``f``,
                                          which sets ``c_H`` in the next step
     ====  ==================  =========  =====================================================
+
+    With ``observation_mode="dict"`` each observation is instead PettingZoo Classic's
+    ``{"observation": <that Box vector>, "action_mask": <the int8 mask of the infos>}``
+    (space: a ``Dict`` of the ``Box`` and an int8 ``Box(0, 1, (2,))``), for the clients that
+    read masks from the observation (Tianshou, TorchRL, PettingZoo's own demos); the
+    infos keep their masks. ``state()`` is the concatenated vectors in both modes.
 
     ``c_scale = max(|c_w|, |c_H(R)|)`` (with fatigue: ``c_H(R)`` of the exhausted human). An
     agent that knows the configuration recovers the exact costs: ``c_H(L + 1)`` from the line
@@ -169,9 +176,11 @@ class RegretSearchEnv(ParallelEnv):
     :func:`~regret_search_env.station.order_line`), ``render_mode`` (``"ansi"``,
     ``"rgb_array"``, ``"human"``), ``world`` (an explicit
     :class:`~regret_search_env.world.World`, used instead of drawing one at every reset),
+    ``observation_mode`` (keyword: ``"box"``, the default, or ``"dict"``, see above),
     ``reference`` (keyword, accepted and ignored: there is one step since 0.2, see
     :mod:`regret_search_env.core.mechanics`; the keyword goes in the next release). Build
-    it through :func:`regret_search_env.regret_search_v0.parallel_env`.
+    it through :func:`regret_search_env.regret_search_v0.parallel_env`, which also takes
+    ``max_cycles``, PettingZoo's name for the configuration's ``max_steps``.
 
     ## Scenarios
 
@@ -197,11 +206,17 @@ class RegretSearchEnv(ParallelEnv):
         regret_preset: str | None = None,
         world: World | None = None,
         *,
+        observation_mode: str = "box",
         reference: bool = False,
     ) -> None:
         """Build the environment; see the class docstring for every argument."""
         #: Ignored (there is one step): kept so that callers passing it still work.
         self.reference = bool(reference)
+        #: ``"box"`` (observations are the ``Box`` vectors) or ``"dict"`` (``{"observation":
+        #: vector, "action_mask": int8 mask}``, PettingZoo Classic's convention).
+        self.observation_mode = check_choice(
+            "observation_mode", observation_mode, OBSERVATION_MODES
+        )
         self.config = config if config is not None else ScenarioConfig.from_scenario()
         if not isinstance(self.config, ScenarioConfig):
             raise fail("config", config, "a ScenarioConfig")
@@ -241,10 +256,15 @@ class RegretSearchEnv(ParallelEnv):
         self.agents: list[str] = []
         self._agent_index = {a: i for i, a in enumerate(self.possible_agents)}
         self.layout = ObservationLayout.for_config(cfg)
-        self._observation_spaces = {
-            a: spaces.Box(self.layout.low, self.layout.high, dtype=np.float32)
-            for a in self.possible_agents
-        }
+        box = spaces.Box(self.layout.low, self.layout.high, dtype=np.float32)
+        if self.observation_mode == "dict":
+            mask = spaces.Box(0, 1, shape=(2,), dtype=np.int8)
+            self._observation_spaces: dict[str, spaces.Space[Any]] = {
+                a: spaces.Dict({"observation": box, "action_mask": mask})
+                for a in self.possible_agents
+            }
+        else:
+            self._observation_spaces = {a: box for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(2) for a in self.possible_agents}
         # state() is every observation concatenated; PettingZoo pairs state() with a
         # state_space (its state_test and wrappers read it), which was missing.
@@ -268,8 +288,12 @@ class RegretSearchEnv(ParallelEnv):
         self._log = EventLog()  # the same log, as the mechanics append to it
 
     # -- PettingZoo API ---------------------------------------------------------------------
-    def observation_space(self, agent: str) -> spaces.Box:
-        """The observation space of ``agent`` (see the class docstring's table)."""
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        """The observation space of ``agent``: a ``Box`` (the class docstring's table).
+
+        With ``observation_mode="dict"`` a ``Dict`` of that ``Box`` (``"observation"``) and
+        ``"action_mask"``, an int8 ``Box(0, 1, (2,))``.
+        """
         return self._observation_spaces[agent]
 
     def action_space(self, agent: str) -> spaces.Discrete:
@@ -278,7 +302,7 @@ class RegretSearchEnv(ParallelEnv):
 
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, NDArray[np.float32]], dict[str, dict[str, Any]]]:
+    ) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
         """Start an episode: draw (or take) the world and observe every start cell.
 
         Args:
@@ -336,12 +360,13 @@ class RegretSearchEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         if self.render_mode == "human":
             self.render()
-        return self._observations(), self._infos(state.status.tolist())
+        status = state.status.tolist()
+        return self._agent_observations(self._builder.build(), status), self._infos(status)
 
     def step(
         self, actions: dict[str, Any]
     ) -> tuple[
-        dict[str, NDArray[np.float32]],
+        dict[str, Any],
         dict[str, float],
         dict[str, bool],
         dict[str, bool],
@@ -361,8 +386,8 @@ class RegretSearchEnv(ParallelEnv):
             )
         rewards, status = self.mechanics.step(state, self._actions(actions), self._log)
         agents = self.possible_agents
-        obs = dict(zip(agents, self._builder.build(), strict=True))  # type: ignore[union-attr]
-        infos = {a: {"action_mask": _ACTION_MASKS[s]} for a, s in zip(agents, status, strict=True)}
+        obs = self._agent_observations(self._builder.build(), status)  # type: ignore[union-attr]
+        infos = {a: {"action_mask": m} for a, m in zip(agents, _MASKS[status], strict=True)}
         rew = dict(zip(agents, rewards, strict=True))
         term = dict.fromkeys(agents, state.terminated)
         trunc = dict.fromkeys(agents, state.truncated)
@@ -588,27 +613,43 @@ class RegretSearchEnv(ParallelEnv):
         return out
 
     def _observations(self) -> dict[str, NDArray[np.float32]]:
+        """Every robot's observation vector (whatever the ``observation_mode``)."""
         assert self._builder is not None
         return dict(zip(self.possible_agents, self._builder.build(), strict=True))
+
+    def _agent_observations(
+        self, vectors: NDArray[np.float32], status: list[int]
+    ) -> dict[str, Any]:
+        """The ``(R, D)`` vectors as the observations of the ``observation_mode``."""
+        agents = self.possible_agents
+        if self.observation_mode == "box":
+            return dict(zip(agents, vectors, strict=True))
+        return {
+            a: {"observation": v, "action_mask": m}
+            for a, v, m in zip(agents, vectors, _MASKS[status], strict=True)
+        }
 
     def _infos(self, status: list[int] | None = None) -> dict[str, dict[str, Any]]:
         """``{"action_mask": ...}`` per agent: ``[1, 1]`` for a pending robot, else ``[1, 0]``.
 
-        The masks are two shared, read-only arrays.
+        The masks are fresh, writable int8 arrays at every call (rows of one new array:
+        writing one agent's mask changes no other mask, now or later).
         """
         if status is None:
             status = self._state("infos").status.tolist()
         return {
-            a: {"action_mask": _ACTION_MASKS[s]}
-            for a, s in zip(self.possible_agents, status, strict=True)
+            a: {"action_mask": m} for a, m in zip(self.possible_agents, _MASKS[status], strict=True)
         }
 
 
-#: ``infos[agent]["action_mask"]`` by status: only a pending robot decides. Shared between
-#: steps, hence read-only.
-_ACTION_MASKS = [np.array([1, 1], dtype=np.int8), *[np.array([1, 0], dtype=np.int8)] * 3]
-for _mask in _ACTION_MASKS:
-    _mask.setflags(write=False)
+#: The observation modes of :class:`RegretSearchEnv` (``observation_mode``).
+OBSERVATION_MODES = ("box", "dict")
+#: The action mask by robot status: only a pending robot decides (``[1, 1]``); for every
+#: other status only the no-op ``0`` is meaningful (``[1, 0]``). Indexed by a list of
+#: statuses, it gives a fresh ``(R, 2)`` int8 array whose rows are the robots' masks (the
+#: table itself is read-only and never handed out).
+_MASKS = np.array([[1, int(s == RobotStatus.PENDING)] for s in sorted(RobotStatus)], dtype=np.int8)
+_MASKS.setflags(write=False)
 
 
 def _station_model(station: str | DecisionModel, regret_preset: str | None) -> DecisionModel:
@@ -634,6 +675,7 @@ def _check_world(world: World, cfg: ScenarioConfig) -> None:
 __all__ = [
     "MAX_SEED",
     "OBSERVATION_FIELDS",
+    "OBSERVATION_MODES",
     "EventLog",
     "Finalisation",
     "RegretSearchEnv",
