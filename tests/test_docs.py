@@ -221,7 +221,7 @@ def test_notebooks_are_rendered_without_outputs_run(site):
 def test_integration_pages_say_what_is_tested(site):
     for name in INTEGRATIONS:
         text = text_of(site / "integrations" / f"{name}.html")
-        tested = name in {"pettingzoo", "sb3", "rllib"}
+        tested = name in {"pettingzoo", "sb3", "rllib", "torchrl"}
         assert ("Status: tested" in text) == tested, name
         assert ("recipe, not run by CI" in text) == (not tested), name
         assert "regret_search_v0" in text, name
