@@ -395,3 +395,22 @@ def test_rllib_ppo_with_two_policies():
     assert steps["even"] == steps["odd"] > 0  # two robots each, every step
     first = next(iter(weights["even"]))
     assert not np.array_equal(np.asarray(weights["even"][first]), np.asarray(weights["odd"][first]))
+
+
+# -- the analytic and learned agents act in both modes -----------------------------------
+@pytest.mark.parametrize("team", ["ev", "regret", "ppo"])
+def test_agents_act_alike_in_both_modes(team):
+    from regret_search_env.agents import make_team
+
+    (box, agent), (dic, agent_d) = make_team(team), make_team(team, observation_mode="dict")
+    assert dic.observation_mode == "dict"
+    obs_b, _ = box.reset(seed=4)
+    obs_d, _ = dic.reset(seed=4)
+    asked = 0
+    while box.agents:
+        act_b, act_d = agent.act(obs_b), agent_d.act(obs_d)
+        assert act_b == act_d
+        asked += sum(act_b.values())
+        obs_b, *_ = box.step(act_b)
+        obs_d, *_ = dic.step(act_d)
+    assert asked > 0 and box.metrics() == dic.metrics()

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from regret_search_env._validation import check_real
-from regret_search_env.agents.base import Agent
+from regret_search_env.agents.base import Agent, stack_observations
 from regret_search_env.decision.models import (
     DecisionModel,
     ExpectedValueModel,
@@ -55,7 +55,7 @@ class _ObservationAgent(Agent):
         if not observations:
             return {}
         names = list(observations)
-        obs = np.stack([observations[a] for a in names])
+        obs = stack_observations(observations, names)
         decide = self.decide(obs) & (obs[:, _PENDING] > 0.5)
         return {a: int(d) for a, d in zip(names, decide, strict=True)}
 

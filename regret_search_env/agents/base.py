@@ -10,9 +10,22 @@ of robots) they take from the environment's public configuration when they are b
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+
+def stack_observations(observations: Mapping[str, Any], names: list[str]) -> NDArray[np.float32]:
+    """The ``(n, D)`` observation vectors of ``names``, in either observation mode.
+
+    An env built with ``observation_mode="dict"`` gives ``{"observation": vector,
+    "action_mask": mask}`` per robot; agents act on the vector (the mask is the ``pending``
+    entry of the vector already), so both modes give the same actions.
+    """
+    rows = [observations[a] for a in names]
+    return np.stack([o["observation"] if isinstance(o, Mapping) else o for o in rows])
 
 
 class Agent(ABC):

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from regret_search_env._validation import fail
-from regret_search_env.agents.base import Agent
+from regret_search_env.agents.base import Agent, stack_observations
 from regret_search_env.agents.policy_format import (
     ACTIVATIONS,
     MAX_LAYERS,
@@ -76,7 +76,7 @@ from regret_search_env.agents.policy_format import (
     shipped_policy,
     write_policy,
 )
-from regret_search_env.env.observation import INDEX, OBSERVATION_FIELDS
+from regret_search_env.env.observation import INDEX, OBSERVATION_FIELDS, vector_space
 
 #: The format's names are re-exported: ``from regret_search_env.agents.learned import X``
 #: keeps working for every name it had.
@@ -336,7 +336,7 @@ class LearnedAgent(Agent):
         if not observations:
             return {}
         names = list(observations)
-        obs = np.stack([observations[a] for a in names]).astype(np.float32)
+        obs = stack_observations(observations, names).astype(np.float32)
         p = self._probs(obs)
         if self.deterministic:
             actions = np.argmax(p, axis=1)
@@ -363,7 +363,7 @@ class LearnedAgent(Agent):
     def _check_model_spaces(self, env: Any) -> None:
         base = getattr(env, "unwrapped", env)
         agent = base.possible_agents[0]
-        want_shape = tuple(base.observation_space(agent).shape)
+        want_shape = tuple(vector_space(base.observation_space(agent)).shape)
         want_n = getattr(base.action_space(agent), "n", None)
         if isinstance(self._probs, MlpPolicy):
             have_shape, have_n = (self._probs.n_inputs,), self._probs.n_actions

@@ -40,7 +40,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from regret_search_env._validation import fail
-from regret_search_env.env.observation import OBSERVATION_FIELDS, OBSERVATION_VERSION
+from regret_search_env.env.observation import (
+    OBSERVATION_FIELDS,
+    OBSERVATION_VERSION,
+    vector_space,
+)
 from regret_search_env.files import write_atomic
 
 #: Where the shipped policies live (one directory per scenario: ``ppo_<scenario>``).
@@ -122,7 +126,7 @@ def policy_signature(env: Any) -> dict[str, Any]:
     """The observation layout and action space of ``env``, as recorded with a policy."""
     base = getattr(env, "unwrapped", env)
     agent = base.possible_agents[0]
-    obs_space = base.observation_space(agent)
+    obs_space = vector_space(base.observation_space(agent))  # either observation mode
     act_space = base.action_space(agent)
     layout = getattr(base, "layout", None)  # with a fatigue model it has one more field
     fields = OBSERVATION_FIELDS if layout is None else layout.fields

@@ -16,8 +16,9 @@ field names, so a policy trained with fatigue refuses a layout without it and vi
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+import gymnasium
 import numpy as np
 from numpy.typing import NDArray
 
@@ -181,6 +182,18 @@ class ObservationLayout:
     def line_length(self, obs: NDArray[np.floating]) -> NDArray[np.int64]:
         """Recover the exact line length ``L`` from observations (any leading shape)."""
         return np.rint(np.asarray(obs)[..., INDEX["line_length"]] * self.n_robots).astype(np.int64)
+
+
+def vector_space(space: Any) -> Any:
+    """The ``Box`` of the observation vectors inside an observation space of either mode.
+
+    ``space`` itself in the ``"box"`` mode; the ``"observation"`` entry of the ``Dict`` in
+    the ``"dict"`` mode (``{"observation": Box, "action_mask": Box}``). Saved policies
+    record and check this ``Box``, so a policy acts in both modes.
+    """
+    if isinstance(space, gymnasium.spaces.Dict):
+        return space["observation"]
+    return space
 
 
 class ObservationBuilder:
