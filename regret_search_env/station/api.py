@@ -178,7 +178,7 @@ def order_from_matrix(e: NDArray[np.float64], p: NDArray[np.float64], method: st
 def line_order(e: NDArray[np.float64], n: int, line: list[int], method: str) -> LineOrder:
     """The :class:`LineOrder` of ``line``: the others rejected, ``G`` summed by numpy.
 
-    The compiled ``"optimal"`` path (:func:`order_optimal_compiled`) builds the same three
+    The compiled ``"optimal"`` path (:func:`.order_optimal_compiled`) builds the same three
     values itself; this is the reference it is tested against.
     """
     line_arr = np.asarray(line, dtype=np.int64)

@@ -2,8 +2,8 @@
 
 :func:`line_kernel` orders the environment's lines (``"paper"``, ``"fifo"``) from the model's
 terms; :func:`optimal_prepare_kernel`, :func:`optimal_finish_kernel` and
-:func:`line_sum_kernel` are the compiled parts of ``"optimal"`` on short lines, and
-:func:`canonical_ties_kernel` is the tie pass of ``"optimal"`` and ``"sorted"``. Tests compare
+:func:`.line_sum_kernel` are the compiled parts of ``"optimal"`` on short lines, and
+:func:`.canonical_ties_kernel` is the tie pass of ``"optimal"`` and ``"sorted"``. Tests compare
 each with its reference (tests/test_station.py, tests/test_perf_equivalence.py,
 tests/test_pins.py). Without numba the kernels are ``None`` and the references serve.
 """
@@ -167,11 +167,11 @@ HAVE_LINE_KERNEL: bool = _numba is not None
 
 
 def optimal_prepare_kernel(e, p, rtol):
-    """Compiled first half of :func:`order_optimal_compiled`: the solver's input.
+    """Compiled first half of :func:`.order_optimal_compiled`: the solver's input.
 
     Returns whether every entry of ``e`` and ``p`` is finite, the candidates (robots willing
-    at position 1, ascending), the cut-down matrix ``max(e, 0)`` of :func:`assign_optimal`
-    (candidates x usable positions) and the tolerance of :func:`usable_tolerance` (over all
+    at position 1, ascending), the cut-down matrix ``max(e, 0)`` of :func:`.assign_optimal`
+    (candidates x usable positions) and the tolerance of :func:`.usable_tolerance` (over all
     robots, not only the candidates). Maxima and minima are exact in any order, so the
     values equal numpy's.
     """
@@ -319,11 +319,11 @@ def canonical_ties_kernel(e, p, line, where, m, tol):
 
 
 def optimal_finish_kernel(e, p, cand, value, rows, slots, tol):
-    """Compiled second half of :func:`order_optimal_compiled`: from the assignment on.
+    """Compiled second half of :func:`.order_optimal_compiled`: from the assignment on.
 
-    In the order of :func:`order_optimal`: the served robots ordered by position, the tie
-    pass (:func:`canonical_ties_kernel`); then, as :func:`line_order`, the rejected robots
-    (ascending) and ``G`` (:func:`line_sum_kernel`).
+    In the order of :func:`.order_optimal`: the served robots ordered by position, the tie
+    pass (:func:`.canonical_ties_kernel`); then, as :func:`.line_order`, the rejected robots
+    (ascending) and ``G`` (:func:`.line_sum_kernel`).
     """
     n = e.shape[0]
     at = np.full(value.shape[1], -1, dtype=np.int64)  # robot served at each position

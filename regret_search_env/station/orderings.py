@@ -115,10 +115,10 @@ def order_paper(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
 def order_optimal(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     """Exact maximiser of ``G`` as a rectangular linear assignment (docs/model.md section 5).
 
-    See :func:`assign_optimal`. By Theorem 1 the optimum fills positions ``1..M`` without
+    See :func:`.assign_optimal`. By Theorem 1 the optimum fills positions ``1..M`` without
     gaps; we compact the positions anyway, which can only help, and then canonicalise ties
     (module docstring). Short lines take the compiled twin of this path instead
-    (:func:`order_optimal_compiled`); this one is its reference and serves long lines.
+    (:func:`.order_optimal_compiled`); this one is its reference and serves long lines.
     """
     n = p.size
     assigned = assign_optimal(e)
@@ -193,8 +193,8 @@ def canonical_ties(
 
 # -- "optimal" on short lines, compiled ------------------------------------------------------
 #: Lines of at most this many robots take the compiled ``"optimal"`` path
-#: (:func:`order_optimal_compiled`); longer ones, and 0 here, the numpy one. At most 128:
-#: :func:`line_sum_kernel` reproduces numpy's sum of up to 128 terms only.
+#: (:func:`.order_optimal_compiled`); longer ones, and 0 here, the numpy one. At most 128:
+#: :func:`.line_sum_kernel` reproduces numpy's sum of up to 128 terms only.
 COMPILED_LINE = 64
 
 
@@ -203,7 +203,7 @@ def order_optimal_compiled(
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], float] | None:
     """``"optimal"``'s line, rejected robots and ``G`` for a short line, or ``None``.
 
-    The same computation as :func:`order_optimal` and :func:`line_order`, bit for bit (a
+    The same computation as :func:`.order_optimal` and :func:`.line_order`, bit for bit (a
     test compares them), with everything but the assignment compiled: on the station's
     lines of a few robots numpy's per-call overhead (some fifty calls) costs tens of times
     more than :func:`scipy.optimize.linear_sum_assignment` itself. ``None`` (use the numpy path)
@@ -264,7 +264,7 @@ def order_sorted(e: NDArray[np.float64], p: NDArray[np.float64]) -> list[int]:
     """``"sorted"``: :func:`_sorted_line`, then the tie rule of ``"optimal"``.
 
     Both need the largest ``|e|`` of each position; it is computed once (the same values
-    as :func:`usable_tolerance` and the scale of :func:`_sorted_line` compute from ``e``).
+    as :func:`.usable_tolerance` and the scale of :func:`_sorted_line` compute from ``e``).
     """
     col_max = e.max(axis=0)
     col_abs = np.maximum(col_max, -e.min(axis=0))  # max |e| of each position
