@@ -361,7 +361,8 @@ class RegretSearchEnv(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         status = state.status.tolist()
-        return self._agent_observations(self._builder.build(), status), self._infos(status)
+        masks = _MASKS.take(state.status, axis=0)
+        return self._agent_observations(self._builder.build(), masks), self._infos(status)
 
     def step(
         self, actions: dict[str, Any]
@@ -384,10 +385,15 @@ class RegretSearchEnv(ParallelEnv):
             raise ResetNeededError(
                 "step() called after the episode ended (or before reset()): call reset() first"
             )
-        rewards, status = self.mechanics.step(state, self._actions(actions), self._log)
+        rewards, _ = self.mechanics.step(state, self._actions(actions), self._log)
         agents = self.possible_agents
-        obs = self._agent_observations(self._builder.build(), status)  # type: ignore[union-attr]
-        infos = {a: {"action_mask": m} for a, m in zip(agents, _MASKS[status], strict=True)}
+        masks = _MASKS.take(state.status, axis=0)  # a fresh (R, 2) array: its rows are handed out
+        vectors = self._builder.build()  # type: ignore[union-attr]
+        if self.observation_mode == "box":
+            obs = dict(zip(agents, vectors, strict=True))
+        else:
+            obs = self._agent_observations(vectors, masks)
+        infos = {a: {"action_mask": m} for a, m in zip(agents, masks, strict=True)}
         rew = dict(zip(agents, rewards, strict=True))
         term = dict.fromkeys(agents, state.terminated)
         trunc = dict.fromkeys(agents, state.truncated)
@@ -618,15 +624,15 @@ class RegretSearchEnv(ParallelEnv):
         return dict(zip(self.possible_agents, self._builder.build(), strict=True))
 
     def _agent_observations(
-        self, vectors: NDArray[np.float32], status: list[int]
+        self, vectors: NDArray[np.float32], masks: NDArray[np.int8]
     ) -> dict[str, Any]:
-        """The ``(R, D)`` vectors as the observations of the ``observation_mode``."""
+        """The ``(R, D)`` vectors (and ``(R, 2)`` masks) as the ``observation_mode``'s."""
         agents = self.possible_agents
         if self.observation_mode == "box":
             return dict(zip(agents, vectors, strict=True))
         return {
-            a: {"observation": v, "action_mask": m}
-            for a, v, m in zip(agents, vectors, _MASKS[status], strict=True)
+            a: {"observation": v, "action_mask": m.copy()}
+            for a, v, m in zip(agents, vectors, masks, strict=True)
         }
 
     def _infos(self, status: list[int] | None = None) -> dict[str, dict[str, Any]]:
