@@ -251,7 +251,9 @@ def test_pettingzoo_random_demo_obeys_the_masks_only_in_dict_mode(mode, capsys):
     """
     random.seed(0)
     audit = _MaskAudit(regret_search_v0.env(observation_mode=mode, **SMALL))
-    random_demo(audit, render=False, episodes=2)
+    for i, agent in enumerate(audit.possible_agents):  # the demo samples from the spaces
+        audit.action_space(agent).seed(i)
+    random_demo(audit, render=False, episodes=4)
     assert "Average total reward" in capsys.readouterr().out
     assert audit.legal > 0
     assert (audit.illegal == 0) == (mode == "dict")
