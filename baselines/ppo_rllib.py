@@ -34,7 +34,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import ray
 from ray.rllib.algorithms.ppo import PPOConfig
 from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
@@ -43,14 +42,13 @@ from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 from ray.tune.registry import register_env
 
 from regret_search_env import regret_search_v0
-from regret_search_env.agents import make_team, run_episode
 from regret_search_env.agents.learned import (
     RLLIB_POLICY_ID,
     policy_metadata,
     rllib_layers,
     write_policy,
 )
-from regret_search_env.experiments.claims import Interval
+from regret_search_env.experiments.evaluate import paired_cost_table
 from regret_search_env.training.common import TRAIN_SEED_OFFSET, reward_scale, shape_rewards
 
 
@@ -160,18 +158,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # 5. Evaluation on paired seeds: every team plays the same worlds.
     teams = {"ppo (this run)": f"learned:{out}", "ev": "ev", "regret": "regret"}
-    costs: dict[str, list[float]] = {name: [] for name in teams}
-    for seed in range(args.eval_seeds):
-        for name, team in teams.items():
-            team_env, agent = make_team(team, args.scenario, seed=seed)
-            costs[name].append(run_episode(team_env, agent, seed=seed)["team_cost"])
-    print(f"\n{args.scenario}: team cost over {args.eval_seeds} paired seeds")
-    print(f"{'team':<16}{'mean [95% interval]':>32}{'paired difference to ev':>36}")
-    for name in teams:
-        mine = Interval.of(costs[name])
-        diff = Interval.of(np.subtract(costs[name], costs["ev"]))
-        paired = "-" if name == "ev" else f"{diff.mean:.1f} [{diff.lo:.1f}, {diff.hi:.1f}]"
-        print(f"{name:<16}{f'{mine.mean:.1f} [{mine.lo:.1f}, {mine.hi:.1f}]':>32}{paired:>36}")
+    print(paired_cost_table(args.scenario, teams, args.eval_seeds))
     return 0
 
 

@@ -43,9 +43,8 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 
 from regret_search_env import regret_search_v0
-from regret_search_env.agents import make_team, run_episode
 from regret_search_env.agents.learned import policy_metadata, sb3_layers, write_policy
-from regret_search_env.experiments.claims import Interval
+from regret_search_env.experiments.evaluate import paired_cost_table
 from regret_search_env.training.common import TRAIN_SEED_OFFSET, reward_scale, shape_rewards
 from regret_search_env.training.sb3 import PPO_DEFAULTS
 
@@ -142,18 +141,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # 5. Evaluation on paired seeds: every team plays the same worlds.
     teams = {"ppo (this run)": f"learned:{args.out}", "ev": "ev", "regret": "regret"}
-    costs: dict[str, list[float]] = {name: [] for name in teams}
-    for seed in range(args.eval_seeds):
-        for name, team in teams.items():
-            team_env, agent = make_team(team, args.scenario, seed=seed)
-            costs[name].append(run_episode(team_env, agent, seed=seed)["team_cost"])
-    print(f"\n{args.scenario}: team cost over {args.eval_seeds} paired seeds")
-    print(f"{'team':<16}{'mean [95% interval]':>32}{'paired difference to ev':>36}")
-    for name in teams:
-        mine = Interval.of(costs[name])
-        diff = Interval.of(np.subtract(costs[name], costs["ev"]))
-        paired = "-" if name == "ev" else f"{diff.mean:.1f} [{diff.lo:.1f}, {diff.hi:.1f}]"
-        print(f"{name:<16}{f'{mine.mean:.1f} [{mine.lo:.1f}, {mine.hi:.1f}]':>32}{paired:>36}")
+    print(paired_cost_table(args.scenario, teams, args.eval_seeds))
     return 0
 
 
