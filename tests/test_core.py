@@ -59,7 +59,7 @@ def test_counters_agree_with_the_arrays_they_count():
     assert state.n_declared == int(state.declared.sum())
     assert state.final_count.tolist() == state.final.sum(axis=1).tolist()
     assert state.returns == env.returns().tolist()
-    assert sum(state.returns) == pytest.approx(env.metrics()["team_cost"])
+    assert sum(state.returns) == pytest.approx(env.metrics()["mission_cost"])
 
 
 def test_observations_are_filled_by_field_name():

@@ -436,6 +436,7 @@ def test_human_cost_is_charged_at_admission_at_each_position():
         sensor=((0.6, 0.6), (0.7, 0.7), (0.8, 0.8)),
         human_cost=table,
         kappa=0.0,
+        human_cost_at="admission",
     )
     env.reset()
     _, rew, *_ = act(env, robot_0=1, robot_1=1, robot_2=1)
@@ -498,7 +499,7 @@ def test_travel_cost_is_kappa_times_distance():
 
 
 @pytest.mark.parametrize("scenario", ["high_accuracy_low_cost", "low_accuracy_high_cost"])
-def test_rewards_sum_to_team_cost_over_a_random_episode(scenario):
+def test_rewards_sum_to_mission_cost_over_a_random_episode(scenario):
     env = regret_search_v0.parallel_env(scenario, region_shape=(4, 4), n_objects=30)
     _obs, infos = env.reset(seed=11)
     rng = np.random.default_rng(0)
@@ -511,14 +512,22 @@ def test_rewards_sum_to_team_cost_over_a_random_episode(scenario):
             returns[a] += r
             total += r
     m = env.metrics()
-    assert m["team_cost"] == pytest.approx(total, abs=1e-9)
-    assert m["team_cost"] == pytest.approx(m["cost_wrong"] + m["cost_human"] + m["cost_travel"])
+    assert m["mission_cost"] == pytest.approx(total, abs=1e-9)
+    assert m["mission_cost"] == pytest.approx(m["incurred_cost"] + m["cost_missed"])
+    assert m["team_cost"] == m["incurred_cost"]
+    assert m["incurred_cost"] == pytest.approx(
+        m["cost_wrong"] + m["cost_human"] + m["cost_travel"]
+    )
     wrong = sum(not f.correct for ev in env.history for f in ev.finalised)
     assert wrong == m["false_alarms"] + m["misses"]
     assert m["cost_wrong"] == pytest.approx(C_W * wrong)
-    charged = sum(
-        float(env.config.schedule.values(10)[p - 1]) for ev in env.history for _, p in ev.admissions
-    )
+    # c_H is charged at service, at the position each robot was given when admitted.
+    schedule = env.config.schedule.values(10)
+    admitted: dict[int, int] = {}
+    charged = 0.0
+    for ev in env.history:
+        admitted.update(ev.admissions)
+        charged += sum(float(schedule[admitted[r] - 1]) for r in ev.services)
     assert m["cost_human"] == pytest.approx(charged)
     assert m["cost_travel"] == pytest.approx(sum(c for ev in env.history for *_, c in ev.moves))
     assert m["human_utilization"] == pytest.approx(

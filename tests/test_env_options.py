@@ -125,16 +125,26 @@ def test_rewards_sum_to_the_chosen_cost_on_a_paper_scenario(reward: str) -> None
 
 
 def test_reward_option_is_validated_by_name() -> None:
-    with pytest.raises(ValueError, match=r"reward.*'incurred', 'mission'"):
+    with pytest.raises(ValueError, match=r"reward.*'mission', 'incurred'"):
         ScenarioConfig(reward="total")
     with pytest.raises(ValueError, match="reward"):
         ScenarioConfig(reward=None)  # type: ignore[arg-type]
 
 
-def test_options_at_their_defaults_leave_to_dict_unchanged() -> None:
-    d = ScenarioConfig().to_dict()
-    assert "reward" not in d
-    assert ScenarioConfig(reward="mission").to_dict()["reward"] == "mission"
+def test_defaults_are_the_specified_accounting_and_every_option_is_recorded() -> None:
+    """Mission-cost rewards and ``c_H`` at service by default; ``to_dict`` names every option.
+
+    Result files record the accounting they were made under, so a bench directory made under
+    other options has another fingerprint and cannot be resumed into (or mixed with) this one.
+    """
+    cfg = ScenarioConfig()
+    assert (cfg.reward, cfg.human_cost_at, cfg.stop_rule) == ("mission", "service", "declared")
+    assert (cfg.decision_p, cfg.exchange, cfg.revisits) == ("posterior", "next_step", True)
+    d = cfg.to_dict()
+    for name in ("reward", "human_cost_at", "stop_rule", "decision_p", "exchange", "revisits"):
+        assert d[name] == getattr(cfg, name)
+    assert ScenarioConfig(reward="incurred").to_dict()["reward"] == "incurred"
+    assert d != ScenarioConfig(human_cost_at="admission").to_dict()
 
 
 # -- 2. when c_H is charged ------------------------------------------------------------------
@@ -205,7 +215,7 @@ def test_human_cost_at_admission_or_service(at: str) -> None:
 
 
 def test_human_cost_at_is_validated_by_name() -> None:
-    with pytest.raises(ValueError, match=r"human_cost_at.*'admission', 'service'"):
+    with pytest.raises(ValueError, match=r"human_cost_at.*'service', 'admission'"):
         ScenarioConfig(human_cost_at="request")
 
 
@@ -448,7 +458,7 @@ def test_revisits_is_validated_by_name() -> None:
     with pytest.raises(ValueError, match=r"revisits.*GiB"):
         DPPlanner((120, 120), 2, -1.0, revisits=False)
     assert ScenarioConfig(n_robots=1, region_shape=(120, 120), planner="greedy", revisits=False)
-    assert "revisits" not in ScenarioConfig().to_dict()
+    assert ScenarioConfig().to_dict()["revisits"] is True
     assert ScenarioConfig(revisits=False).to_dict()["revisits"] is False
 
 

@@ -5,12 +5,18 @@ observations (their float32 bytes), rewards (exact, as ``float.hex``), terminati
 truncations, the action masks of the infos, every field of every :class:`StepEvents` of
 ``history``, ``metrics()``, the line, the fatigue and every robot's path at the end. The
 digests in ``tests/data/golden_trajectories.json`` were computed by the code before the
-step was rewritten once (the former fast and reference steps agreed on all of them), so any
-change of a decision, a cost or an event in the mechanics shows up here.
+step was rewritten once (the former fast and reference steps agreed on all of them), under
+the accounting of that time, which every case of :data:`CASES` therefore sets explicitly
+(:data:`RECORDED_ACCOUNTING`: incurred rewards, ``c_H`` charged at admission): the
+trajectories, decisions and events do not depend on the accounting, so these digests pin them
+across the change of the defaults. :data:`DEFAULT_CASES` pin the default accounting
+(mission-cost rewards, ``c_H`` charged at service) and every metric, in
+``tests/data/golden_default_accounting.json``.
 
 Regenerate (only for an intended change of the mechanics, and say so in the commit)::
 
-    PYTHONPATH=$PWD python tests/test_golden.py --write
+    PYTHONPATH=$PWD python tests/test_golden.py --write            # CASES
+    PYTHONPATH=$PWD python tests/test_golden.py --write-defaults   # DEFAULT_CASES
 """
 
 from __future__ import annotations
@@ -32,6 +38,9 @@ from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
 DATA = Path(__file__).parent / "data" / "golden_trajectories.json"
+DEFAULT_DATA = Path(__file__).parent / "data" / "golden_default_accounting.json"
+#: The accounting the digests of :data:`DATA` were recorded under (docs/model.md section 6).
+RECORDED_ACCOUNTING = {"reward": "incurred", "human_cost_at": "admission"}
 #: The keys of ``metrics()`` when the digests were recorded (fatigue keys only with fatigue).
 RECORDED_METRICS = frozenset(
     "objects_found_pct false_alarms misses human_services avg_queue_length duration_steps "
@@ -75,7 +84,9 @@ class Digest:
         return self.h.hexdigest()
 
 
-def play(env: RegretSearchEnv, act: Any, seed: int, digest: Digest) -> None:
+def play(
+    env: RegretSearchEnv, act: Any, seed: int, digest: Digest, all_metrics: bool = False
+) -> None:
     """One whole episode of ``env`` with the policy ``act(obs) -> actions``, hashed."""
     obs, infos = env.reset(seed=seed)
     digest.add("reset", obs, {a: i["action_mask"] for a, i in infos.items()})
@@ -88,19 +99,33 @@ def play(env: RegretSearchEnv, act: Any, seed: int, digest: Digest) -> None:
     digest.add("history", list(env.history))
     # The keys of the recording only: metrics added since (incurred_cost, mission_cost,
     # cost_missed) are tested on their own and must not invalidate the digests.
-    digest.add("metrics", {k: v for k, v in env.metrics().items() if k in RECORDED_METRICS})
+    metrics = env.metrics()
+    if not all_metrics:
+        metrics = {k: v for k, v in metrics.items() if k in RECORDED_METRICS}
+    digest.add("metrics", metrics)
     digest.add("end", env.line, env.fatigue, env.step_count)
     digest.add("paths", [env.robot_path(r) for r in range(env.config.n_robots)])
     digest.add("maps", [env.belief_map(r) for r in range(env.config.n_robots)])
 
 
-def team_case(team: str, scenario: str, seeds: range, ordering: str = "paper", **over: Any):
+def team_case(
+    team: str,
+    scenario: str,
+    seeds: range,
+    ordering: str = "paper",
+    defaults: bool = False,
+    **over: Any,
+):
+    """A case playing ``team`` on ``seeds``: at the recorded accounting unless ``defaults``."""
+    if not defaults:
+        over = {**RECORDED_ACCOUNTING, **over}
+
     def run() -> str:
         digest = Digest()
         for seed in seeds:
             env, agent = make_team(team, scenario, ordering=ordering, seed=seed, **over)
             agent.reset(seed)
-            play(env, agent.act, seed, digest)
+            play(env, agent.act, seed, digest, all_metrics=defaults)
         return digest.hexdigest()
 
     return run
@@ -121,7 +146,7 @@ def fixed_world_case(station: Any, human: bool) -> Any:
             world = World.from_arrays(priors, objects, observations, checks)
             cfg = ScenarioConfig.from_scenario(
                 "high_accuracy_low_cost", n_robots=4, region_shape=(3, 3), n_objects=3,
-                human_cost=-2.0, max_steps=60,
+                human_cost=-2.0, max_steps=60, **RECORDED_ACCOUNTING,
             )  # fmt: skip
             env = RegretSearchEnv(cfg, station=station, world=world)
             ask = trial % 2
@@ -192,8 +217,29 @@ for _station, _name in (("ev", "ev"), ("regret", "regret"), (ShiftedEV(), "custo
     CASES[f"world-{_name}-human"] = fixed_world_case(_station, human=True)
 
 
+#: The default accounting (mission-cost rewards, ``c_H`` at service), every metric hashed.
+DEFAULT_CASES: dict[str, Any] = {}
+for _scenario in ("high_accuracy_low_cost", "low_accuracy_high_cost", "fatigue"):
+    for _team in ("regret", "ev", "always", "never", "random"):
+        DEFAULT_CASES[f"{_scenario}-{_team}"] = team_case(_team, _scenario, range(3), defaults=True)
+for _team in ("regret", "ev"):
+    DEFAULT_CASES[f"path_planning-{_team}"] = team_case(
+        _team, "path_planning", range(1), defaults=True, max_steps=150
+    )
+    DEFAULT_CASES[f"all_cells-{_team}"] = team_case(
+        _team, "low_accuracy_high_cost", range(2), defaults=True, stop_rule="all_cells"
+    )
+    DEFAULT_CASES[f"small-{_team}"] = team_case(
+        _team, "low_accuracy_high_cost", range(20), defaults=True, **SMALL
+    )
+
+
 def stored() -> dict[str, str]:
     return json.loads(DATA.read_text())
+
+
+def stored_defaults() -> dict[str, str]:
+    return json.loads(DEFAULT_DATA.read_text())
 
 
 def test_every_case_has_a_digest():
@@ -207,6 +253,16 @@ def test_golden_trajectory(name):
     assert CASES[name]() == stored()[name]
 
 
+def test_every_default_case_has_a_digest():
+    assert sorted(stored_defaults()) == sorted(DEFAULT_CASES)
+
+
+@pytest.mark.parametrize("name", sorted(DEFAULT_CASES))
+def test_golden_trajectory_default_accounting(name):
+    """The case's episodes, at the default accounting, hash to the recorded digest."""
+    assert DEFAULT_CASES[name]() == stored_defaults()[name]
+
+
 def test_digest_sees_a_changed_reward():
     """The digest is sensitive: one changed float of one step changes it."""
     a, b = Digest(), Digest()
@@ -216,7 +272,11 @@ def test_digest_sees_a_changed_reward():
 
 
 if __name__ == "__main__":  # pragma: no cover - regeneration helper
-    if "--write" not in sys.argv:
-        raise SystemExit("usage: python tests/test_golden.py --write")
-    DATA.write_text(json.dumps({k: CASES[k]() for k in sorted(CASES)}, indent=1) + "\n")
-    print(f"wrote {len(CASES)} digests to {DATA}")
+    if "--write" in sys.argv:
+        cases, path = CASES, DATA
+    elif "--write-defaults" in sys.argv:
+        cases, path = DEFAULT_CASES, DEFAULT_DATA
+    else:
+        raise SystemExit("usage: python tests/test_golden.py --write | --write-defaults")
+    path.write_text(json.dumps({k: cases[k]() for k in sorted(cases)}, indent=1) + "\n")
+    print(f"wrote {len(cases)} digests to {path}")

@@ -39,15 +39,15 @@ from regret_search_env.planners import (
 from regret_search_env.planners import PLANNER_NAMES as PLANNERS
 
 #: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
-#: values, the first being today's default.
+#: values, the first being the default.
 MECHANICS_OPTIONS: dict[str, tuple[str, ...]] = {
-    "reward": ("incurred", "mission"),
-    "human_cost_at": ("admission", "service"),
+    "reward": ("mission", "incurred"),
+    "human_cost_at": ("service", "admission"),
     "stop_rule": ("declared", "all_cells"),
     "decision_p": ("posterior", "prior_predictive"),
     "exchange": ("next_step", "same_step"),
 }
-#: Today's default of each option of :data:`MECHANICS_OPTIONS`.
+#: The default of each option of :data:`MECHANICS_OPTIONS`.
 MECHANICS_DEFAULTS: dict[str, str] = {k: v[0] for k, v in MECHANICS_OPTIONS.items()}
 
 #: Estimated bytes per robot (its agent name, spaces, per-robot lists and tables; measured
@@ -93,18 +93,18 @@ class ScenarioConfig:
             :class:`~regret_search_env.human.FatigueModel`: the slope of ``c_H(n)`` then
             follows the human's recent workload from ``fresh_slope`` toward
             ``tired_slope``, and the observations gain a ``fatigue`` entry.
-        reward: What the rewards sum to (docs/model.md sections 3 and 6): ``"incurred"``
-            (default today: the costs incurred in the steps, no end-of-episode charge) or
-            ``"mission"`` (the final step's rewards also carry the end-of-episode charge,
+        reward: What the rewards sum to (docs/model.md sections 3 and 6): ``"mission"``
+            (the default: the final step's rewards also carry the end-of-episode charge,
             ``c_w`` per object in a non-finalised cell of the robot's region, so the
-            rewards sum to ``metrics()["mission_cost"]``). The specification's default is
-            ``"mission"``, to be switched when the results are regenerated.
+            rewards sum to ``metrics()["mission_cost"]``, and a team that stops early
+            does not look cheaper for the objects it never found) or ``"incurred"`` (the
+            costs incurred in the steps only, no end-of-episode charge).
         human_cost_at: When ``c_H(n)`` is charged (docs/model.md section 3):
-            ``"admission"`` (default today: in the step a request is admitted at position
-            ``n``; a waiter rejected later keeps it) or ``"service"`` (in the step the human
-            serves the robot, at the position ``n`` it was given when admitted; a robot
-            pushed out of the line, or still waiting when the episode ends, pays no human
-            cost). The specification's default is ``"service"``.
+            ``"service"`` (the default: in the step the human serves the robot, at the
+            position ``n`` it was given when admitted; a robot pushed out of the line, or
+            still waiting when the episode ends, pays no human cost) or ``"admission"``
+            (in the step a request is admitted at position ``n``; a waiter rejected later
+            keeps that charge).
         stop_rule: When the episode terminates (docs/model.md section 6): ``"declared"``
             (the default, the paper's: the team's "present" declarations, false alarms
             included, reach ``K``, or every cell is finalised) or ``"all_cells"`` (only when
@@ -145,8 +145,8 @@ class ScenarioConfig:
     start_cell: tuple[int, int] = (0, 0)
     max_steps: int | None = None
     fatigue: FatigueModel | None = None
-    reward: str = "incurred"
-    human_cost_at: str = "admission"
+    reward: str = "mission"
+    human_cost_at: str = "service"
     stop_rule: str = "declared"
     decision_p: str = "posterior"
     exchange: str = "next_step"
@@ -324,13 +324,7 @@ class ScenarioConfig:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name == "fatigue" and value is None:
-                # Left out without a fatigue model: the configurations (and the bench
-                # fingerprints, so resumable result directories) of before it stay the same.
-                continue
-            if f.name in MECHANICS_OPTIONS and value == MECHANICS_DEFAULTS[f.name]:
-                continue  # likewise: an option at today's default leaves the dict as before
-            if f.name == "revisits" and value is True:
-                continue
+                continue  # no fatigue model: the paper's human, recorded by its absence
             if isinstance(value, HumanCostSchedule):
                 value = describe_schedule(value)
             elif isinstance(value, FatigueModel):
