@@ -515,9 +515,7 @@ def test_rewards_sum_to_mission_cost_over_a_random_episode(scenario):
     assert m["mission_cost"] == pytest.approx(total, abs=1e-9)
     assert m["mission_cost"] == pytest.approx(m["incurred_cost"] + m["cost_missed"])
     assert m["team_cost"] == m["incurred_cost"]
-    assert m["incurred_cost"] == pytest.approx(
-        m["cost_wrong"] + m["cost_human"] + m["cost_travel"]
-    )
+    assert m["incurred_cost"] == pytest.approx(m["cost_wrong"] + m["cost_human"] + m["cost_travel"])
     wrong = sum(not f.correct for ev in env.history for f in ev.finalised)
     assert wrong == m["false_alarms"] + m["misses"]
     assert m["cost_wrong"] == pytest.approx(C_W * wrong)
