@@ -2,16 +2,19 @@
 
 Run from the repository root (the package installed, or ``PYTHONPATH=.``)::
 
-    python baselines/benchmark.py                       # regret, ev, always, never; 30 seeds
+    python baselines/benchmark.py                       # regret, ev, always, never, random
     python baselines/benchmark.py --policy runs/ppo     # ... and a policy you trained
     python baselines/benchmark.py --scenario low_accuracy_high_cost --seeds 10
 
 It prints, per scenario, one row per team: the mean of each headline metric over the
-seeds with its 95% Student-t interval, and the *paired* difference of the team cost to the
-reference team (``--reference``, default ``ev``) with its 95% interval. Paired means per
-seed: every team plays the very same worlds (seeds ``0 .. N-1``), so the difference of two
-teams is taken seed by seed, which removes the variance the worlds share. A difference
-whose interval excludes 0 is marked ``*``.
+seeds with its 95% Student-t interval, and the *paired* difference of the mission cost to
+the reference team (``--reference``, default ``ev``) with its 95% interval. The mission cost
+charges ``c_w`` for every object left unfound when the episode ends, so a team that stops
+early is not rewarded for it (docs/model.md section 3). Paired means per seed: every team
+plays the very same worlds (the evaluation seeds ``10,000 .. 10,000 + N - 1``, which no
+calibration or training saw), so the difference of two teams is taken seed by seed, which
+removes the variance the worlds share. A difference whose interval excludes 0 is marked
+``*``.
 
 Everything goes through the package's public API: :class:`BenchSpec` and
 :func:`run_bench` of :mod:`regret_search_env.experiments.bench` play the episodes (in
@@ -31,9 +34,9 @@ from regret_search_env.experiments.claims import Interval, metric_range, paired_
 
 #: The metrics of the table: (key in an episode's metrics, heading).
 METRICS = (
-    ("team_cost", "team cost"),
     ("objects_found_pct", "objects found (%)"),
     ("human_services", "human services"),
+    ("mission_cost", "mission cost"),
 )
 
 
@@ -44,7 +47,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--scenario", default="high_accuracy_low_cost", help="scenario name(s), comma-separated"
     )
     parser.add_argument(
-        "--teams", default="regret,ev,always,never", help="analytic teams, comma-separated"
+        "--teams", default="regret,ev,always,never,random", help="analytic teams, comma-separated"
     )
     parser.add_argument(
         "--policy",
@@ -55,7 +58,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--reference", default="ev", help="the team every other team is paired against"
     )
-    parser.add_argument("--seeds", type=int, default=30, help="paired seeds 0..N-1")
+    parser.add_argument("--seeds", type=int, default=30, help="how many paired seeds")
     parser.add_argument(
         "--max-steps", type=int, default=None, help="cut every episode after this many steps"
     )
@@ -83,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         teams.insert(0, args.reference)
     scenarios = tuple(s.strip() for s in args.scenario.split(",") if s.strip())
 
-    # 1. Every team plays seeds 0..N-1 of every scenario (the same worlds for every team).
+    # 1. Every team plays the same evaluation seeds of every scenario (the same worlds).
     overrides = {} if args.max_steps is None else {"max_steps": args.max_steps}
     spec = BenchSpec(
         scenarios=scenarios, teams=tuple(teams), n_seeds=args.seeds, overrides=overrides
@@ -97,14 +100,14 @@ def main(argv: list[str] | None = None) -> int:
     for scenario in scenarios:
         print(f"\n{scenario}: {args.seeds} paired seeds, mean [95% interval]")
         header = "".join(f"{h:>33}" for _, h in METRICS)
-        print(f"{'team':<28}{header}   team cost - {args.reference} (paired)")
+        print(f"{'team':<28}{header}   mission cost - {args.reference} (paired)")
         for team in teams:
             mine = [r for r in runs if r["scenario"] == scenario and r["team"] == team]
             cells = "".join(
                 f"{fmt(Interval.of([r['metrics'][m] for r in mine], metric_range(m))):>33}"
                 for m, _ in METRICS
             )
-            diff = paired_difference(runs, scenario, "team_cost", a=team, b=args.reference)
+            diff = paired_difference(runs, scenario, "mission_cost", a=team, b=args.reference)
             if team == args.reference or diff is None:
                 paired = "-"
             else:

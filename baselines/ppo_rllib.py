@@ -7,7 +7,7 @@ Run from the repository root (needs the ``rl`` and ``ray`` extras:
     python baselines/ppo_rllib.py --timesteps 100 --train-batch-size 50 --eval-seeds 2  # smoke
 
 It prints one line per training iteration, then a table over paired evaluation seeds: the
-team cost of the trained policy next to the ``ev`` and ``regret`` teams on the same worlds
+mission cost of the trained policy next to the ``ev`` and ``regret`` teams on the same worlds
 (mean and 95% interval), and the paired difference of the policy to ``ev``. The policy is
 saved in the project's safe format (``OUT/policy.npz`` + ``OUT/metadata.json``, loaded
 without torch or Ray by ``--team learned:OUT``) beside RLlib's checkpoint.

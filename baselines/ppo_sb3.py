@@ -5,7 +5,7 @@ Run from the repository root (needs the ``rl`` extra: ``pip install -e ".[rl]"``
     python baselines/ppo_sb3.py --timesteps 500000 --out runs/ppo_sb3
     python baselines/ppo_sb3.py --timesteps 2560 --n-envs 1 --eval-seeds 2   # a smoke run
 
-It prints what it trains, then a table over paired evaluation seeds: the team cost of the
+It prints what it trains, then a table over paired evaluation seeds: the mission cost of the
 trained policy next to the ``ev`` and ``regret`` teams on the same worlds (mean and 95%
 interval), and the paired difference of the policy to ``ev``. The policy is saved in the
 project's safe format (``OUT/policy.npz`` + ``OUT/metadata.json``, loaded without torch by

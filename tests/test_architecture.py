@@ -67,7 +67,7 @@ TOOL_EDGES: dict[str, set[str]] = {
     "tables": set(),
     "figures": set(),
     "experiments": {"figures"},  # the bench draws its figures
-    "training": set(),
+    "training": {"experiments"},  # the seed ranges (experiments.seeds)
     "elicitation": set(),
     "perf": {"tables"},
     "cli": {"tables", "experiments", "figures", "training", "elicitation", "perf"},

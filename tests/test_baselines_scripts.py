@@ -69,16 +69,16 @@ def test_benchmark_prints_paired_intervals(tmp_path):
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
     assert "high_accuracy_low_cost: 3 paired seeds" in proc.stdout
     rows = _table_rows(proc.stdout)
-    assert set(rows) == {"regret", "ev", "always", "never"}
+    assert set(rows) == {"regret", "ev", "always", "never", "random"}
     assert len(rows["ev"]) == 9  # three metrics, each mean [lo, hi]; the reference: no diff
     for team in ("regret", "always", "never"):
         mean, lo, hi = rows[team][:3]
         assert lo <= mean <= hi
         d_mean, d_lo, d_hi = rows[team][9:12]
         assert d_lo <= d_mean <= d_hi
-    # never asking the human costs more than the expected-value team, on every paired seed
+    # never asking the human costs more mission cost than the expected-value team, on every seed
     assert rows["never"][11] < 0
-    assert (out / "runs.jsonl").read_text().count("\n") == 3 * 4  # resumable results kept
+    assert (out / "runs.jsonl").read_text().count("\n") == 3 * 5  # resumable results kept
 
 
 def test_benchmark_refuses_a_bad_team(tmp_path):

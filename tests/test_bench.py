@@ -26,13 +26,19 @@ def tiny_spec(**kw):
     return BenchSpec(**args)
 
 
+def on_disk_seeds(out):
+    seeds = json.loads((out / "summary.json").read_text())["seeds"]
+    return {"first": seeds["first"], "count": seeds["count"]}
+
+
 def test_bench_writes_every_output(tmp_path):
     summary = run_bench(tiny_spec(), tmp_path, jobs=1, progress=False)
     runs = load_runs(tmp_path / "runs.jsonl")
     assert len(runs) == 2 * 2 * 2
     assert {(r["scenario"], r["team"], r["seed"]) for r in runs} == {
-        (s, t, i) for s in tiny_spec().scenarios for t in ("regret", "ev") for i in range(2)
+        (s, t, i) for s in tiny_spec().scenarios for t in ("regret", "ev") for i in (10_000, 10_001)
     }
+    assert on_disk_seeds(tmp_path) == {"first": 10_000, "count": 2}
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == json.loads(json.dumps(summary))
     for row in on_disk["rows"]:
@@ -57,7 +63,7 @@ def test_bench_writes_every_output(tmp_path):
         assert claim["warning"] is None or "n = 2" in claim["warning"]
     assert on_disk["warnings"]  # two seeds: too few for a claim, and said so
     table = (tmp_path / "table.md").read_text()
-    assert "### high_accuracy_low_cost" in table and "average queue length" in table
+    assert "### high_accuracy_low_cost" in table and "| found (%) | services |" in table
     for png in ("pareto.png", "queue_timeline.png"):
         assert (tmp_path / png).stat().st_size > 5000
 

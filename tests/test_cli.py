@@ -142,7 +142,7 @@ def test_bench_fits_the_terminal(width, monkeypatch, capsys, tmp_path):
     assert main([*argv, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert_fits(out, width)
-    for heading in ("average queue length", "task duration (steps)", "team cost"):
+    for heading in ("found (%)", "avg line", "duration", "mission cost", "incurred cost"):
         assert heading in out  # whole, on one line
     assert "dynamic line" in out
 

@@ -390,4 +390,4 @@ def test_regret_profile_drives_run_and_bench(tmp_path, capsys):
     env, agent = make_team("regret", "low_accuracy_high_cost", regret_model=person)
     assert env.station_model == person and agent.model == person
     recorded = load_runs(out / "runs.jsonl")[0]["metrics"]
-    assert {k: recorded[k] for k in run_episode(env, agent, seed=0)} == env.metrics()
+    assert {k: recorded[k] for k in run_episode(env, agent, seed=10_000)} == env.metrics()

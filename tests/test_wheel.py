@@ -130,8 +130,11 @@ def _command(venv: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 def test_reproduce_and_train_from_the_installed_command(venv, tmp_path):
     _command(venv, "reproduce", "--seeds", "2", "--jobs", "1", "--out", "rep", cwd=tmp_path)
-    for name in ("summary.json", "runs.jsonl", "table.md", "pareto.png"):
+    for name in ("summary.json", "table.md"):
         assert (tmp_path / "rep" / name).is_file(), name
+    for rule in ("declared", "all_cells"):
+        for name in ("summary.json", "runs.jsonl", "table.md", "pareto.png"):
+            assert (tmp_path / "rep" / rule / name).is_file(), f"{rule}/{name}"
     train = ["train", "--timesteps", "256", "--n-envs", "1", "--checkpoint-freq", "0"]
     proc = _command(venv, *train, "--no-progress", "--out", "policy", cwd=tmp_path)
     assert "trained for" in proc.stdout

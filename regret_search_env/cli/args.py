@@ -149,3 +149,17 @@ def profile_model(args: argparse.Namespace) -> Any:
             "--regret-profile", str(args.regret_profile), "not together with --regret-preset"
         )
     return RegretModel.from_profile(args.regret_profile)
+
+
+def add_first_seed(parser: argparse.ArgumentParser) -> None:
+    """``--first-seed``: where the paired seeds start (evaluation seeds only)."""
+    from regret_search_env.experiments.seeds import EVALUATION_SEEDS
+
+    parser.add_argument(
+        "--first-seed",
+        type=non_negative_int,
+        default=EVALUATION_SEEDS.start,
+        help=f"the first world seed; every seed must be an evaluation seed, in "
+        f"[{EVALUATION_SEEDS.start}, {EVALUATION_SEEDS.stop}) (the seeds below tuned the "
+        "calibrated preset; training uses the seeds above)",
+    )

@@ -13,14 +13,12 @@ from rich.console import Console
 from regret_search_env.cli.args import (
     HelpLists,
     add_decision_options,
+    add_first_seed,
     csv_list,
     positive_int,
     profile_model,
 )
 from regret_search_env.tables import FitTable, fmt_interval
-
-#: The scenarios of ``regret-search reproduce``: both paper scenarios and ``path_planning``.
-REPRODUCE_SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost", "path_planning")
 
 
 def add_parsers(sub: Any, lists: HelpLists) -> None:
@@ -41,8 +39,9 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
         "--teams", type=csv_list, default="regret,ev", metavar="T[,T...]", help=f"teams: {teams}"
     )
     bench.add_argument(
-        "--seeds", type=positive_int, default=30, help="paired seeds 0..N-1, an integer >= 1"
+        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
     )
+    add_first_seed(bench)
     bench.add_argument(
         "--jobs",
         type=positive_int,
@@ -72,8 +71,9 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
         "reproduce", help="the paper's comparison, tables, claims and plots", **fmt
     )
     rep.add_argument(
-        "--seeds", type=positive_int, default=30, help="paired seeds 0..N-1, an integer >= 1"
+        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
     )
+    add_first_seed(rep)
     rep.add_argument(
         "--out", type=Path, default=Path("results/reproduce"), help="directory of the results"
     )
@@ -100,6 +100,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         scenarios=args.scenario,
         teams=args.teams,
         n_seeds=args.seeds,
+        first_seed=args.first_seed,
         ordering=args.ordering,
         regret_preset=args.regret_preset,
         regret_params=None if model is None else model.params(),
@@ -121,34 +122,76 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
-    """``regret-search reproduce``: the paper's comparison with every claim checked."""
-    from regret_search_env.experiments.bench import BenchSpec, run_bench
+    """``regret-search reproduce``: the paper's comparison, every claim under both stop rules."""
+    from regret_search_env.experiments.reproduce import run_reproduction
 
     start = time.perf_counter()
-    spec = BenchSpec(
-        scenarios=REPRODUCE_SCENARIOS,
-        teams=("regret", "ev"),
+    summary = run_reproduction(
+        args.out,
         n_seeds=args.seeds,
+        first_seed=args.first_seed,
         regret_preset=args.regret_preset,
+        jobs=args.jobs,
+        console=console,
     )
-    summary = run_bench(spec, args.out, jobs=args.jobs, console=console)
     claims = summary["claims"]
-    held = sum(c["holds"] for c in claims)
-    reversed_ = sum(c.get("outcome") == "reversed" for c in claims)
-    unshown = len(claims) - held - reversed_
     seconds = time.perf_counter() - start
+    held = {rule: sum(rule in c["holds_under"] for c in claims) for rule in summary["stop_rules"]}
     if args.json:
         extra = {"out": str(args.out), "claims_held": held, "seconds": seconds}
         print(json.dumps({**summary, **extra}, indent=2))
         return 0
-    print_summary(summary, args.out, console)
+    for rule, bench in summary["stop_rules"].items():
+        console.rule(f"stop rule {rule!r}")
+        print_summary({**bench, "claims": []}, args.out / rule, console)
+        for scenario, ranking in summary["rankings"][rule].items():
+            console.print(ranking_table(scenario, rule, ranking))
+    console.print(claims_table(summary))
     console.print(
-        f"{held} of {len(claims)} claims hold"
-        + (f", {reversed_} reversed" if reversed_ else "")
-        + (f", {unshown} not significant" if unshown else "")
-        + f"; finished in {seconds:.1f} s"
+        "; ".join(f"{held[r]} of {len(claims)} claims hold under {r!r}" for r in held)
+        + f"; results in {args.out}/ (summary.json, table.md, one bench per stop rule); "
+        f"finished in {seconds:.1f} s"
     )
     return 0
+
+
+def ranking_table(scenario: str, rule: str, ranking: list[dict[str, Any]]) -> FitTable:
+    """The teams of ``scenario`` by mission cost (experiments.reproduce.rank_teams)."""
+    from regret_search_env.experiments.reproduce import COST_PARTS
+
+    table = FitTable(
+        f"{scenario}, stop rule {rule!r}: teams by mission cost (mean [95% CI]; paired "
+        "difference to the team above)",
+        transposed_label="rank",
+    )
+    for heading in ("rank", "team", "mission cost", "vs the team above"):
+        table.add_column(heading)
+    for _, label in COST_PARTS:
+        table.add_column(label)
+    for i, e in enumerate(ranking, start=1):
+        above = e["vs_above"]
+        step = (
+            "-"
+            if above is None
+            else fmt_interval(above["mean"], *above["ci95"])
+            + ("" if e["significant"] else " (n.s.)")
+        )
+        parts = [f"{e['parts'].get(k, float('nan')):.1f}" for k, _ in COST_PARTS]
+        table.add_row(str(i), e["team"], fmt_interval(e["mean"], *e["ci95"]), step, *parts)
+    return table
+
+
+def claims_table(summary: dict[str, Any]) -> FitTable:
+    """Every claim of docs/model.md section 9 with its outcome under each stop rule."""
+    rules = list(summary["stop_rules"])
+    table = FitTable("Claims of the paper (docs/model.md section 9): regret team vs ev team")
+    table.add_column("scenario")
+    table.add_column("claim", wrap=True)
+    for rule in rules:
+        table.add_column(rule, justify="left")
+    for c in summary["claims"]:
+        table.add_row(c["scenario"], c["claim"], *(c["outcomes"].get(r, "-") for r in rules))
+    return table
 
 
 def print_summary(summary: dict[str, Any], out: Path, console: Console) -> None:

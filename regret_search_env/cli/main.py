@@ -7,8 +7,12 @@ Sub-commands (``regret-search COMMAND --help`` for each):
 ``bench``
     Many teams over many paired worlds, resumable, with summary, tables, claims and plots.
 ``reproduce``
-    The paper's comparison: both paper scenarios and ``path_planning``, regret against
-    expected value, with every claim of docs/model.md section 9 checked. The README's main job.
+    The paper's comparison: both paper scenarios and ``path_planning``, regret and expected
+    value beside the never/always/random teams on the evaluation seeds, every claim of
+    docs/model.md section 9 checked under both stop rules. The README's main job.
+``study choices``
+    Every modelling choice switched to its alternative, with its paired effect on the
+    headline figures of each team (resumable; ``--jobs``, ``--backend ray``).
 ``calibrate``
     Search regret parameters under the literature's ranges (how the shipped ``calibrated``
     preset was derived); writes ``./calibration.json`` (``--out``), for ``--regret-profile``.
@@ -25,9 +29,9 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     DP kernel against its numpy reference; step time against robots and region size.
 
 Each sub-command's options and code are one module of this package (``run``, ``bench``
-with ``reproduce``, ``calibrate``, ``train`` with ``convert-policy``, ``elicit``, ``perf``);
-this one assembles them (:func:`build_parser`, :data:`COMMANDS`). What they share is in
-:mod:`regret_search_env.cli.args`. Every option's help gives its default and range. Tables
+with ``reproduce``, ``study``, ``calibrate``, ``train`` with ``convert-policy``, ``elicit``,
+``perf``); this one assembles them (:func:`build_parser`, :data:`COMMANDS`). What they share
+is in :mod:`regret_search_env.cli.args`. Every option's help gives its default and range. Tables
 fit the terminal's width (:mod:`regret_search_env.tables`); commands that print tables take
 ``--json``. A user's error ends in one line ``regret-search: error: ...`` with exit status 2.
 """
@@ -41,7 +45,7 @@ from collections.abc import Callable, Sequence
 
 from rich.console import Console
 
-from regret_search_env.cli import bench, calibrate, elicit, perf, run, train
+from regret_search_env.cli import bench, calibrate, elicit, perf, run, study, train
 from regret_search_env.cli.args import HelpLists, Parser
 from regret_search_env.tables import make_console
 
@@ -50,6 +54,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace, Console], int]] = {
     "run": run.cmd_run,
     "bench": bench.cmd_bench,
     "reproduce": bench.cmd_reproduce,
+    "study": study.cmd_study,
     "calibrate": calibrate.cmd_calibrate,
     "train": train.cmd_train,
     "convert-policy": train.cmd_convert_policy,
@@ -76,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run.add_parser(sub, lists)
     bench.add_parsers(sub, lists)
+    study.add_parser(sub, lists)
     calibrate.add_parser(sub, lists)
     train.add_parsers(sub, lists)
     elicit.add_parser(sub, lists)

@@ -73,7 +73,7 @@ def render_ansi(env: RegretSearchEnv, *, legend: bool | None = None) -> str:
     lines = [
         f"step {env.step_count}/{cfg.max_steps}  found {m['objects_found_pct']:.0f}%  "
         f"false alarms {m['false_alarms']:.0f}  services {m['human_services']:.0f}  "
-        f"avg line {m['avg_queue_length']:.2f}  cost {m['team_cost']:.1f}",
+        f"avg line {m['avg_queue_length']:.2f}  mission cost {m['mission_cost']:.1f}",
         _station_line(env),
         "line: " + (waiting or "(nobody waiting after service)"),
     ]
@@ -175,7 +175,7 @@ def render_rgb(env: RegretSearchEnv, dpi: int = 90) -> NDArray[np.uint8]:
         f"false alarms  {m['false_alarms']:5.0f}",
         f"human services{m['human_services']:6.0f}",
         f"avg line      {m['avg_queue_length']:5.2f}",
-        f"team cost   {m['team_cost']:8.1f}",
+        f"mission cost{m['mission_cost']:8.1f}",
     ]
     if env.fatigue is not None:
         text += ["", _fatigue_line(env)]

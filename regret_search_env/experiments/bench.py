@@ -85,6 +85,7 @@ from regret_search_env.experiments.claims import (
     claim_warnings,
     summarise,
 )
+from regret_search_env.experiments.seeds import EVALUATION_SEEDS, check_evaluation_seeds
 from regret_search_env.experiments.store import (
     CONFIG_FILE,
     LOCK_FILE,
@@ -125,24 +126,34 @@ __all__ = [  # the directory's files are read and written by experiments.store
     "small_seeds_note",
 ]
 
-#: Columns of ``table.md``: (metric, heading), the paper's four first.
+#: Columns of ``table.md``: (metric, heading). The headline quantities of docs/model.md
+#: section 10 first: objects found against the human's workload, then the line, the
+#: duration and the mission cost; the incurred cost last, labelled as such.
 TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("avg_queue_length", "average queue length"),
-    ("objects_found_pct", "objects found (%)"),
-    ("human_services", "human services"),
-    ("duration_steps", "task duration (steps)"),
+    ("objects_found_pct", "found (%)"),
+    ("human_services", "services"),
+    ("avg_queue_length", "avg line"),
+    ("duration_steps", "duration"),
+    ("mission_cost", "mission cost"),
     ("false_alarms", "false alarms"),
-    ("team_cost", "team cost"),
+    ("incurred_cost", "incurred cost"),
 )
 
 
 @dataclass(frozen=True)
 class BenchSpec:
-    """What a bench runs: scenarios x teams x seeds ``0 .. n_seeds - 1``."""
+    """What a bench runs: scenarios x teams x seeds ``first_seed .. first_seed + n_seeds - 1``.
+
+    The seeds must be evaluation seeds (:mod:`~regret_search_env.experiments.seeds`): from
+    10,000 by default, so that no world the calibration or training saw reports a result.
+    """
 
     scenarios: tuple[str, ...]
     teams: tuple[str, ...]
     n_seeds: int
+    #: The first world seed (an evaluation seed; the seeds themselves are not part of the
+    #: fingerprint: each record carries its own, and only the spec's seeds are summarised).
+    first_seed: int = EVALUATION_SEEDS.start
     ordering: str = "paper"
     regret_preset: str | None = None
     overrides: dict[str, Any] = field(default_factory=dict)
@@ -165,6 +176,7 @@ class BenchSpec:
                 check_choice("team", t, tuple(n for n in team_names() if ":" not in n))
         _check_distinct("teams", self.teams)
         check_int("seeds", self.n_seeds, low=1)
+        check_evaluation_seeds(self.first_seed, self.n_seeds)
         check_choice("ordering", self.ordering, METHODS)
         for s in self.scenarios:  # validates the overrides against every scenario
             ScenarioConfig.from_scenario(s, **self.overrides)
@@ -215,11 +227,15 @@ class BenchSpec:
         """The regret model given by parameters, if any (else the preset is used)."""
         return None if self.regret_params is None else RegretModel(**self.regret_params)
 
+    def seeds(self) -> range:
+        """The world seeds of the bench, ``first_seed .. first_seed + n_seeds - 1``."""
+        return range(self.first_seed, self.first_seed + self.n_seeds)
+
     def tasks(self) -> list[dict[str, Any]]:
         """Every run, seed-major so that paired runs finish close together."""
         return [
             {"scenario": s, "team": t, "seed": i}
-            for i in range(self.n_seeds)
+            for i in self.seeds()
             for s in self.scenarios
             for t in self.teams
         ]
@@ -421,11 +437,10 @@ def _run_locked(
             done[(record["scenario"], record["team"], record["seed"])] = record
             bar.advance(task_id)
     # In the spec's order (scenario, team, seed), whatever order the runs finished in.
-    runs = [
-        done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in range(spec.n_seeds)
-    ]
+    runs = [done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in spec.seeds()]
     claims = check_claims(runs)
     summary: dict[str, Any] = {
+        "seeds": {"first": spec.first_seed, "count": spec.n_seeds, **EVALUATION_SEEDS.to_dict()},
         "rows": summarise(runs),
         "claims": claims,
         "warnings": claim_warnings(claims),
@@ -445,9 +460,9 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
 
     With ``path_planning``: ``path.png``; for every scenario with a tiring human:
     ``fatigue_trend.png`` (``fatigue_trend_<scenario>.png`` unless it is ``fatigue``).
-    The queue timeline replays seed 0 of the first multi-robot scenario for the ``regret``
-    and ``ev`` teams (or the first two teams benchmarked); the path figure replays seed 0
-    of ``path_planning`` for the first team, a third of the way into the episode.
+    The queue timeline replays the first seed of the first multi-robot scenario for the
+    ``regret`` and ``ev`` teams (or the first two teams benchmarked); the path figure replays
+    the first seed of ``path_planning`` for the first team, a third of the way into the episode.
     """
     from regret_search_env import figures as plots
 
@@ -461,10 +476,12 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     multi = [s for s in spec.scenarios if SCENARIOS[s].n_robots > 1]
     teams = [t for t in ("regret", "ev") if t in spec.teams] or list(spec.teams[:2])
     if multi:
-        timelines = {t: plots.record_queue_timeline(multi[0], t, 0, **kw) for t in teams}
+        timelines = {
+            t: plots.record_queue_timeline(multi[0], t, spec.first_seed, **kw) for t in teams
+        }
         written.append(plots.plot_queue_timeline(timelines, out / "queue_timeline.png"))
     if "path_planning" in spec.scenarios:
-        snapshot = plots.record_path("path_planning", spec.teams[0], 0, **kw)
+        snapshot = plots.record_path("path_planning", spec.teams[0], spec.first_seed, **kw)
         written.append(plots.plot_path(snapshot, out / "path.png"))
     for scenario, trend in summary.get("fatigue", {}).items():
         name = "fatigue_trend.png" if scenario == "fatigue" else f"fatigue_trend_{scenario}.png"

@@ -47,6 +47,7 @@ from regret_search_env._validation import check_int, fail
 from regret_search_env.agents import ExpectedValueAgent, RegretAgent, run_episode
 from regret_search_env.decision import RegretModel
 from regret_search_env.experiments.claims import PAPER_CLAIMS
+from regret_search_env.experiments.seeds import CALIBRATION_SEEDS
 from regret_search_env.files import write_atomic
 from regret_search_env.regret_search_v0 import parallel_env
 
@@ -192,7 +193,10 @@ def calibrate(
         refine: Local perturbations of the best candidate (>= 0).
         search_seeds: Paired seeds ``0 .. search_seeds - 1`` scoring each candidate (>= 2:
             a margin is a t statistic, which needs a variance).
-        verify_seeds: Fresh seeds verifying the winner (>= 2).
+        verify_seeds: Fresh seeds verifying the winner (>= 2). Search and verification
+            seeds are calibration seeds (``[0, 10,000)``,
+            :data:`~regret_search_env.experiments.seeds.CALIBRATION_SEEDS`), disjoint from
+            the evaluation seeds every result is reported on.
         seed: Seed of the Latin hypercube and the perturbations (>= 0).
         jobs: Worker processes (>= 1; ``None``: the CPU cores).
         out: The JSON file written (see :func:`check_out`; never inside the package).
@@ -203,8 +207,8 @@ def calibrate(
     """
     check_int("--candidates", candidates, low=1)
     check_int("--refine", refine, low=0)
-    check_int("--search-seeds", search_seeds, low=2)
-    check_int("--verify-seeds", verify_seeds, low=2)
+    check_int("--search-seeds", search_seeds, low=2, high=CALIBRATION_SEEDS.stop - 2)
+    check_int("--verify-seeds", verify_seeds, low=2, high=CALIBRATION_SEEDS.stop - search_seeds)
     check_int("--seed", seed, low=0)
     if jobs is not None:
         check_int("--jobs", jobs, low=1)
@@ -250,6 +254,7 @@ def calibrate(
             "min_margin": min(verified.values()),
             "margins": verified,
         },
+        "seed_range": CALIBRATION_SEEDS.to_dict(),
         "bounds": {k: list(v) for k, v in BOUNDS.items()},
         "runners_up": [{"min_margin": score, "params": params} for score, params, _ in scored[1:6]],
         "command": (

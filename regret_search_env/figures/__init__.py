@@ -15,7 +15,8 @@ One module per figure, so that expensive episodes are run once and figures can b
   far and the plan to the horizon's end, like the paper's path-planning figure; ``path``)
   and :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
   episode with a tiring human, from
-  :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``).
+  :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``) and
+  :func:`plot_choices` (the paired effects of the modelling choices; ``choices``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -25,6 +26,7 @@ processes. Colours, markers and the output-path check are shared
 (:mod:`~regret_search_env.figures.common`).
 """
 
+from regret_search_env.figures.choices import plot_choices
 from regret_search_env.figures.common import SCENARIO_MARKERS, TEAM_COLOURS, check_writable_file
 from regret_search_env.figures.fatigue import plot_fatigue_trend
 from regret_search_env.figures.gif import record_gif
@@ -37,6 +39,7 @@ __all__ = [
     "SCENARIO_MARKERS",
     "TEAM_COLOURS",
     "check_writable_file",
+    "plot_choices",
     "plot_fatigue_trend",
     "plot_pareto",
     "plot_path",

@@ -30,9 +30,12 @@ from regret_search_env.agents.learned import (
     WEIGHTS_FILE,
     MissingExtraError,
 )
+from regret_search_env.experiments.seeds import TRAINING_SEEDS
 
-#: Training worlds start at this seed, so that no bench seed is a training world.
-TRAIN_SEED_OFFSET = 1_000_000
+#: Training environments are reset with this seed plus ``--seed`` plus the copy's index:
+#: the start of the training seeds, disjoint from every evaluation seed
+#: (:mod:`regret_search_env.experiments.seeds`).
+TRAIN_SEED_OFFSET = TRAINING_SEEDS.start
 #: Most environment copies (``--n-envs``) and remote env runners (``--num-env-runners``).
 MAX_N_ENVS = 1024
 MAX_ENV_RUNNERS = 1024
@@ -60,7 +63,7 @@ def shape_rewards(rewards: Any, n_robots: int, *, team: bool, scale: float) -> n
             slot order; one copy for RLlib). Their dtype is kept.
         n_robots: Robots per copy.
         team: Give every robot of a copy the mean of its copy's rewards (the team's cost in
-            the step; summed over an episode it is the team cost divided by ``R``), the usual
+            the step; summed over an episode it is the mission cost divided by ``R``), the usual
             signal of a cooperative team. ``False``: each robot's own reward.
         scale: The factor of :func:`reward_scale`.
     """

@@ -270,6 +270,7 @@ def train_rllib(
             command=command,
         )
         meta["timesteps_requested"] = timesteps
+        meta["config"] = probe.config.to_dict()  # the accounting it learned
         # The policy network, read back from the checkpoint just written (our own file).
         module_dir = checkpoint / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
         layers, output, source = rllib_layers(RLModule.from_checkpoint(module_dir))

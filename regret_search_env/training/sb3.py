@@ -12,7 +12,7 @@ Read it top to bottom like a CleanRL script; :func:`train` is the whole recipe:
    for a false alarm; trained on its own cost, the shared PPO policy learns to ask the human
    on every reading, the ``always`` team's cost. ``reward="team"`` (the default) gives every
    robot the team's cost in the step (the mean over robots; summed over an episode it is the
-   team cost divided by ``R``), the usual signal for a cooperative team. ``reward="own"``
+   mission cost divided by ``R``), the usual signal for a cooperative team. ``reward="own"``
    trains on the environment's rewards as they are. Either way rewards are scaled by ``1 / |c_w|``;
    the environment itself is untouched;
 3. the model (``PPO`` or ``DQN``, an ``MlpPolicy``) and ``learn`` with a progress bar,
@@ -80,7 +80,7 @@ from regret_search_env.regret_search_v0 import parallel_env  # noqa: E402
 #: Hyper-parameters used unless overridden (``hyper`` of :func:`train`).
 #: The team's saving from a declaration arrives when the episode ends, tens of steps later:
 #: hence ``gamma`` and ``gae_lambda`` near 1 (with ``gae_lambda = 0.9`` PPO first learned to
-#: ask the human on most "present" readings, the immediate-cost choice, and a worse team cost
+#: ask the human on most "present" readings, the immediate-cost choice, and a worse incurred cost
 #: than "never").
 PPO_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1e-3,
@@ -337,6 +337,7 @@ def train(
         command=command,
     )
     meta["timesteps_requested"] = timesteps
+    meta["config"] = env.config.to_dict()  # the accounting it learned (reward, stop rule, ...)
     layers, output, source = sb3_layers(model, algo)
     write_policy(out, layers, output, meta, source=source)
     return model

@@ -1,0 +1,143 @@
+"""``regret-search study NAME``: the studies of :mod:`regret_search_env.experiments.studies`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from regret_search_env.cli.args import HelpLists, add_first_seed, csv_list, positive_int
+from regret_search_env.tables import FitTable
+
+
+def add_parser(sub: Any, lists: HelpLists) -> None:
+    """Add ``study`` and its studies to the sub-commands ``sub``."""
+    from regret_search_env.experiments.studies.choices import (
+        CHOICES,
+        CHOICES_SCENARIOS,
+        CHOICES_TEAMS,
+    )
+
+    fmt = lists.fmt
+    study = sub.add_parser("study", help="studies a reviewer asks for (resumable)", **fmt)
+    studies = study.add_subparsers(dest="study", required=True, metavar="STUDY")
+    about = "every modelling choice switched to its alternative: its paired effects"
+    choices = studies.add_parser("choices", help=about, description=about, **fmt)
+    choices.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(CHOICES_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    choices.add_argument(
+        "--teams",
+        type=csv_list,
+        default=",".join(CHOICES_TEAMS),
+        metavar="T[,T...]",
+        help=f"teams: {lists.teams}",
+    )
+    choices.add_argument(
+        "--choices",
+        type=csv_list,
+        default=",".join(c.field for c in CHOICES),
+        metavar="F[,F...]",
+        help="the choices to switch, by field: " + ", ".join(c.field for c in CHOICES),
+    )
+    add_common(choices, lists)
+
+
+def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
+    """The options every study takes: seeds, jobs, backend, preset, output."""
+    parser.add_argument(
+        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
+    )
+    add_first_seed(parser)
+    parser.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    parser.add_argument(
+        "--backend", choices=["process", "ray"], default="process", help="where episodes run"
+    )
+    parser.add_argument(
+        "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
+    )
+    parser.add_argument(
+        "--regret-preset",
+        default=None,
+        metavar="PRESET",
+        help=f"regret parameters: {lists.presets}",
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, help="directory of the results (required; resumed)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print the summary as one JSON object, no tables"
+    )
+
+
+def cmd_study(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search study NAME``."""
+    from regret_search_env.experiments.studies.choices import run_choices
+
+    summary = run_choices(
+        args.out,
+        n_seeds=args.seeds,
+        first_seed=args.first_seed,
+        scenarios=args.scenario,
+        teams=args.teams,
+        fields=args.choices,
+        regret_preset=args.regret_preset,
+        jobs=args.jobs,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        console=console,
+    )
+    if args.json:
+        print(json.dumps({**summary, "out": str(args.out)}, indent=2))
+        return 0
+    print_choices(summary, console)
+    console.print(f"results in {args.out}/ (summary.json, table.md, choices.png)")
+    return 0
+
+
+def print_choices(summary: dict[str, Any], console: Console) -> None:
+    """The choices and their effects (alternative - default, paired) as tables."""
+    from regret_search_env.experiments.studies.common import STUDY_METRICS
+
+    table = FitTable("Modelling choices (docs/model.md)")
+    for heading in ("choice", "the paper", "ours", "alternative"):
+        table.add_column(heading, wrap=heading == "the paper")
+    for c in summary["choices"]:
+        table.add_row(c["field"], c["paper"], str(c["ours"]), str(c["alternative"]))
+    console.print(table)
+    labels = dict(STUDY_METRICS)
+    n = summary["seeds"]["count"]
+    for scenario in summary["scenarios"]:
+        table = FitTable(
+            f"{scenario}: alternative - default, paired over {n} seeds (mean [95% CI])",
+            transposed_label="metric",
+        )
+        table.add_column("alternative, team")
+        for m in summary["metrics"]:
+            table.add_column(labels[m])
+        for c in summary["choices"]:
+            for team in summary["teams"]:
+                effects = summary["effects"][c["variant"]][scenario][team]
+                cells = []
+                for m in summary["metrics"]:
+                    e = effects[m]
+                    cells.append(
+                        "-"
+                        if e is None
+                        else f"{e['mean']:+.1f} [{e['ci95'][0]:+.1f}, {e['ci95'][1]:+.1f}]"
+                        + ("" if e["significant"] else " n.s.")
+                    )
+                table.add_row(f"{c['variant']}, {team}", *cells)
+        console.print(table)

@@ -1,0 +1,15 @@
+"""Studies: questions a reviewer asks of the results, each one command (``regret-search study``).
+
+Every study is a set of resumable benches (:func:`~regret_search_env.experiments.bench.run_bench`)
+on the evaluation seeds (:mod:`~regret_search_env.experiments.seeds`) inside its ``--out``
+directory, one per configuration it compares, and writes ``summary.json``, ``table.md`` and a
+figure beside them. Differences are paired per seed with 95% intervals.
+
+* :mod:`~regret_search_env.experiments.studies.choices`: every modelling choice of the model
+  switched to its alternative, and what that does to the headline figures of the
+  expected-value and regret teams.
+
+The shared machinery is :mod:`~regret_search_env.experiments.studies.common`. The package
+imports nothing itself, so the command line can list the studies' options without loading
+the benchmark.
+"""
