@@ -109,6 +109,7 @@ def cmd_study(args: argparse.Namespace, console: Console) -> int:
 
 def print_choices(summary: dict[str, Any], console: Console) -> None:
     """The choices and their effects (alternative - default, paired) as tables."""
+    from regret_search_env.experiments.studies.choices import format_effect
     from regret_search_env.experiments.studies.common import STUDY_METRICS
 
     table = FitTable("Modelling choices (docs/model.md)")
@@ -130,14 +131,6 @@ def print_choices(summary: dict[str, Any], console: Console) -> None:
         for c in summary["choices"]:
             for team in summary["teams"]:
                 effects = summary["effects"][c["variant"]][scenario][team]
-                cells = []
-                for m in summary["metrics"]:
-                    e = effects[m]
-                    cells.append(
-                        "-"
-                        if e is None
-                        else f"{e['mean']:+.1f} [{e['ci95'][0]:+.1f}, {e['ci95'][1]:+.1f}]"
-                        + ("" if e["significant"] else " n.s.")
-                    )
+                cells = [format_effect(effects[m]) for m in summary["metrics"]]
                 table.add_row(f"{c['variant']}, {team}", *cells)
         console.print(table)

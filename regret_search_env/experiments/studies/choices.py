@@ -41,6 +41,7 @@ __all__ = [
     "CHOICES_TEAMS",
     "Choice",
     "choices_table",
+    "format_effect",
     "run_choices",
 ]
 
@@ -80,8 +81,8 @@ CHOICES: tuple[Choice, ...] = (
         "stop_rule",
         "declared",
         "all_cells",
-        "the search ends when K objects have been declared; whether false alarms count, and "
-        "what a team that stops early is charged, is not said",
+        "the search ends once the team has declared K objects (false alarms among the "
+        "declarations); a team that declares fast ends the task early",
         "section 6",
     ),
     Choice(
@@ -214,10 +215,17 @@ def run_choices(
     return summary
 
 
-def _cell(effect: dict[str, Any] | None) -> str:
+def format_effect(effect: dict[str, Any] | None) -> str:
+    """An effect as ``+1.2 [+0.3, +2.1]``, marked when it is not significant or exactly 0.
+
+    ``(n.s.)`` when the interval contains 0; ``0 (identical)`` when the alternative gave the
+    same value on every seed.
+    """
     if effect is None:
         return "-"
     lo, hi = effect["ci95"]
+    if effect["mean"] == 0.0 and lo == 0.0 and hi == 0.0:
+        return "0 (identical)"
     mark = "" if effect["significant"] else " (n.s.)"
     return f"{effect['mean']:+.1f} [{lo:+.1f}, {hi:+.1f}]{mark}"
 
@@ -233,7 +241,7 @@ def choices_table(summary: dict[str, Any]) -> str:
         "",
         f"Paired over evaluation seeds {seeds['first']}..{seeds['first'] + seeds['count'] - 1}"
         f" ({seeds['count']} seeds): each effect is alternative - ours, mean [95% interval]; "
-        "(n.s.) marks an interval that contains 0.",
+        "(n.s.) marks an interval that contains 0; 0 (identical), the same value on every seed.",
         "",
         "| choice | the paper | ours | alternative | docs/model.md |",
         "|---|---|---|---|---|",
@@ -254,7 +262,7 @@ def choices_table(summary: dict[str, Any]) -> str:
         for c in summary["choices"]:
             for team in summary["teams"]:
                 by_metric = summary["effects"][c["variant"]][scenario][team]
-                cells = [_cell(by_metric[m]) for m in summary["metrics"]]
+                cells = [format_effect(by_metric[m]) for m in summary["metrics"]]
                 parts.append(f"| `{c['variant']}` | {team} | " + " | ".join(cells) + " |")
         parts.append("")
     return "\n".join(parts)
