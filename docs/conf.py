@@ -158,7 +158,8 @@ nitpick_ignore_regex = [
 # -- HTML: furo, as on Farama's sites ---------------------------------------------------------
 html_theme = "furo"
 html_title = f"regret-search-env {release}"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["custom.css"]  # the tables of intervals
 html_theme_options = {
     "navigation_with_keys": True,
 }
@@ -279,6 +280,24 @@ def _canonical_name(obj, short: str, documented: dict) -> str | None:
     return matches[0] if len(matches) == 1 else None
 
 
+_INTERVAL = re.compile(r"\[([+-]?[\d.]+), ([+-]?[\d.]+)\]")
+
+
+def _unbreakable_intervals(app, docname, source) -> None:
+    """Join every ``[low, high]`` interval in a Markdown table row with a no-break space.
+
+    A results cell reads ``mean [low, high]``: in a narrow column the browser may break it
+    between the mean and the interval, never inside the interval, so a cell is at most two
+    readable lines. Only table rows (lines that start with ``|``) change; the page's source
+    does not.
+    """
+    lines = source[0].split("\n")
+    for i, line in enumerate(lines):
+        if line.lstrip().startswith("|"):
+            lines[i] = _INTERVAL.sub("[\\1,\u00a0\\2]", line)
+    source[0] = "\n".join(lines)
+
+
 def setup(app) -> None:
     """Connect the hooks above (napoleon's docstring hook runs at priority 500)."""
     app.connect("autodoc-process-docstring", _keep_attribute_docstring, priority=400)
@@ -286,3 +305,4 @@ def setup(app) -> None:
     app.connect("autodoc-process-docstring", _markdown_headings, priority=600)
     app.connect("autodoc-process-bases", _public_bases)
     app.connect("missing-reference", _resolve_reexport)
+    app.connect("source-read", _unbreakable_intervals)

@@ -27,6 +27,8 @@ for _module in ("sphinx", "myst_nb", "furo", "sphinxarg"):
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 INTEGRATIONS = ("pettingzoo", "sb3", "rllib", "torchrl", "tianshou", "agilerl")
+#: The user guide's pages (``docs/guide/``), which hold what the README used to.
+GUIDE = ("install", "decisions", "human", "learned", "performance")
 
 pytestmark = pytest.mark.slow
 
@@ -97,6 +99,8 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_the_site_builds_without_a_warning(site):
     for page in ("index", "environment", "model", "results", "tutorials", "cli", "api/index"):
         assert (site / f"{page}.html").is_file(), page
+    for page in GUIDE:
+        assert (site / "guide" / f"{page}.html").is_file(), page
     for name in INTEGRATIONS:
         assert (site / "integrations" / f"{name}.html").is_file(), name
 
@@ -199,6 +203,40 @@ def test_results_page_shows_every_figure(site):
     for figure in sorted((DOCS / "figures").glob("*.png")):
         assert f"_images/{figure.name}" in html, figure.name
         assert (site / "_images" / figure.name).is_file()
+
+
+def test_results_tables_keep_each_interval_on_one_line(site):
+    # docs/conf.py joins "[low, high]" in a table row with a no-break space; the page's
+    # source keeps a plain space.
+    html = (site / "results.html").read_text(encoding="utf-8")
+    cells = re.findall(r"<td>(.*?)</td>", html, flags=re.S)
+    intervals = [c for c in cells if re.search(r"\[[+-]?[\d.]+,", c)]
+    assert len(intervals) > 20
+    for cell in intervals:
+        assert re.search(r"\[[+-]?[\d.]+,\xa0[+-]?[\d.]+\]", cell), cell
+        assert not re.search(r"\[[+-]?[\d.]+, [+-]?[\d.]+\]", cell), cell
+    assert re.search(r"\[[+-]?[\d.]+, [+-]?[\d.]+\]", (DOCS / "results.md").read_text("utf-8"))
+    css = (site / "_static" / "custom.css").read_text(encoding="utf-8")
+    assert "table.docutils td" in css
+
+
+def test_guide_pages_hold_the_readme_sections(site):
+    # What the README used to hold, each on its page of the site.
+    facts = {
+        "guide/install.html": ("source .venv/bin/activate", "constraints.txt", "torchrl 0.15.0"),
+        "guide/decisions.html": ("brute_force", "learned:PATH", "Departures from the paper"),
+        "guide/human.html": ("FatigueModel", "Fitting a regret model", "me.json.partial"),
+        "guide/learned.html": ("--reward team", "convert-policy", "--num-env-runners"),
+        "guide/performance.html": ("regret-search perf scaling", "bit-identical"),
+        "environment.html": ("MEMORY_LIMIT_BYTES", "max_cycles", "stop_rule", "mission_cost"),
+        "cli.html": ("bench.lock", "runs.jsonl.fragment-*", "--record ep.gif"),
+        "results.html": ("4925 overtakes", "smallest margin", "PPO has the best team cost"),
+        "tutorials.html": ("01_quickstart", "05_human_in_the_model", "REGRET_SEARCH_FULL=1"),
+    }
+    for page, expected in facts.items():
+        text = text_of(site / page)
+        for fact in expected:
+            assert fact in text, (page, fact)
 
 
 def test_notebooks_are_rendered_without_outputs_run(site):
