@@ -6,7 +6,7 @@ the ones above it in this list:
 
 1. :mod:`regret_search_env.decision`: the regret and expected-value models;
 2. :mod:`regret_search_env.beliefs`, :mod:`regret_search_env.world`,
-   :mod:`regret_search_env.station`, :mod:`regret_search_env.planners`;
+   :mod:`regret_search_env.station`, :mod:`regret_search_env.planning`;
 3. :mod:`regret_search_env.core`: the per-episode state, the step's mechanics, events and
    metrics;
 4. the environment, :mod:`regret_search_env.regret_search_v0` (a thin PettingZoo wrapper

@@ -1,7 +1,7 @@
 """The package's architecture, read from its source with ``ast`` (nothing is imported).
 
 * **Layers.** ``decision/`` imports nothing else of the package; the core modules (world,
-  beliefs, station, planners, human) import only ``decision/`` and each other; ``env/``
+  beliefs, station, planning, human) import only ``decision/`` and each other; ``env/``
   nothing from ``agents/`` or the tools; ``agents/`` nothing from the tools; the tools
   (cli, experiments, figures, training, elicitation, perf, tables) may import anything
   below them, and among themselves only along :data:`TOOL_EDGES`, so that no two import
@@ -33,7 +33,7 @@ LAYERS = {
     f"{PACKAGE}.world": "core",
     f"{PACKAGE}.beliefs": "core",
     f"{PACKAGE}.station": "core",  # the package: api, orderings, ties, kernels
-    f"{PACKAGE}.planners": "core",
+    f"{PACKAGE}.planning": "core",  # the package: api, dp, kernels, distinct, sweep
     f"{PACKAGE}.human": "core",
     f"{PACKAGE}.core": "core",
     f"{PACKAGE}.env": "env",
@@ -199,14 +199,14 @@ def test_the_walk_sees_the_package():
 def test_the_private_read_detector_sees_planted_reads(monkeypatch):
     """A crafted module taking two private names of others: both are reported."""
     source = (
-        "from regret_search_env.planners import _dp_batch\n"
-        "def f(model):\n    return model._net_advantage(1, 2, 3, 4), _dp_batch\n"
+        "from regret_search_env.planning.kernels import _unlink\n"
+        "def f(model):\n    return model._net_advantage(1, 2, 3, 4), _unlink\n"
     )
     name = f"{PACKAGE}.env.planted"
     monkeypatch.setitem(MODULES, name, (ROOT / "env" / "planted.py", ast.parse(source)))
     monkeypatch.setitem(DEFINED, name, set())
     found = {n for n, *_ in _private_reads(name)}
-    assert found == {"_dp_batch", "_net_advantage"}
+    assert found == {"_unlink", "_net_advantage"}
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

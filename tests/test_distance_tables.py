@@ -15,9 +15,10 @@ import tracemalloc
 import numpy as np
 import pytest
 
-import regret_search_env.planners as planners
+import regret_search_env.planning.dp as dp
+import regret_search_env.planning.kernels as kernels
 from regret_search_env.agents import make_team
-from regret_search_env.planners import (
+from regret_search_env.planning import (
     HAVE_KERNEL,
     MATRIX_LIMIT_BYTES,
     TIE_RTOL,
@@ -67,7 +68,7 @@ def test_transition_costs_equal_kappa_times_the_matrix(shape, kappa):
 def test_kernel_scans_cells_in_the_order_of_the_matrix_rows(shape, per_row, monkeypatch):
     """Both layouts of the scan tables = a stable sort of each row of the matrix, same costs."""
     if not per_row:
-        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
+        monkeypatch.setattr(kernels, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
     planner = DPPlanner(shape, 2, -1.5)
     delta, sorted_cost, cmax, real, pad, cbase = planner.scan_tables()
     matrix = region_distances(shape)
@@ -95,8 +96,8 @@ def test_both_scan_layouts_make_the_same_moves_and_work(seed, monkeypatch):
     n = shape[0] * shape[1]
     cost = -30.0 * rng.random((1, n))
     runs = []
-    for limit in (planners.SCAN_TABLE_LIMIT_BYTES, 0):
-        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", limit)
+    for limit in (kernels.SCAN_TABLE_LIMIT_BYTES, 0):
+        monkeypatch.setattr(kernels, "SCAN_TABLE_LIMIT_BYTES", limit)
         planner = DPPlanner(shape, 6, -2.0)
         memo = planner.memo(1)
         cells = np.zeros(1, dtype=np.int64)
@@ -183,7 +184,7 @@ def test_blocked_reference_equals_the_unblocked_one(monkeypatch):
     whole = [
         (p.values(m, c), p.reference_next_cell(k, m, c), p.plan(k, m, c)) for p, k, m, c in cases
     ]
-    monkeypatch.setattr(planners, "_BLOCK_ELEMENTS", 7)  # a few rows per block
+    monkeypatch.setattr(dp, "_BLOCK_ELEMENTS", 7)  # a few rows per block
     for (p, k, m, c), (values, choice, path) in zip(cases, whole, strict=True):
         assert (p.values(m, c) == values).all()
         assert p.reference_next_cell(k, m, c) == choice

@@ -364,7 +364,7 @@ def exact_distinct(planner: Any, cur: int, mask: np.ndarray, cost: np.ndarray) -
 
 
 def test_distinct_look_ahead_is_exact_for_horizon_two_and_plans_distinct_cells() -> None:
-    from regret_search_env.planners import DPPlanner
+    from regret_search_env.planning import DPPlanner
 
     rng = np.random.default_rng(7)
     for trial in range(30):
@@ -387,7 +387,7 @@ def test_distinct_look_ahead_is_exact_for_horizon_two_and_plans_distinct_cells()
 
 
 def test_revisiting_look_ahead_bounces_where_the_distinct_one_does_not() -> None:
-    from regret_search_env.planners import DPPlanner
+    from regret_search_env.planning import DPPlanner
 
     # Two cheap neighbours and far expensive cells: the recursion as written plans to bounce.
     cost = np.full(9, -20.0)
@@ -403,7 +403,7 @@ def test_revisiting_look_ahead_bounces_where_the_distinct_one_does_not() -> None
 def test_distinct_look_ahead_on_path_planning_compared() -> None:
     """Both look-aheads on a path_planning world: plans, paths and the section 9 measures."""
     from regret_search_env.experiments.bench import episode_extras
-    from regret_search_env.planners import DPPlanner
+    from regret_search_env.planning import DPPlanner
 
     out = {}
     for revisits in (True, False):
@@ -433,7 +433,7 @@ def test_distinct_look_ahead_on_path_planning_compared() -> None:
 
 
 def test_revisits_is_validated_by_name() -> None:
-    from regret_search_env.planners import DPPlanner, make_planner
+    from regret_search_env.planning import DPPlanner, make_planner
 
     for bad in ("no", 0, None):
         with pytest.raises(ValueError, match="revisits"):

@@ -253,7 +253,7 @@ def test_the_step_moves_as_the_numpy_dp_at_the_extremes(overrides):
 
 def test_planner_costs_whose_sums_would_overflow_are_refused():
     """A 1000-step look-ahead over costs of -1e307 overflowed with a RuntimeWarning."""
-    from regret_search_env.planners import DPPlanner
+    from regret_search_env.planning import DPPlanner
 
     planner = DPPlanner((3, 3), 1000, -1e12)
     unvisited = np.ones(9, dtype=bool)

@@ -9,7 +9,7 @@ import pytest
 from regret_search_env.cli import build_parser, main
 from regret_search_env.perf import planner as perf_planner
 from regret_search_env.perf import scaling as perf_scaling
-from regret_search_env.planners import HAVE_KERNEL
+from regret_search_env.planning import HAVE_KERNEL
 
 pytestmark = pytest.mark.skipif(not HAVE_KERNEL, reason="numba is not installed")
 

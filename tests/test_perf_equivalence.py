@@ -21,7 +21,7 @@ from regret_search_env.agents import make_team
 from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.decision.presets import PRESETS
-from regret_search_env.planners import (
+from regret_search_env.planning import (
     HAVE_KERNEL,
     TIE_RTOL,
     DPPlanner,

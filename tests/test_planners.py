@@ -1,4 +1,4 @@
-"""Tests of regret_search_env.planners: the DP against brute force, baselines, validation."""
+"""Tests of regret_search_env.planning: the DP against brute force, baselines, validation."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from regret_search_env.planners import (
+from regret_search_env.planning import (
     PLANNER_NAMES,
     TIE_RTOL,
     DPPlanner,
@@ -467,7 +467,7 @@ def test_planners_do_not_modify_their_inputs():
 
 def test_restricted_dp_equals_the_full_reference():
     """next_cell/plan (DP on A only) equal the read-out of the full-matrix reference values."""
-    from regret_search_env.planners import DPPlanner
+    from regret_search_env.planning import DPPlanner
 
     rng = np.random.default_rng(2024)
     for _ in range(150):

@@ -15,8 +15,8 @@ step of docs/model.md section 6 as a sequence of named phases, each a method on 
 6. :meth:`~Mechanics.end`: termination, truncation, returns and the step's events.
 
 Speed comes from compiled pieces, not from a second copy of the step: the planner's batch
-DP kernel (:meth:`~regret_search_env.planners.DPPlanner.next_cells`, its numpy reference is
-:meth:`~regret_search_env.planners.DPPlanner.reference_next_cell`), the station's compiled
+DP kernel (:meth:`~regret_search_env.planning.DPPlanner.next_cells`, its numpy reference is
+:meth:`~regret_search_env.planning.DPPlanner.reference_next_cell`), the station's compiled
 ``paper``/``fifo`` ordering (:func:`~regret_search_env.station.line_kernel`, its numpy
 reference is :func:`~regret_search_env.station.order_from_matrix`) and the compiled
 observation filling. Pieces are tested against their references; the whole step is pinned
@@ -36,7 +36,7 @@ from regret_search_env.core.events import EventLog
 from regret_search_env.core.metrics import numpy_sum
 from regret_search_env.core.state import RobotStatus, SearchState
 from regret_search_env.decision.models import DecisionModel, SeparableModel, combine_terms
-from regret_search_env.planners import HAVE_KERNEL, DPPlanner, Planner, RegionDistances
+from regret_search_env.planning import HAVE_KERNEL, DPPlanner, Planner, RegionDistances
 from regret_search_env.station import HAVE_LINE_KERNEL, line_kernel, order_from_matrix
 
 if TYPE_CHECKING:  # pragma: no cover - the core does not import the env layer
@@ -125,7 +125,7 @@ class Mechanics:
         self._stop_declared = config.stop_rule == "declared"
         self._same_step = config.exchange == "same_step"
         # The compiled DP kernel plans with revisits; without them the planner's numpy
-        # rollout runs, robot by robot (planners.DPPlanner, revisits=False).
+        # rollout runs, robot by robot (planning.DPPlanner, revisits=False).
         self._use_kernel = HAVE_KERNEL and isinstance(planner, DPPlanner) and planner.revisits
         self.memo = planner.memo(n) if self._use_kernel else None
         self._plan_args: tuple[Any, ...] | None = None

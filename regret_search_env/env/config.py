@@ -31,12 +31,12 @@ from regret_search_env.decision.schedules import (
     as_human_cost,
 )
 from regret_search_env.human import FatigueModel
-from regret_search_env.planners import (
+from regret_search_env.planning import (
     MAX_HORIZON,
     SCAN_TABLE_LIMIT_BYTES,
     check_distinct_memory,
 )
-from regret_search_env.planners import PLANNER_NAMES as PLANNERS
+from regret_search_env.planning import PLANNER_NAMES as PLANNERS
 
 #: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
 #: values, the first being today's default.
@@ -123,7 +123,7 @@ class ScenarioConfig:
         revisits: Whether the DP planner's look-ahead may revisit a planned cell
             (docs/model.md section 7): ``True`` (the default, the recursion as written) or
             ``False`` (distinct planned cells: the greedy-distinct rollout of
-            :class:`~regret_search_env.planners.DPPlanner`, exact for ``horizon <= 2``, an
+            :class:`~regret_search_env.planning.DPPlanner`, exact for ``horizon <= 2``, an
             approximation beyond; numpy, not the compiled kernel). Only ``planner="dp"``
             reads it.
     """

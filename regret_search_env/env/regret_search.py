@@ -28,7 +28,7 @@ from regret_search_env.env.observation import (
     ObservationBuilder,
     ObservationLayout,
 )
-from regret_search_env.planners import DPMemo, RegionDistances, make_planner
+from regret_search_env.planning import DPMemo, RegionDistances, make_planner
 from regret_search_env.station import BRUTE_FORCE_MAX, METHODS, SORTED_MODELS
 from regret_search_env.world import World
 
@@ -61,7 +61,7 @@ class RegretSearchEnv(ParallelEnv):
     position ``n`` in the human's line). The station orders the line with its own decision
     model (:mod:`regret_search_env.station`), may reject requests, and the human serves
     ``k`` robots per step. Robots plan their path with a receding-horizon dynamic programme
-    that trades expected detection cost against travel (:mod:`regret_search_env.planners`).
+    that trades expected detection cost against travel (:mod:`regret_search_env.planning`).
 
     ## Agents
 

@@ -34,7 +34,7 @@ import numpy as np
 from rich.console import Console
 
 from regret_search_env.agents import make_team, run_episode
-from regret_search_env.planners import DPPlanner
+from regret_search_env.planning import DPPlanner
 from regret_search_env.tables import FitTable
 
 

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 #: Relative tolerance under which two net advantages (or sums of them, ``G``) count as a
 #: tie, relative to the largest ``|e|`` a line can use. It is not the planner's
-#: :data:`regret_search_env.planners.TIE_RTOL` (``1e-9``), which compares the values of
+#: :data:`regret_search_env.planning.TIE_RTOL` (``1e-9``), which compares the values of
 #: moves (sums of many more terms over a region); the two mean different things and are
 #: tuned separately. All of the station (numpy and compiled) uses this one.
 TIE_RTOL = 1e-10
