@@ -17,7 +17,7 @@ from regret_search_env.decision import (
     RegretModel,
     fit,
 )
-from regret_search_env.decision.fit import BOUNDS, _Problem
+from regret_search_env.decision.likelihood import BOUNDS, FitProblem
 
 C_RANGE = 100.0
 STAKES = np.array([-200.0, -100.0, -50.0, -25.0])
@@ -82,7 +82,7 @@ def test_analytic_gradient_matches_finite_differences(kind, weight):
     p[:3] = [0.0, 1.0, 0.5]  # w(0) = 0 and w(1) = 1 have no parameter dependence
     c_h[3] = -5000.0  # a huge stake: the sinh argument saturates
     y = rng.random(n) < 0.5
-    problem = _Problem(kind, weight or "affine", p, c_h, c_w, np.full(n, C_RANGE), y)
+    problem = FitProblem(kind, weight or "affine", p, c_h, c_w, np.full(n, C_RANGE), y)
     for x in problem.starts(4, rng):
         value, grad = problem.value_and_grad(x)
         numeric = approx_fprime(x, lambda v: problem.value_and_grad(v)[0], 1e-7)
