@@ -42,7 +42,6 @@ from numpy.typing import NDArray
 from regret_search_env._validation import fail
 from regret_search_env.agents.base import Agent, stack_observations
 from regret_search_env.agents.policy_format import (
-    ACTIVATIONS,
     MAX_LAYERS,
     MAX_METADATA_BYTES,
     MAX_PARAMETERS,
@@ -50,7 +49,6 @@ from regret_search_env.agents.policy_format import (
     MAX_WEIGHTS_BYTES,
     METADATA_FILE,
     METADATA_FORMAT,
-    OUTPUTS,
     POLICIES_DIR,
     POLICY_FORMAT,
     RAW_FORMAT,
@@ -59,9 +57,7 @@ from regret_search_env.agents.policy_format import (
     RLLIB_POLICY_ID,
     SB3_MODEL_FILE,
     WEIGHTS_FILE,
-    Layers,
     MissingExtraError,
-    MlpPolicy,
     PolicyFileError,
     check_compatible,
     is_safe_policy,
@@ -72,8 +68,14 @@ from regret_search_env.agents.policy_format import (
     policy_metadata,
     policy_signature,
     read_metadata,
-    read_policy,
     shipped_policy,
+)
+from regret_search_env.agents.policy_network import (
+    ACTIVATIONS,
+    OUTPUTS,
+    Layers,
+    MlpPolicy,
+    read_policy,
     write_policy,
 )
 from regret_search_env.env.observation import INDEX, OBSERVATION_FIELDS, vector_space
