@@ -18,9 +18,8 @@ from regret_search_env.elicitation.questionnaire import (
     Block,
     Elicitation,
     SimulatedRespondent,
-    partial_path,
-    run_session,
 )
+from regret_search_env.elicitation.session import partial_path, run_session
 
 YG = RegretModel.preset("yg")
 REPO = Path(__file__).resolve().parents[1]

@@ -61,7 +61,7 @@ def cmd_elicit(args: argparse.Namespace, console: Any = None) -> int:
     cannot be written (under a file, in an unwritable place) is named.
     """
     from regret_search_env._validation import fail
-    from regret_search_env.elicitation.questionnaire import run_session
+    from regret_search_env.elicitation.session import run_session
 
     try:
         return run_session(
