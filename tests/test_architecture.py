@@ -269,3 +269,25 @@ def test_allowed_private_reads_are_still_needed():
     found = {(m, name) for m in MODULES for name, *_ in _private_reads(m)}
     stale = sorted(set(PRIVATE_ALLOWED) - found)
     assert not stale, f"remove from PRIVATE_ALLOWED: {stale}"
+
+
+#: Modules allowed above :data:`MAX_MODULE_LINES`, each one cohesive thing, with its name.
+LONG_MODULES_ALLOWED: dict[str, str] = {
+    f"{PACKAGE}.env.regret_search": (
+        "the PettingZoo environment class: its Gymnasium-style description (the spaces, "
+        "rewards, episode end and arguments), the API methods and the inspection methods"
+    ),
+}
+#: The length (lines) above which a module must be split or named in the list above.
+MAX_MODULE_LINES = 650
+
+
+def test_modules_stay_readable_in_size():
+    long = {
+        m: n
+        for m, (path, _) in MODULES.items()
+        if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    unnamed = sorted(set(long) - set(LONG_MODULES_ALLOWED))
+    assert not unnamed, f"split these modules (or name them): {[(m, long[m]) for m in unnamed]}"
+    assert set(LONG_MODULES_ALLOWED) <= set(MODULES)
