@@ -66,7 +66,7 @@ class _Step:
         self.status = status  # the truth during the step, written back at its end
         self.rewards = [0.0] * len(status)
         self.cells: list[int] = state.cell.tolist()
-        self.moving = [r for r, x in enumerate(status) if x == _EXCHANGE]
+        self.moving: list[int] = []  # filled by decide(): the exchange robots and those that accept
         self.finalised: list[FinalRecord] = []
         self.requests: list[int] = []
         self.accepted: list[int] = []
@@ -118,6 +118,8 @@ class Mechanics:
         n = config.n_robots
         self._c_scale = c_scale
         self._kappa = float(config.kappa)
+        #: ``kappa * dist`` by cell offset ``(|dr|, |dc|)``: the travel cost of a move.
+        self._cost_rows = [[self._kappa * d for d in row] for row in self.distances.table_list]
         self._tires = config.fatigue is not None
         self._c_wrong = float(config.c_wrong)
         self._mission_reward = config.reward == "mission"
@@ -169,10 +171,12 @@ class Mechanics:
                 self._plan_args = (
                     planner.batch_kernel(),
                     (*planner.scan_tables(), state.visited, state.local_cost, state.cell),
-                    (memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous),
-                    (memo.valid, True, True),
+                    (
+                        memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous,
+                        memo.valid, True, True,
+                    ),
                     memo.counters,
-                )
+                )  # fmt: skip
         return EventLog(state.p_correct)
 
     def set_human_costs(self, cost_list: list[float]) -> None:
@@ -226,16 +230,19 @@ class Mechanics:
 
     def decide(self, state: SearchState, s: _Step, actions: list[int]) -> None:
         """Phase 1: pending robots accept their detection (R) or request the human (H)."""
-        status, rewards, cells, finalised = s.status, s.rewards, s.cells, s.finalised
-        for r in range(state.n_robots):
-            if status[r] == _PENDING:
+        rewards, cells, finalised, moving = s.rewards, s.cells, s.finalised, s.moving
+        requests, accepted, finalise = s.requests, s.accepted, self.finalise
+        for r, x in enumerate(s.status):
+            if x == _PENDING:
                 if actions[r] == 1:
-                    s.requests.append(r)
+                    requests.append(r)
                 else:
-                    s.accepted.append(r)
-                    rewards[r] += self.finalise(state, r, cells[r], "robot", finalised)
-                    s.moving.append(r)
-        state.requests += len(s.requests)
+                    accepted.append(r)
+                    rewards[r] += finalise(state, r, cells[r], "robot", finalised)
+                    moving.append(r)
+            elif x == _EXCHANGE:  # it left the line in the previous step: it moves now
+                moving.append(r)
+        state.requests += len(requests)
 
     def order(self, state: SearchState, s: _Step) -> None:
         """Phase 2: the station orders waiters and newcomers, rejects, admits at ``c_H(n)``.
@@ -279,18 +286,21 @@ class Mechanics:
         position it was admitted at.
         """
         k = self.config.service_rate
-        s.served, state.line = s.line[:k], s.line[k:]
+        served, state.line = s.line[:k], s.line[k:]
+        s.served = served
         at_service, admitted = self._charge_at_service, state.admitted_cost
-        for r in s.served:
-            s.rewards[r] += self.finalise(state, r, s.cells[r], "human", s.finalised)
+        rewards, cells, finalised, status = s.rewards, s.cells, s.finalised, s.status
+        finalise, same_step = self.finalise, self._same_step
+        for r in served:
+            rewards[r] += finalise(state, r, cells[r], "human", finalised)
             if at_service:
                 cost = admitted[r]
-                s.rewards[r] += cost
+                rewards[r] += cost
                 state.cost_human += cost
-            s.status[r] = _EXCHANGE
-            if self._same_step:
+            status[r] = _EXCHANGE
+            if same_step:
                 s.moving.append(r)
-        state.services += len(s.served)
+        state.services += len(served)
 
     def tire(self, state: SearchState, served: int) -> None:
         """Phase 4: the fatigue after ``served`` services, and the next step's costs."""
@@ -311,19 +321,20 @@ class Mechanics:
         With ``exchange="same_step"`` the robots that left the line in this step (served
         or rejected) move now instead.
         """
-        robots = sorted(s.moving)
+        # decide() lists the robots in index order; the same-step exchange adds more after.
+        robots = sorted(s.moving) if self._same_step else s.moving
         if not robots:
             return
         status, rewards, cells, moves, paths = s.status, s.rewards, s.cells, s.moves, state.paths
         nexts = self.next_cells(state, robots, cells)  # also moves them (cell, visited)
-        kappa, distance = self._kappa, self.distances.distance
+        cost_rows, width = self._cost_rows, self.distances.width
         travel = state.cost_travel
         for r, nxt in zip(robots, nexts, strict=True):
             if nxt < 0:
                 status[r] = _FINISHED
                 continue
             cur = cells[r]
-            cost = kappa * distance(cur, nxt)
+            cost = cost_rows[abs(cur // width - nxt // width)][abs(cur % width - nxt % width)]
             paths[r].append(nxt)
             status[r] = _PENDING
             travel += cost
@@ -360,7 +371,7 @@ class Mechanics:
         cells = s.cells
         history.append_record((
             state.t, tuple(s.requests), tuple(s.accepted), tuple(s.line),
-            tuple([cells[r] for r in s.line]),  # line_p, read from p_correct by the log
+            tuple(map(cells.__getitem__, s.line)),  # line_p, read from p_correct by the log
             tuple(s.rejections), tuple(s.admissions), tuple(s.served), tuple(s.overtaken),
             tuple(s.moves), tuple(s.finalised), state.fatigue,
         ))  # fmt: skip
@@ -410,8 +421,7 @@ class Mechanics:
             return [], []
         if self._line_method >= 0 and self._finite_terms and self._finite_weights:
             buffer = self._buffer
-            for q, r in enumerate(candidates):
-                buffer[q] = r
+            buffer[:m] = candidates
             kind, method, weights = self._line_args
             size = line_kernel(
                 kind, method, buffer[:m], state.cell, weights, state.p_correct,
@@ -451,12 +461,10 @@ class Mechanics:
             for r in robots:
                 hook(r, cells[r], ~state.visited[r], state.local_cost[r])
         if self._plan_args is not None:  # the kernel itself, without next_cells' checks
-            kernel, head, tables, tail, counters = self._plan_args
-            buffer = self._buffer
-            for q, r in enumerate(robots):
-                buffer[q] = r
-            rob = buffer[: len(robots)]
-            kernel(*head, rob, *tables, *tail, rob, counters)  # rob in place
+            kernel, head, tables, counters = self._plan_args
+            rob = self._buffer[: len(robots)]
+            rob[:] = robots
+            kernel(*head, rob, *tables, rob, counters)  # rob in place
             return rob.tolist()
         planner = self.planner
         if self._use_kernel:

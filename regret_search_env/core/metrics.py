@@ -94,9 +94,8 @@ def numpy_sum(values: list[float]) -> float:
         r7 += values[i + 7]
         i += 8
     res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += values[i]
-        i += 1
+    for x in values[stop:]:
+        res += x
     return 0.0 + res
 
 

@@ -254,11 +254,11 @@ class ObservationBuilder:
         """The ``(R, D)`` float32 observations of every robot now."""
         state = self.state
         line = state.line
+        length = len(line)
         buffer = self._line_buffer  # the line as int64, without building an array
-        for pos, r in enumerate(line):
-            buffer[pos] = r
+        buffer[:length] = line
         shape, (cells, c_scale, max_steps) = self._shape, self._scales
-        n, k, length = shape[0], state.k_target, len(line)
+        n, k = shape[0], state.k_target
         out = np.empty(shape, dtype=np.float32)
         _fill(
             out, self.table, self.template, state.cell, state.status, buffer, length,
