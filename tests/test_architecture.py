@@ -265,7 +265,7 @@ def test_no_private_reads(module):
 
 
 def test_allowed_private_reads_are_still_needed():
-    """An exception no longer needed is removed from the list (so it cannot come back)."""
+    """An exception that is not needed is removed from the list (so it cannot come back)."""
     found = {(m, name) for m in MODULES for name, *_ in _private_reads(m)}
     stale = sorted(set(PRIVATE_ALLOWED) - found)
     assert not stale, f"remove from PRIVATE_ALLOWED: {stale}"

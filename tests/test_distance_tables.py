@@ -1,11 +1,11 @@
 """Distances by cell offset instead of an ``(H W)^2`` matrix: same floats, same choices.
 
 The planners and the environment read the ``(H, W)`` :func:`distance_table` (``O(H W)``
-memory) where they held the full distance matrix, its cost matrix and two ``(H W)^2`` scan
-tables of the kernel (70 x 70 cells took 2 GiB, 200 x 200 died). These tests check that
-every float they read is the one the full matrix had (``==``, not approximately), that the
-kernel scans the cells in the same order, and that receding-horizon walks make the very
-moves of the former matrix-based numpy DP, copied here as the reference.
+memory) instead of the full distance matrix, its cost matrix and two ``(H W)^2`` scan tables
+(70 x 70 cells would take 2 GiB). These tests check that every float they read is the one
+the full matrix holds (``==``, not approximately), that the kernel scans the cells in the
+same order, and that receding-horizon walks make the very moves of a dense matrix-based
+numpy DP, written here as an independent reference.
 """
 
 from __future__ import annotations
@@ -121,8 +121,8 @@ def test_region_distances_refuses_a_matrix_over_its_limit():
         planner.transition_cost  # noqa: B018
 
 
-def old_matrix_choice(dist, kappa, horizon, cur, mask, cost):
-    """The numpy DP as it was, on the full ``(H W)^2`` cost matrix (the former reference)."""
+def matrix_choice(dist, kappa, horizon, cur, mask, cost):
+    """The numpy DP on the full ``(H W)^2`` cost matrix (a dense, independent reference)."""
     transition = kappa * dist
     idx = np.flatnonzero(mask)
     top = transition[cur, idx] + cost[idx]
@@ -144,7 +144,7 @@ def old_matrix_choice(dist, kappa, horizon, cur, mask, cost):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_whole_walks_make_the_moves_of_the_matrix_dp(seed):
-    """Receding-horizon walks over whole regions: kernel, reference and old DP agree."""
+    """Receding-horizon walks over whole regions: kernel, reference and dense DP agree."""
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(2, 9)), int(rng.integers(2, 9)))
     n = shape[0] * shape[1]
@@ -159,7 +159,7 @@ def test_whole_walks_make_the_moves_of_the_matrix_dp(seed):
     memo = planner.memo(1)
     while True:
         cur, mask = int(cells[0]), ~visited[0]
-        want = old_matrix_choice(dist, kappa, horizon, cur, mask, cost)
+        want = matrix_choice(dist, kappa, horizon, cur, mask, cost)
         assert planner.reference_next_cell(cur, mask, cost) == want
         if HAVE_KERNEL:
             assert planner.next_cell(cur, mask, cost) == want

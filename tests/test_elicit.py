@@ -270,8 +270,8 @@ def test_run_session_refuses_bad_arguments(tmp_path):
 
 
 def test_temporary_files_never_follow_a_planted_symlink(tmp_path):
-    """The old fixed name ``PROFILE.json.partial.tmp`` is no longer used: a symlink planted
-    there (or at ``PROFILE.json.tmp``) is neither followed nor written through."""
+    """Temporary files have fresh names: a symlink planted at ``PROFILE.json.partial.tmp``
+    (or at ``PROFILE.json.tmp``) is neither followed nor written through."""
     target = tmp_path / "victim.txt"
     target.write_text("precious")
     out = tmp_path / "p.json"

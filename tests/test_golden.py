@@ -4,8 +4,7 @@ Each case of :data:`CASES` plays whole episodes and hashes everything they expos
 observations (their float32 bytes), rewards (exact, as ``float.hex``), terminations,
 truncations, the action masks of the infos, every field of every :class:`StepEvents` of
 ``history``, ``metrics()``, the line, the fatigue and every robot's path at the end. The
-digests in ``tests/data/golden_trajectories.json`` were computed by the code before the
-step was rewritten once (the former fast and reference steps agreed on all of them), so any
+digests in ``tests/data/golden_trajectories.json`` are the recorded trajectories, so any
 change of a decision, a cost or an event in the mechanics shows up here.
 
 Regenerate (only for an intended change of the mechanics, and say so in the commit)::
@@ -203,7 +202,7 @@ def test_every_case_has_a_digest():
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_golden_trajectory(name):
-    """The case's episodes hash to the digest recorded before the step was rewritten."""
+    """The case's episodes hash to the recorded digest."""
     assert CASES[name]() == stored()[name]
 
 

@@ -180,7 +180,7 @@ def test_one_paired_seed_is_never_significant():
 
 
 def test_intervals_stay_inside_the_range_of_each_metric():
-    # 90.5 [33, 148] % found with a plain t interval: now clipped to [0, 100].
+    # 90.5 [33, 148] % found with a plain t interval: clipped to [0, 100].
     runs = [
         {
             "scenario": "s",

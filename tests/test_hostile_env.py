@@ -42,7 +42,7 @@ def play(env, seed=0, steps=400):
 
 
 def test_a_huge_layout_is_refused_before_render_allocates():
-    """layout = (1000, 1000) died in std::bad_alloc at render(); now refused up front."""
+    """layout = (1000, 1000) is refused up front, before render() allocates its frame."""
     env = regret_search_v0.parallel_env(layout=(1000, 1000))  # no frame: nothing to fear
     assert env.config.layout == (1000, 1000)
     with pytest.raises(ValueError, match=r"layout = \(1000, 1000\) .*4 GiB.*frame 2\d\d GiB"):
@@ -119,7 +119,7 @@ def test_a_horizon_beyond_the_cells_is_accepted_up_to_the_bound():
     ],
 )
 def test_inspection_before_reset_says_call_reset(call):
-    """Was an AttributeError; now ResetNeededError (Gymnasium's ResetNeeded, a RuntimeError)."""
+    """Inspection before reset() raises ResetNeededError (Gymnasium's ResetNeeded)."""
     env = regret_search_v0.parallel_env(**SMALL)
     with pytest.raises(ResetNeededError, match=r"^call reset\(\) before "):
         call(env)
@@ -141,7 +141,7 @@ def test_render_before_reset_says_call_reset():
     ["robot_cell", "robot_status", "robot_path", "pending_p", "planned_path", "belief_map"],
 )
 def test_robot_ids_out_of_range_are_refused(robot, method):
-    """robot_cell(-1) returned the last robot's cell; now every bad id names `robot`."""
+    """A robot id out of range (robot_cell(-1) included) is refused, naming `robot`."""
     env = regret_search_v0.parallel_env(**SMALL)
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"^robot = .* expected an integer in \[0, 2\]"):
@@ -153,7 +153,7 @@ def test_robot_ids_out_of_range_are_refused(robot, method):
     "seed", [-1, 2**63, 2**64, 10**30, 1.5, 3.0, True, "7", [1, 2], np.float32(1.0)]
 )
 def test_bad_seeds_name_seed_and_its_range(seed):
-    """numpy's own message (no field) before; now `seed` and [0, 2**63 - 1]."""
+    """A bad seed is refused with a message naming `seed` and [0, 2**63 - 1]."""
     env = regret_search_v0.parallel_env(**SMALL)
     with pytest.raises(ValueError, match=rf"^seed = .* expected an integer in \[0, {MAX_SEED}\]"):
         env.reset(seed=seed)

@@ -39,7 +39,7 @@ def test_perf_scaling_measures_in_process():
         assert c["steps"] > 0 and c["peak_rss_mib"] > 0
         assert 0 < c["traced_peak_mib"] <= c["estimate_mib"]
         assert abs(sum(c["split"].values()) - 1.0) < 1e-9
-    # 200 x 200 cells: the former matrices would take 12+ GiB; the env now takes < 200 MiB.
+    # 200 x 200 cells: full matrices would take 12+ GiB; the env takes < 200 MiB.
     assert out["configs"][-1]["dense_matrices_mib_before"] > 12 * 1024
     assert out["configs"][-1]["traced_peak_mib"] < 200
     assert perf_scaling.fit_exponent([1, 10, 100], [2, 20, 200]) == pytest.approx(1.0)

@@ -8,8 +8,7 @@
   :func:`~regret_search_env.station.order_from_matrix`;
 * the team cost's summation order against numpy's.
 
-The whole step (there is one since the reference step was removed) is pinned by the golden
-trajectory digests of tests/test_golden.py, recorded when the two steps still agreed.
+The whole step is pinned by the golden trajectory digests of tests/test_golden.py.
 """
 
 from __future__ import annotations

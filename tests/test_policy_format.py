@@ -1,8 +1,8 @@
 """The safe policy format: the shipped policies act as the SB3 models they were converted from.
 
-``tests/data/sb3/`` keeps the two SB3 ``model.zip`` files that were shipped in 0.1 (the
-package now ships ``policy.npz`` + ``metadata.json`` only); they are our own files, read
-here with the trusted opt-in.
+``tests/data/sb3/`` keeps the two SB3 ``model.zip`` files the shipped policies were converted
+from (the package ships ``policy.npz`` + ``metadata.json`` only); they are our own files,
+read here with the trusted opt-in.
 """
 
 from __future__ import annotations

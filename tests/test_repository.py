@@ -1,7 +1,7 @@
 """The repository stands on its own: it describes its model itself and points nowhere outside.
 
 A clone or an installed package cannot see files kept beside the project, so no tracked file
-may refer to the old external model description (a path into the parent directory's
+may refer to an external model description (a path into the parent directory's
 ``shared`` folder, or the description's file name); the model is described in
 ``docs/model.md``, whose ten numbered sections are what "docs/model.md section N" in the
 code refers to.

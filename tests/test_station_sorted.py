@@ -301,5 +301,5 @@ def test_large_unreachable_entries_do_not_blur_ties(method):
     p = np.linspace(0.0, 0.6, 200)
     e = net_advantage_matrix(p, YG, -1.5, -30)  # max |e| ~ 1e10 at position 200
     res = order_line(p, YG, -1.5, -30, method)
-    # Was 36.93 against 40.98 when ties were scaled by every position.
+    # Ties scaled by every position would give 36.93 against the optimum's 40.98.
     assert res.value == pytest.approx(raw_optimum(e), rel=1e-9)

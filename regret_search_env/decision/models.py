@@ -156,7 +156,7 @@ class SeparableModel(DecisionModel):
     A new model of this form is one class: declare :attr:`combine_rule` and define
     :meth:`weight_unchecked` and :meth:`terms_unchecked`; ``_net_advantage`` (and so
     :meth:`~DecisionModel.net_advantage`) follows, and the station's compiled paths take it.
-    A subclass that overrides ``_net_advantage`` (or :meth:`combine`) no longer says its
+    A subclass that overrides ``_net_advantage`` (or :meth:`combine`) does not say its
     net advantage in this form: :meth:`separable_rule` then returns ``None`` and it is
     evaluated by its own method, never silently by the parent's terms. (To keep a model off
     the compiled paths, write it as a plain :class:`DecisionModel`.)

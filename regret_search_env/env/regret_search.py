@@ -177,8 +177,8 @@ class RegretSearchEnv(ParallelEnv):
     ``"rgb_array"``, ``"human"``), ``world`` (an explicit
     :class:`~regret_search_env.world.World`, used instead of drawing one at every reset),
     ``observation_mode`` (keyword: ``"box"``, the default, or ``"dict"``, see above),
-    ``reference`` (keyword, accepted and ignored: there is one step since 0.2, see
-    :mod:`regret_search_env.core.mechanics`; the keyword goes in the next release). Build
+    ``reference`` (keyword, deprecated: accepted and ignored, the environment has one step,
+    :mod:`regret_search_env.core.mechanics`; it is removed in the next release). Build
     it through :func:`regret_search_env.regret_search_v0.parallel_env`, which also takes
     ``max_cycles``, PettingZoo's name for the configuration's ``max_steps``.
 
@@ -267,7 +267,7 @@ class RegretSearchEnv(ParallelEnv):
             self._observation_spaces = {a: box for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(2) for a in self.possible_agents}
         # state() is every observation concatenated; PettingZoo pairs state() with a
-        # state_space (its state_test and wrappers read it), which was missing.
+        # state_space (its state_test and wrappers read it).
         self.state_space = spaces.Box(
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )

@@ -7,7 +7,7 @@ h = 10) for
 * 10 x 10, 20 x 20 and 30 x 30 regions with 10 robots (``K`` = 10% of the cells), and
 * 50 x 50, 100 x 100 and 200 x 200 regions with one robot (``K`` = 10% of the cells): the
   memory of large regions, which the planner's distances by cell offset keep ``O(H W)``
-  (the former ``(H W)^2`` matrices took 2 GiB at 70 x 70 and died at 200 x 200),
+  (full ``(H W)^2`` matrices would take 2 GiB at 70 x 70 and 12 GiB at 200 x 200),
 
 each in a fresh process, so that its peak resident memory (``resource.getrusage``) is its
 own. Memory is reported three ways: the peak RSS of the process (the interpreter and the
@@ -135,8 +135,8 @@ def run_config(n_robots: int, region: tuple[int, int], steps: int, seed: int = 0
         "peak_rss_mib": peak_rss,
         "traced_peak_mib": traced,
         "estimate_mib": sum(estimate.values()) / 2**20,
-        # What the former full matrices (distances, costs, the kernel's two scan tables)
-        # of one region would have taken: cells^2 * (3 float64 + one index).
+        # What full matrices (distances, costs, the kernel's two scan tables) of one
+        # region would take: cells^2 * (3 float64 + one index).
         "dense_matrices_mib_before": cells * cells * (24 + index_bytes) / 2**20,
     }
 
@@ -229,13 +229,13 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
     large = [r for r in results["configs"] if r["n_robots"] == 1]
     if large:
         console.print(
-            "one robot, the former (H W)^2 matrices: "
+            "one robot, full (H W)^2 matrices would take: "
             + ", ".join(
                 "x".join(map(str, r["region"]))
                 + f" {r['dense_matrices_mib_before'] / 1024:,.1f} GiB"
                 for r in large
             )
-            + " (now within the traced MiB above)"
+            + " (the offset tables fit within the traced MiB above)"
         )
     console.print(
         f"fitted exponents: step time ~ robots^{results['exponent_robots']:.2f} "

@@ -165,7 +165,7 @@ def dp_batch(
             if inside:
                 m += 1
                 if not previous[r, j]:
-                    subset = False  # A gained a cell: the old tables say nothing about it
+                    subset = False  # A gained a cell: the previous tables say nothing about it
             elif previous[r, j]:
                 dirty[n_removed] = j
                 n_removed += 1
@@ -191,7 +191,7 @@ def dp_batch(
                     links[r, _ARG, k, j] = -1
         else:
             _refresh_bound(r, 0, mask, local_cost, values, bound, bound_cell)
-            # Rows of removed cells are no states any more: off their maximisers' lists.
+            # Rows of removed cells are not states of A: off their maximisers' lists.
             for d in range(n_removed):
                 i = dirty[d]
                 for k in range(1, horizon):
