@@ -231,12 +231,7 @@ class DPPlanner(Planner):
         np.logical_not(mask, out=visited[0])
         costs[0] = cost
         cells[0] = cur
-        delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
-        self.batch_kernel()(
-            delta, ts, cmax, real, pad, cbase, visited, costs, cells, robot, memo.values,
-            memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, False, False,
-            out, memo.counters,
-        )  # fmt: skip
+        self._run_kernel(visited, costs, cells, robot, memo, False, False, out)
         nxt = int(out[0])
         return None if nxt < 0 else int(nxt)
 
@@ -298,13 +293,27 @@ class DPPlanner(Planner):
                     cells[r] = nxt
                     visited[r, nxt] = True
             return out
+        self._run_kernel(visited, local_cost, cells, rob, memo, reuse, move, out)
+        return out
+
+    def _run_kernel(
+        self,
+        visited: NDArray[np.bool_],
+        local_cost: NDArray[np.float64],
+        cells: NDArray[np.int64],
+        robots: NDArray[np.int64],
+        memo: DPMemo,
+        reuse: bool,
+        move: bool,
+        out: NDArray[np.int64],
+    ) -> None:
+        """The compiled kernel on these robots, with this planner's scan tables."""
         delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
         self.batch_kernel()(
-            delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, rob, memo.values,
+            delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, robots, memo.values,
             memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move,
             out, memo.counters,
         )  # fmt: skip
-        return out
 
     def memo(self, n_robots: int) -> DPMemo:
         """Empty per-robot tables for :meth:`next_cells` (``O(R h H W)`` memory)."""
