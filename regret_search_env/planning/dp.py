@@ -109,6 +109,7 @@ class DPPlanner(Planner):
         self.cost_table.setflags(write=False)
         self._cell_rows, self._cell_cols = np.divmod(np.arange(self.n_cells), self.region_shape[1])
         self._tables: tuple[Any, ...] | None = None  # the kernel's scan tables, built lazily
+        self._kernel: Any = None  # the kernel of their layout, chosen with them
         # next_cell's work space (a one-robot DPMemo and its inputs): not thread-safe.
         self._scratch: tuple[Any, ...] | None = None
 
@@ -309,7 +310,7 @@ class DPPlanner(Planner):
     ) -> None:
         """The compiled kernel on these robots, with this planner's scan tables."""
         delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
-        self.batch_kernel()(
+        self._kernel(
             delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, robots, memo.values,
             memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, reuse, move,
             out, memo.counters,
@@ -340,6 +341,7 @@ class DPPlanner(Planner):
             ``(delta, sorted_cost, cmax, real, pad, cbase)``.
         """
         if self._tables is None:
+            self._kernel = batch_kernel_for(self.n_cells)
             self._tables = scan_tables(self.region_shape, self.distance_table, self.cost_table)
         return self._tables
 
@@ -347,9 +349,10 @@ class DPPlanner(Planner):
         """The compiled kernel for this planner's scan tables (per-row or shared offsets).
 
         Its arguments are those :meth:`next_cells` passes; the environment's step calls it
-        directly with tables it binds once per episode.
+        directly with tables it binds once per episode. Once :meth:`scan_tables` has built
+        the tables, it is the kernel chosen with them (their layout and its loop agree).
         """
-        return batch_kernel_for(self.n_cells)
+        return self._kernel if self._tables is not None else batch_kernel_for(self.n_cells)
 
     def _reference_choice(
         self, cur: int, mask: NDArray[np.bool_], cost: NDArray[np.float64]
