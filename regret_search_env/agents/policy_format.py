@@ -10,7 +10,7 @@ JSON and is read without running anything from the files:
   action's logits (or Q-values), each ``{"inputs", "outputs", "activation"}``;
 * ``policy.npz``: that network's weights, ``w0, b0, w1, b1, ...`` (layer ``i`` computes
   ``activation(x @ w_i.T + b_i)``, ``w_i`` of shape ``(outputs, inputs)``), float32, read
-  with :mod:`zipfile` and :mod:`numpy.lib.format` (never unpickled; object arrays, other
+  with ``zipfile`` and ``numpy.lib.format`` (never unpickled; object arrays, other
   members, shapes that differ from ``network`` and non-finite weights are refused).
 
 This module holds the format's names and limits (:data:`MAX_WEIGHTS_BYTES` and the like),

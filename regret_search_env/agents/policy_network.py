@@ -286,8 +286,9 @@ def write_policy(
         out: The policy's directory (created if needed).
         layers: ``(weight (outputs, inputs), bias (outputs,), activation)`` per layer.
         output: ``"logits"`` or ``"q_values"``.
-        metadata: The policy's metadata (:func:`policy_metadata`); ``format`` and
-            ``network`` are set here.
+        metadata: The policy's metadata
+            (:func:`~regret_search_env.agents.policy_format.policy_metadata`); ``format``
+            and ``network`` are set here.
         source: Which part of which library's model the layers are (recorded).
 
     Returns:

@@ -22,7 +22,7 @@ from regret_search_env.decision.functions import D_CAP, SINH_ARGUMENT_CAP
 
 __all__ = ["BOUNDS", "MODELS", "WEIGHTS", "FitProblem", "check_data"]
 
-#: Models :func:`fit` knows.
+#: Models :func:`~regret_search_env.decision.fit.fit` knows.
 MODELS = ("regret", "ev")
 #: Forms of the probability weight: Prelec (``gamma0 = 0, gamma1 = 1``) or affine.
 WEIGHTS = ("affine", "prelec")
@@ -278,7 +278,10 @@ def check_data(
     chose_human: ArrayLike,
     c_range: ArrayLike | None,
 ) -> tuple[NDArray[np.float64], ...]:
-    """Validate the data of :func:`fit` and return float64 columns and boolean choices."""
+    """Validate the data of :func:`~regret_search_env.decision.fit.fit`.
+
+    Returns float64 columns ``p, c_h, c_w, c_range`` and the boolean choices.
+    """
     y_raw = np.asarray(chose_human)
     if y_raw.ndim != 1 or y_raw.size == 0:
         raise fail("chose_human", chose_human, "a non-empty 1-D array of choices")

@@ -20,17 +20,19 @@ from regret_search_env._validation import check_int, check_region_shape, fail
 
 __all__ = ["MAX_HORIZON", "PLANNER_NAMES", "TIE_RTOL", "Planner", "argmax_or_none"]
 
-#: Names accepted by :func:`make_planner`.
+#: Names accepted by :func:`~regret_search_env.planning.make_planner`.
 PLANNER_NAMES: tuple[str, ...] = ("dp", "greedy", "lawnmower")
 
-#: Longest DP horizon accepted. The look-ahead may revisit cells (see :class:`DPPlanner`), so
+#: Longest DP horizon accepted. The look-ahead may revisit cells (see
+#: :class:`~regret_search_env.planning.dp.DPPlanner`), so
 #: a horizon beyond the region's cells is *not* equivalent to ``h = H W`` (measured: about
 #: one choice in ten differs between ``h = H W`` and ``h = 4 H W + 7`` on small regions), and
 #: the planner's time and tables grow linearly with ``h`` (``h = 1e9`` asked for terabytes).
 #: The paper's horizons are 10 and 50 (docs/model.md section 7).
 MAX_HORIZON = 1000
 
-#: Relative tolerance under which two move values count as tied (see :class:`DPPlanner`).
+#: Relative tolerance under which two move values count as tied (see
+#: :class:`~regret_search_env.planning.dp.DPPlanner`).
 TIE_RTOL = 1e-9
 
 

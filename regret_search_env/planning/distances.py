@@ -19,7 +19,8 @@ from regret_search_env._validation import check_region_shape, fail
 __all__ = ["MATRIX_LIMIT_BYTES", "RegionDistances", "distance_table", "region_distances"]
 
 #: Largest full ``(H*W, H*W)`` matrix :func:`region_distances` (and the ``distances`` and
-#: ``transition_cost`` properties of :class:`DPPlanner`) will build: 256 MiB of float64.
+#: ``transition_cost`` properties of :class:`~regret_search_env.planning.dp.DPPlanner`)
+#: will build: 256 MiB of float64.
 #: The planners never need it; they read the ``(H, W)`` :func:`distance_table`.
 MATRIX_LIMIT_BYTES = 256 * 2**20
 

@@ -140,7 +140,8 @@ class DPPlanner(Planner):
         """The full ``(H*W, H*W)`` distance matrix (:func:`region_distances`), built on demand.
 
         For inspection and tests of small regions; refused above
-        :data:`MATRIX_LIMIT_BYTES`. The planner itself reads :attr:`distance_table`.
+        :data:`~regret_search_env.planning.distances.MATRIX_LIMIT_BYTES`. The planner
+        itself reads :attr:`distance_table`.
         """
         return region_distances(self.region_shape)
 
@@ -149,7 +150,8 @@ class DPPlanner(Planner):
         """The full ``(H*W, H*W)`` matrix of ``c_ij = kappa * dist(i, j)``, built on demand.
 
         Entry ``[i, j]`` equals :meth:`transition_costs` ``(i, j)`` bit for bit. For
-        inspection and tests of small regions (refused above :data:`MATRIX_LIMIT_BYTES`).
+        inspection and tests of small regions (refused above
+        :data:`~regret_search_env.planning.distances.MATRIX_LIMIT_BYTES`).
         """
         out = self.kappa * self.distances
         out.setflags(write=False)
