@@ -44,3 +44,43 @@ def test_perf_scaling_measures_in_process():
     assert out["configs"][-1]["traced_peak_mib"] < 200
     assert perf_scaling.fit_exponent([1, 10, 100], [2, 20, 200]) == pytest.approx(1.0)
     assert perf_planner.dense_ops(10, 5) == 9 * 25 and perf_planner.dense_ops(10, 1) == 0
+
+
+def test_floor_with_agent_acts_on_the_env_observations():
+    """The floor is stepped once per env step, after the agent acted on that step's obs."""
+    from regret_search_env.agents import make_team
+    from regret_search_env.perf.env import NullParallelEnv, floor_with_agent
+
+    env, agent = make_team("regret", "high_accuracy_low_cost")
+    seen, stepped = [], []
+
+    class Recording:
+        def act(self, obs):
+            seen.append(obs)
+            return agent.act(obs)
+
+    class CountingNull(NullParallelEnv):
+        def step(self, actions):
+            stepped.append(actions)
+            return super().step(actions)
+
+    names = env.possible_agents
+    null = CountingNull(names, env.observation_space(names[0]), env.action_space(names[0]))
+    seconds = floor_with_agent(env, Recording(), null, range(2), 15)
+    assert seconds > 0
+    n = len(stepped)
+    assert 2 <= n <= 30 and len(seen) == 2 * n
+    assert all(a is b for a, b in zip(seen[:n], seen[n:], strict=True))  # the env's obs, again
+    assert stepped[0] == agent.act(seen[0])
+
+
+def test_perf_env_json_reports_both_floors(capsys):
+    assert main(["perf", "env", "--quick", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for res in out.values():
+        for team in res["teams"].values():
+            assert team["floor_step_seconds_with_agent"] > 0
+            want = team["step_seconds"] / team["floor_step_seconds_with_agent"]
+            assert team["floor_ratio_with_agent"] == pytest.approx(want)
+        mean = sum(t["floor_ratio_with_agent"] for t in res["teams"].values()) / len(res["teams"])
+        assert res["floor_ratio_with_agent"] == pytest.approx(mean)

@@ -6,8 +6,13 @@ and spaces measured in the same run (the API floor: what any env with this inter
 and reports the ratio of their step times. It also splits one step's time between the
 planner, the station and the rest (bookkeeping: actions, rewards, observations, infos).
 
+The env is timed with the team's agent acting between its steps, the floor in a loop of its
+own. As a second reading, ``floor_ratio_with_agent`` times the floor under the env's
+conditions: the same agent acts, on the observations the env gave, between two floor steps
+(what the agent's work does to the caches then costs both sides).
+
 ``--json`` prints one object keyed by scenario, each holding ``robot_steps_per_s``,
-``floor_ratio`` and the per-team details.
+``floor_ratio``, ``floor_ratio_with_agent`` and the per-team details.
 """
 
 from __future__ import annotations
@@ -97,6 +102,32 @@ def _floor_step_seconds(env: Any, steps: int = 3000) -> float:
     return (time.perf_counter() - t0) / steps
 
 
+def floor_with_agent(
+    env: Any, agent: Any, null: NullParallelEnv, seeds: range, max_steps: int
+) -> float:
+    """Seconds per step of ``null`` with ``agent`` acting between its steps, as for ``env``.
+
+    The agent acts on the observations ``env`` gives in the episodes of ``seeds`` (recorded
+    first, untimed), so that it does the same work as when ``env`` is timed.
+    """
+    recorded: list[Any] = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        steps = 0
+        while env.agents and steps < max_steps:
+            recorded.append(obs)
+            obs, *_ = env.step(agent.act(obs))
+            steps += 1
+    null.reset()
+    total = 0.0
+    for obs in recorded:
+        actions = agent.act(obs)
+        t0 = time.perf_counter()
+        null.step(actions)
+        total += time.perf_counter() - t0
+    return total / max(1, len(recorded))
+
+
 def measure(
     scenarios: list[str] | None = None,
     teams: tuple[str, ...] = ("regret", "ev"),
@@ -126,11 +157,18 @@ def measure(
                 for key in parts:
                     parts[key] += env.timings[key]
             step_s = total / steps
+            names = env.possible_agents
+            null = NullParallelEnv(
+                names, env.observation_space(names[0]), env.action_space(names[0])
+            )
+            floor_agent = floor_with_agent(env, agent, null, range(episodes), max_steps)
             per_team[team] = {
                 "steps": steps,
                 "step_seconds": step_s,
                 "robot_steps_per_s": env.config.n_robots / step_s,
                 "floor_ratio": step_s / floor,
+                "floor_step_seconds_with_agent": floor_agent,
+                "floor_ratio_with_agent": step_s / floor_agent,
                 "agent_seconds_per_step": acting / steps,
                 "warmup_seconds": warmup,
                 "split": {
@@ -146,6 +184,9 @@ def measure(
                 np.mean([t["robot_steps_per_s"] for t in per_team.values()])
             ),
             "floor_ratio": float(np.mean([t["floor_ratio"] for t in per_team.values()])),
+            "floor_ratio_with_agent": float(
+                np.mean([t["floor_ratio_with_agent"] for t in per_team.values()])
+            ),
             "floor_step_seconds": floor,
             "floor_robot_steps_per_s": n_robots / floor,
             "teams": per_team,
@@ -188,3 +229,9 @@ def report(results: dict[str, Any], console: Console | None = None) -> None:
                 f"{r['split']['bookkeeping']:.0%}",
             )
     console.print(t)
+    console.print(
+        "Ratio with the floor timed as the env is, the agent acting between its steps: "
+        + ", ".join(
+            f"{name} {res['floor_ratio_with_agent']:,.1f}x" for name, res in results.items()
+        )
+    )
