@@ -1,7 +1,7 @@
 """The package's architecture, read from its source with ``ast`` (nothing is imported).
 
 * **Layers.** ``decision/`` imports nothing else of the package; the core modules (world,
-  beliefs, station, planners, human) import only ``decision/`` and each other; ``env/``
+  beliefs, station, planning, human) import only ``decision/`` and each other; ``env/``
   nothing from ``agents/`` or the tools; ``agents/`` nothing from the tools; the tools
   (cli, experiments, figures, training, elicitation, perf, tables) may import anything
   below them, and among themselves only along :data:`TOOL_EDGES`, so that no two import
@@ -33,7 +33,7 @@ LAYERS = {
     f"{PACKAGE}.world": "core",
     f"{PACKAGE}.beliefs": "core",
     f"{PACKAGE}.station": "core",  # the package: api, orderings, ties, kernels
-    f"{PACKAGE}.planners": "core",
+    f"{PACKAGE}.planning": "core",  # the package: api, dp, kernels, distinct, sweep
     f"{PACKAGE}.human": "core",
     f"{PACKAGE}.core": "core",
     f"{PACKAGE}.env": "env",
@@ -199,14 +199,14 @@ def test_the_walk_sees_the_package():
 def test_the_private_read_detector_sees_planted_reads(monkeypatch):
     """A crafted module taking two private names of others: both are reported."""
     source = (
-        "from regret_search_env.planners import _dp_batch\n"
-        "def f(model):\n    return model._net_advantage(1, 2, 3, 4), _dp_batch\n"
+        "from regret_search_env.planning.kernels import _unlink\n"
+        "def f(model):\n    return model._net_advantage(1, 2, 3, 4), _unlink\n"
     )
     name = f"{PACKAGE}.env.planted"
     monkeypatch.setitem(MODULES, name, (ROOT / "env" / "planted.py", ast.parse(source)))
     monkeypatch.setitem(DEFINED, name, set())
     found = {n for n, *_ in _private_reads(name)}
-    assert found == {"_dp_batch", "_net_advantage"}
+    assert found == {"_unlink", "_net_advantage"}
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
@@ -265,7 +265,29 @@ def test_no_private_reads(module):
 
 
 def test_allowed_private_reads_are_still_needed():
-    """An exception no longer needed is removed from the list (so it cannot come back)."""
+    """An exception that is not needed is removed from the list (so it cannot come back)."""
     found = {(m, name) for m in MODULES for name, *_ in _private_reads(m)}
     stale = sorted(set(PRIVATE_ALLOWED) - found)
     assert not stale, f"remove from PRIVATE_ALLOWED: {stale}"
+
+
+#: Modules allowed above :data:`MAX_MODULE_LINES`, each one cohesive thing, with its name.
+LONG_MODULES_ALLOWED: dict[str, str] = {
+    f"{PACKAGE}.env.regret_search": (
+        "the PettingZoo environment class: its Gymnasium-style description (the spaces, "
+        "rewards, episode end and arguments), the API methods and the inspection methods"
+    ),
+}
+#: The length (lines) above which a module must be split or named in the list above.
+MAX_MODULE_LINES = 650
+
+
+def test_modules_stay_readable_in_size():
+    long = {
+        m: n
+        for m, (path, _) in MODULES.items()
+        if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    unnamed = sorted(set(long) - set(LONG_MODULES_ALLOWED))
+    assert not unnamed, f"split these modules (or name them): {[(m, long[m]) for m in unnamed]}"
+    assert set(LONG_MODULES_ALLOWED) <= set(MODULES)

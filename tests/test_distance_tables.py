@@ -1,11 +1,11 @@
 """Distances by cell offset instead of an ``(H W)^2`` matrix: same floats, same choices.
 
 The planners and the environment read the ``(H, W)`` :func:`distance_table` (``O(H W)``
-memory) where they held the full distance matrix, its cost matrix and two ``(H W)^2`` scan
-tables of the kernel (70 x 70 cells took 2 GiB, 200 x 200 died). These tests check that
-every float they read is the one the full matrix had (``==``, not approximately), that the
-kernel scans the cells in the same order, and that receding-horizon walks make the very
-moves of the former matrix-based numpy DP, copied here as the reference.
+memory) instead of the full distance matrix, its cost matrix and two ``(H W)^2`` scan tables
+(70 x 70 cells would take 2 GiB). These tests check that every float they read is the one
+the full matrix holds (``==``, not approximately), that the kernel scans the cells in the
+same order, and that receding-horizon walks make the very moves of a dense matrix-based
+numpy DP, written here as an independent reference.
 """
 
 from __future__ import annotations
@@ -15,9 +15,10 @@ import tracemalloc
 import numpy as np
 import pytest
 
-import regret_search_env.planners as planners
+import regret_search_env.planning.dp as dp
+import regret_search_env.planning.kernels as kernels
 from regret_search_env.agents import make_team
-from regret_search_env.planners import (
+from regret_search_env.planning import (
     HAVE_KERNEL,
     MATRIX_LIMIT_BYTES,
     TIE_RTOL,
@@ -67,7 +68,7 @@ def test_transition_costs_equal_kappa_times_the_matrix(shape, kappa):
 def test_kernel_scans_cells_in_the_order_of_the_matrix_rows(shape, per_row, monkeypatch):
     """Both layouts of the scan tables = a stable sort of each row of the matrix, same costs."""
     if not per_row:
-        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
+        monkeypatch.setattr(kernels, "SCAN_TABLE_LIMIT_BYTES", 0)  # the shared offsets
     planner = DPPlanner(shape, 2, -1.5)
     delta, sorted_cost, cmax, real, pad, cbase = planner.scan_tables()
     matrix = region_distances(shape)
@@ -95,8 +96,8 @@ def test_both_scan_layouts_make_the_same_moves_and_work(seed, monkeypatch):
     n = shape[0] * shape[1]
     cost = -30.0 * rng.random((1, n))
     runs = []
-    for limit in (planners.SCAN_TABLE_LIMIT_BYTES, 0):
-        monkeypatch.setattr(planners, "SCAN_TABLE_LIMIT_BYTES", limit)
+    for limit in (kernels.SCAN_TABLE_LIMIT_BYTES, 0):
+        monkeypatch.setattr(kernels, "SCAN_TABLE_LIMIT_BYTES", limit)
         planner = DPPlanner(shape, 6, -2.0)
         memo = planner.memo(1)
         cells = np.zeros(1, dtype=np.int64)
@@ -120,8 +121,8 @@ def test_region_distances_refuses_a_matrix_over_its_limit():
         planner.transition_cost  # noqa: B018
 
 
-def old_matrix_choice(dist, kappa, horizon, cur, mask, cost):
-    """The numpy DP as it was, on the full ``(H W)^2`` cost matrix (the former reference)."""
+def matrix_choice(dist, kappa, horizon, cur, mask, cost):
+    """The numpy DP on the full ``(H W)^2`` cost matrix (a dense, independent reference)."""
     transition = kappa * dist
     idx = np.flatnonzero(mask)
     top = transition[cur, idx] + cost[idx]
@@ -143,7 +144,7 @@ def old_matrix_choice(dist, kappa, horizon, cur, mask, cost):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_whole_walks_make_the_moves_of_the_matrix_dp(seed):
-    """Receding-horizon walks over whole regions: kernel, reference and old DP agree."""
+    """Receding-horizon walks over whole regions: kernel, reference and dense DP agree."""
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(2, 9)), int(rng.integers(2, 9)))
     n = shape[0] * shape[1]
@@ -158,7 +159,7 @@ def test_whole_walks_make_the_moves_of_the_matrix_dp(seed):
     memo = planner.memo(1)
     while True:
         cur, mask = int(cells[0]), ~visited[0]
-        want = old_matrix_choice(dist, kappa, horizon, cur, mask, cost)
+        want = matrix_choice(dist, kappa, horizon, cur, mask, cost)
         assert planner.reference_next_cell(cur, mask, cost) == want
         if HAVE_KERNEL:
             assert planner.next_cell(cur, mask, cost) == want
@@ -183,7 +184,7 @@ def test_blocked_reference_equals_the_unblocked_one(monkeypatch):
     whole = [
         (p.values(m, c), p.reference_next_cell(k, m, c), p.plan(k, m, c)) for p, k, m, c in cases
     ]
-    monkeypatch.setattr(planners, "_BLOCK_ELEMENTS", 7)  # a few rows per block
+    monkeypatch.setattr(dp, "_BLOCK_ELEMENTS", 7)  # a few rows per block
     for (p, k, m, c), (values, choice, path) in zip(cases, whole, strict=True):
         assert (p.values(m, c) == values).all()
         assert p.reference_next_cell(k, m, c) == choice

@@ -4,13 +4,13 @@ Each case of :data:`CASES` plays whole episodes and hashes everything they expos
 observations (their float32 bytes), rewards (exact, as ``float.hex``), terminations,
 truncations, the action masks of the infos, every field of every :class:`StepEvents` of
 ``history``, ``metrics()``, the line, the fatigue and every robot's path at the end. The
-digests in ``tests/data/golden_trajectories.json`` were computed by the code before the
-step was rewritten once (the former fast and reference steps agreed on all of them), under
-the accounting of that time, which every case of :data:`CASES` therefore sets explicitly
+digests in ``tests/data/golden_trajectories.json`` are the recorded trajectories, made under
+the accounting of 0.1, which every case of :data:`CASES` therefore sets explicitly
 (:data:`RECORDED_ACCOUNTING`: incurred rewards, ``c_H`` charged at admission): the
-trajectories, decisions and events do not depend on the accounting, so these digests pin them
-across the change of the defaults. :data:`DEFAULT_CASES` pin the default accounting
-(mission-cost rewards, ``c_H`` charged at service) and every metric, in
+trajectories, decisions and events do not depend on the accounting, so these digests pin
+them under any default, and any change of a decision, a cost or an event in the mechanics
+shows up here. :data:`DEFAULT_CASES` pin the default accounting (mission-cost rewards,
+``c_H`` charged at service) and every metric, in
 ``tests/data/golden_default_accounting.json``.
 
 Regenerate (only for an intended change of the mechanics, and say so in the commit)::
@@ -249,7 +249,7 @@ def test_every_case_has_a_digest():
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_golden_trajectory(name):
-    """The case's episodes hash to the digest recorded before the step was rewritten."""
+    """The case's episodes hash to the recorded digest."""
     assert CASES[name]() == stored()[name]
 
 

@@ -28,7 +28,7 @@ from regret_search_env.env.observation import (
     ObservationBuilder,
     ObservationLayout,
 )
-from regret_search_env.planners import DPMemo, RegionDistances, make_planner
+from regret_search_env.planning import DPMemo, RegionDistances, make_planner
 from regret_search_env.station import BRUTE_FORCE_MAX, METHODS, SORTED_MODELS
 from regret_search_env.world import World
 
@@ -61,7 +61,7 @@ class RegretSearchEnv(ParallelEnv):
     position ``n`` in the human's line). The station orders the line with its own decision
     model (:mod:`regret_search_env.station`), may reject requests, and the human serves
     ``k`` robots per step. Robots plan their path with a receding-horizon dynamic programme
-    that trades expected detection cost against travel (:mod:`regret_search_env.planners`).
+    that trades expected detection cost against travel (:mod:`regret_search_env.planning`).
 
     ## Agents
 
@@ -177,8 +177,8 @@ class RegretSearchEnv(ParallelEnv):
     ``"rgb_array"``, ``"human"``), ``world`` (an explicit
     :class:`~regret_search_env.world.World`, used instead of drawing one at every reset),
     ``observation_mode`` (keyword: ``"box"``, the default, or ``"dict"``, see above),
-    ``reference`` (keyword, accepted and ignored: there is one step since 0.2, see
-    :mod:`regret_search_env.core.mechanics`; the keyword goes in the next release). Build
+    ``reference`` (keyword, deprecated: accepted and ignored, the environment has one step,
+    :mod:`regret_search_env.core.mechanics`; it is removed in the next release). Build
     it through :func:`regret_search_env.regret_search_v0.parallel_env`, which also takes
     ``max_cycles``, PettingZoo's name for the configuration's ``max_steps``.
 
@@ -267,7 +267,7 @@ class RegretSearchEnv(ParallelEnv):
             self._observation_spaces = {a: box for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(2) for a in self.possible_agents}
         # state() is every observation concatenated; PettingZoo pairs state() with a
-        # state_space (its state_test and wrappers read it), which was missing.
+        # state_space (its state_test and wrappers read it).
         self.state_space = spaces.Box(
             np.tile(self.layout.low, n), np.tile(self.layout.high, n), dtype=np.float32
         )
