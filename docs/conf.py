@@ -17,12 +17,16 @@ from __future__ import annotations
 import filecmp
 import importlib.util
 import re
+import shutil
 import sys
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))  # import this checkout's package, not an installed copy
+# autosummary writes the API pages here on every build; pages of modules that no longer
+# exist would otherwise stay behind and fail the strict build.
+shutil.rmtree(DOCS / "api" / "generated", ignore_errors=True)
 
 import regret_search_env  # noqa: E402
 

@@ -230,7 +230,7 @@ def test_guide_pages_hold_the_readme_sections(site):
         "guide/performance.html": ("regret-search perf scaling", "bit-identical"),
         "environment.html": ("MEMORY_LIMIT_BYTES", "max_cycles", "stop_rule", "mission_cost"),
         "cli.html": ("bench.lock", "runs.jsonl.fragment-*", "--record ep.gif"),
-        "results.html": ("4925 overtakes", "smallest margin", "PPO has the best team cost"),
+        "results.html": ("mission cost", "smallest margin", "the team that asks nobody"),
         "tutorials.html": ("01_quickstart", "05_human_in_the_model", "REGRET_SEARCH_FULL=1"),
     }
     for page, expected in facts.items():

@@ -1,8 +1,8 @@
-"""The safe policy format: the shipped policies act as the SB3 models they were converted from.
+"""The safe policy format: the shipped policies act as the SB3 models they were written from.
 
-``tests/data/sb3/`` keeps the two SB3 ``model.zip`` files the shipped policies were converted
-from (the package ships ``policy.npz`` + ``metadata.json`` only); they are our own files,
-read here with the trusted opt-in.
+``tests/data/sb3/`` keeps the two SB3 ``model.zip`` files that ``regret-search train`` wrote
+beside the shipped policies (the package ships ``policy.npz`` + ``metadata.json`` only); they
+are our own files, read here with the trusted opt-in.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def raw_policy(scenario: str, directory: Path) -> Path:
     shutil.copy(ROOT / "tests" / "data" / "sb3" / f"ppo_{scenario}.zip", directory / "model.zip")
     meta = read_metadata(shipped_policy(scenario))
     for key in ("network", "converted_from"):
-        meta.pop(key)
+        meta.pop(key, None)
     meta["format"] = RAW_FORMAT
     (directory / "metadata.json").write_text(json.dumps(meta))
     return directory
@@ -112,7 +112,7 @@ def test_convert_policy_makes_the_shipped_policy_from_the_sb3_model(tmp_path):
         "file": "model.zip",
         "policy_digest": policy_digest(raw),
     }
-    meta.pop("converted_from")
+    meta.pop("converted_from", None)
     assert converted == meta
     with pytest.raises(ValueError, match=r"out = .*overwrite"):
         export_policy(raw, out, trusted=True)
