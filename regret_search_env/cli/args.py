@@ -163,3 +163,28 @@ def add_first_seed(parser: argparse.ArgumentParser) -> None:
         f"[{EVALUATION_SEEDS.start}, {EVALUATION_SEEDS.stop}) (the seeds below tuned the "
         "calibrated preset; training uses the seeds above)",
     )
+
+
+def add_seeds(parser: argparse.ArgumentParser) -> None:
+    """``--seeds`` (how many paired seeds) and ``--first-seed`` (where they start)."""
+    parser.add_argument(
+        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
+    )
+    add_first_seed(parser)
+
+
+def add_workers(parser: argparse.ArgumentParser, *, backend: bool = True) -> None:
+    """``--jobs`` and, with ``backend``, ``--backend process|ray`` and ``--ray-address``."""
+    parser.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    if backend:
+        parser.add_argument(
+            "--backend", choices=["process", "ray"], default="process", help="where episodes run"
+        )
+        parser.add_argument(
+            "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
+        )

@@ -13,9 +13,9 @@ from rich.console import Console
 from regret_search_env.cli.args import (
     HelpLists,
     add_decision_options,
-    add_first_seed,
+    add_seeds,
+    add_workers,
     csv_list,
-    positive_int,
     profile_model,
 )
 from regret_search_env.tables import FitTable, fmt_interval
@@ -38,22 +38,8 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     bench.add_argument(
         "--teams", type=csv_list, default="regret,ev", metavar="T[,T...]", help=f"teams: {teams}"
     )
-    bench.add_argument(
-        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
-    )
-    add_first_seed(bench)
-    bench.add_argument(
-        "--jobs",
-        type=positive_int,
-        default=None,
-        help="worker processes, an integer >= 1 (default: the CPU cores)",
-    )
-    bench.add_argument(
-        "--backend", choices=["process", "ray"], default="process", help="where episodes run"
-    )
-    bench.add_argument(
-        "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
-    )
+    add_seeds(bench)
+    add_workers(bench)
     add_decision_options(bench, lists)
     bench.add_argument(
         "--out", type=Path, required=True, help="directory of the results (required; resumed)"
@@ -70,19 +56,11 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     rep = sub.add_parser(
         "reproduce", help="the paper's comparison, tables, claims and plots", **fmt
     )
-    rep.add_argument(
-        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
-    )
-    add_first_seed(rep)
+    add_seeds(rep)
     rep.add_argument(
         "--out", type=Path, default=Path("results/reproduce"), help="directory of the results"
     )
-    rep.add_argument(
-        "--jobs",
-        type=positive_int,
-        default=None,
-        help="worker processes, an integer >= 1 (default: the CPU cores)",
-    )
+    add_workers(rep, backend=False)
     rep.add_argument(
         "--regret-preset", default=None, metavar="PRESET", help=f"regret parameters: {presets}"
     )
