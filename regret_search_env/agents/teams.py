@@ -1,18 +1,22 @@
 """Teams: an agent kind plus the station's model, under one name used everywhere.
 
-=========  ============================  ================
-team       robots                        station model
-=========  ============================  ================
-regret     :class:`RegretAgent`          regret (preset)
-ev         :class:`ExpectedValueAgent`   expected value
-always     :class:`AlwaysRequestAgent`   expected value
-never      :class:`NeverRequestAgent`    expected value
-random     :class:`RandomAgent`          expected value
-=========  ============================  ================
+==============  ============================  ================
+team            robots                        station model
+==============  ============================  ================
+regret          :class:`RegretAgent`          regret (preset)
+ev              :class:`ExpectedValueAgent`   expected value
+regret_robots   :class:`RegretAgent`          expected value
+regret_station  :class:`ExpectedValueAgent`   regret (preset)
+always          :class:`AlwaysRequestAgent`   expected value
+never           :class:`NeverRequestAgent`    expected value
+random          :class:`RandomAgent`          expected value
+==============  ============================  ================
 
-The paper compares ``regret`` against ``ev``; the three simple baselines bracket them and
-let the station (risk-neutral) decide whom to serve. ``learned:PATH`` and ``ppo`` are added
-by :mod:`regret_search_env.agents.learned`.
+The paper compares ``regret`` against ``ev``; the two mixed teams (``regret_robots``,
+``regret_station``) give the regret model to one side only, so that the robots' and the
+station's shares of an effect can be told apart (the ``factorial`` study); the three simple
+baselines bracket them and let the station (risk-neutral) decide whom to serve.
+``learned:PATH`` and ``ppo`` are added by :mod:`regret_search_env.agents.learned`.
 """
 
 from __future__ import annotations
@@ -54,6 +58,12 @@ def _regret(env: RegretSearchEnv, **kw: Any) -> Agent:
 TEAMS: dict[str, TeamSpec] = {
     "regret": TeamSpec("regret", _regret, "regret robots, regret station (the paper's team)"),
     "ev": TeamSpec("ev", lambda env, **kw: ExpectedValueAgent.for_env(env), "expected value"),
+    "regret_robots": TeamSpec("ev", _regret, "regret robots, expected-value station"),
+    "regret_station": TeamSpec(
+        "regret",
+        lambda env, **kw: ExpectedValueAgent.for_env(env),
+        "expected-value robots, regret station",
+    ),
     "always": TeamSpec("ev", lambda env, **kw: AlwaysRequestAgent.for_env(env), "always ask"),
     "never": TeamSpec("ev", lambda env, **kw: NeverRequestAgent.for_env(env), "never ask"),
     "random": TeamSpec(
@@ -88,8 +98,10 @@ def make_team(
             ``"learned:PATH"`` (a saved policy).
         scenario: A scenario name; ``overrides`` change any of its fields.
         ordering: The station's ordering method.
-        regret_preset: The regret preset of a ``regret`` team (robots and station).
-        regret_model: A regret model used instead of a preset (robots and station), e.g. a
+        regret_preset: The regret preset of the regret side of a team (the robots of
+            ``regret`` and ``regret_robots``, the station of ``regret`` and
+            ``regret_station``).
+        regret_model: A regret model used instead of a preset (wherever the preset is), e.g. a
             measured person's, ``RegretModel.from_profile(path)``.
         seed: Seed of a stochastic agent (the world's seed goes to ``env.reset``).
         render_mode: Passed to the environment.

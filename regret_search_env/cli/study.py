@@ -47,14 +47,49 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
         metavar="F[,F...]",
         help="the choices to switch, by field: " + ", ".join(c.field for c in CHOICES),
     )
-    add_common(choices, lists)
+    add_common(choices, lists, seeds=30, quick=3)
+    add_factorial(studies, lists)
 
 
-def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
-    """The options every study takes: seeds, jobs, backend, preset, output."""
+def add_factorial(studies: Any, lists: HelpLists) -> None:
+    """``study factorial``: robots {regret, ev} x station {regret, ev}."""
+    from regret_search_env.experiments.studies.factorial import FACTORIAL_SCENARIOS
+
+    about = "robots {regret, ev} x station {regret, ev}: which factor produces each claim"
+    parser = studies.add_parser("factorial", help=about, description=about, **lists.fmt)
     parser.add_argument(
-        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
+        "--scenario",
+        type=csv_list,
+        default=",".join(FACTORIAL_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios with a station: {lists.scenarios}",
     )
+    add_common(parser, lists, seeds=50, quick=3)
+
+
+def add_common(
+    parser: argparse.ArgumentParser, lists: HelpLists, *, seeds: int, quick: int
+) -> None:
+    """The options every study takes: size, seeds, jobs, backend, preset, output.
+
+    Args:
+        parser: The study's parser.
+        lists: The allowed values help texts list.
+        seeds: The default number of paired seeds.
+        quick: The number of paired seeds of ``--quick``.
+    """
+    parser.add_argument(
+        "--seeds",
+        type=positive_int,
+        default=None,
+        help=f"how many paired seeds, an integer >= 1 (default: {seeds}; --quick: {quick})",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="the smallest useful size (a smoke test: a minute or less; its seeds and grid)",
+    )
+    parser.set_defaults(default_seeds=seeds, quick_seeds=quick)
     add_first_seed(parser)
     parser.add_argument(
         "--jobs",
@@ -82,13 +117,65 @@ def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
     )
 
 
+def n_seeds(args: argparse.Namespace) -> int:
+    """The seeds asked for: ``--seeds``, else the study's ``--quick`` or default size."""
+    if args.seeds is not None:
+        return int(args.seeds)
+    return int(args.quick_seeds if args.quick else args.default_seeds)
+
+
+def common_kwargs(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    """The keyword arguments every ``run_<study>`` takes from the common options."""
+    return {
+        "n_seeds": n_seeds(args),
+        "first_seed": args.first_seed,
+        "regret_preset": args.regret_preset,
+        "jobs": args.jobs,
+        "backend": args.backend,
+        "ray_address": args.ray_address,
+        "console": console,
+    }
+
+
 def cmd_study(args: argparse.Namespace, console: Console) -> int:
     """``regret-search study NAME``."""
+    if args.study == "choices":
+        return cmd_choices(args, console)
+    run, figure = _STUDIES[args.study]
+    summary = run(args, console)
+    if args.json:
+        print(json.dumps({**summary, "out": str(args.out)}, indent=2))
+        return 0
+    from rich.markdown import Markdown
+
+    console.print(Markdown((Path(args.out) / "table.md").read_text(encoding="utf-8")))
+    console.print(f"results in {args.out}/ (summary.json, table.md, {figure})")
+    from regret_search_env.experiments.studies.common import RunStats
+
+    run = summary["run"]
+    console.print(RunStats(run["episodes"], run["seconds"]).line())
+    return 0
+
+
+def _factorial(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.factorial import run_factorial
+
+    return run_factorial(args.out, scenarios=args.scenario, **common_kwargs(args, console))
+
+
+#: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
+_STUDIES: dict[str, tuple[Any, str]] = {
+    "factorial": (_factorial, "factorial.png"),
+}
+
+
+def cmd_choices(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search study choices``."""
     from regret_search_env.experiments.studies.choices import run_choices
 
     summary = run_choices(
         args.out,
-        n_seeds=args.seeds,
+        n_seeds=n_seeds(args),
         first_seed=args.first_seed,
         scenarios=args.scenario,
         teams=args.teams,

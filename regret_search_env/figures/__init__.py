@@ -16,7 +16,9 @@ One module per figure, so that expensive episodes are run once and figures can b
   and :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
   episode with a tiring human, from
   :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``) and
-  :func:`plot_choices` (the paired effects of the modelling choices; ``choices``).
+  :func:`plot_choices` (the paired effects of the modelling choices; ``choices``); the
+  other studies' figures: :func:`plot_factorial` (the robots x station teams;
+  ``factorial``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -28,6 +30,7 @@ processes. Colours, markers and the output-path check are shared
 
 from regret_search_env.figures.choices import plot_choices
 from regret_search_env.figures.common import SCENARIO_MARKERS, TEAM_COLOURS, check_writable_file
+from regret_search_env.figures.factorial import plot_factorial
 from regret_search_env.figures.fatigue import plot_fatigue_trend
 from regret_search_env.figures.gif import record_gif
 from regret_search_env.figures.pareto import plot_pareto
@@ -40,6 +43,7 @@ __all__ = [
     "TEAM_COLOURS",
     "check_writable_file",
     "plot_choices",
+    "plot_factorial",
     "plot_fatigue_trend",
     "plot_pareto",
     "plot_path",

@@ -8,6 +8,8 @@ figure beside them. Differences are paired per seed with 95% intervals.
 * :mod:`~regret_search_env.experiments.studies.choices`: every modelling choice of the model
   switched to its alternative, and what that does to the headline figures of the
   expected-value and regret teams.
+* :mod:`~regret_search_env.experiments.studies.factorial`: robots {regret, ev} x station
+  {regret, ev}; the main effects, the interaction, and which factor produces each claim.
 
 The shared machinery is :mod:`~regret_search_env.experiments.studies.common`. The package
 imports nothing itself, so the command line can list the studies' options without loading

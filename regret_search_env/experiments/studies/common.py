@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,15 @@ from regret_search_env.experiments.claims import (
 )
 from regret_search_env.experiments.store import config_digest, jsonable, load_runs
 
-__all__ = ["STUDY_METRICS", "bench_runs", "paired_effect", "run_variants"]
+__all__ = [
+    "STUDY_METRICS",
+    "RunStats",
+    "bench_runs",
+    "contrast_range",
+    "paired_contrast",
+    "paired_effect",
+    "run_variants",
+]
 
 #: The headline quantities of docs/model.md section 10, in order: (metric, label).
 STUDY_METRICS: tuple[tuple[str, str], ...] = (
@@ -37,6 +47,46 @@ def bench_runs(spec: BenchSpec, out: str | Path) -> list[dict[str, Any]]:
     return unique_runs([r for r in records if r.get("config") == digest and r["seed"] in seeds])
 
 
+@dataclass
+class RunStats:
+    """How much work a study's benches did in this call: episodes run (not resumed), time."""
+
+    #: Episodes run by this call (those found in the benches' files are not counted).
+    episodes: int = 0
+    #: Wall-clock seconds of the benches (summaries and figures included).
+    seconds: float = 0.0
+
+    @property
+    def rate(self) -> float:
+        """Episodes per second (0 when nothing ran)."""
+        return self.episodes / self.seconds if self.episodes and self.seconds > 0 else 0.0
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"episodes", "seconds", "episodes_per_second"}``."""
+        return {
+            "episodes": self.episodes,
+            "seconds": self.seconds,
+            "episodes_per_second": self.rate,
+        }
+
+    def line(self) -> str:
+        """One line for the end of a study: episodes, seconds and episodes per second."""
+        if not self.episodes:
+            return f"0 episodes run (all resumed) in {self.seconds:.1f} s"
+        return (
+            f"{self.episodes} episodes in {self.seconds:.1f} s: "
+            f"{self.rate:.1f} episodes/s (benches' summaries and figures included)"
+        )
+
+
+def _count(spec: BenchSpec, out: Path) -> int:
+    """Records of ``spec`` already in ``out`` (0 where the bench cannot be read yet)."""
+    try:
+        return len(bench_runs(spec, out))
+    except (ValueError, OSError):  # the bench itself refuses the directory, with its message
+        return 0
+
+
 def run_variants(
     out: str | Path,
     variants: Mapping[str, BenchSpec],
@@ -46,17 +96,20 @@ def run_variants(
     ray_address: str | None = None,
     console: Console | None = None,
     progress: bool = True,
+    stats: RunStats | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run (or resume) one bench per variant into ``out/NAME``; the runs of each.
 
     Every spec is validated before the first bench starts (a bad one is refused before
-    anything is written); each bench is resumable on its own.
+    anything is written); each bench is resumable on its own. ``stats``, when given, is
+    increased by the episodes run and the seconds taken.
     """
     out = Path(out)
     runs: dict[str, list[dict[str, Any]]] = {}
     for name, spec in variants.items():
         if console is not None:
             console.print(f"{name}: {out / name}/")
+        start, before = time.perf_counter(), _count(spec, out / name)
         run_bench(
             spec,
             out / name,
@@ -67,6 +120,9 @@ def run_variants(
             progress=progress,
         )
         runs[name] = bench_runs(spec, out / name)
+        if stats is not None:
+            stats.episodes += len(runs[name]) - before
+            stats.seconds += time.perf_counter() - start
     return runs
 
 
@@ -101,5 +157,46 @@ def paired_effect(
         "n": diff.n,
         "base": sum(b[s] for s in seeds) / len(seeds),
         "changed": sum(a[s] for s in seeds) / len(seeds),
+        "significant": bool(diff.n >= 2 and (diff.lo > 0 or diff.hi < 0)),
+    }
+
+
+def contrast_range(metric: str, weights: Mapping[str, float]) -> tuple[float, float]:
+    """The range of ``sum(w_t x_t)`` for every ``x_t`` in the range of ``metric``."""
+    lo, hi = metric_range(metric)
+    low = sum(w * (lo if w > 0 else hi) for w in weights.values() if w)
+    high = sum(w * (hi if w > 0 else lo) for w in weights.values() if w)
+    return (low, high)
+
+
+def paired_contrast(
+    runs: Sequence[dict[str, Any]],
+    scenario: str,
+    metric: str,
+    weights: Mapping[str, float],
+) -> dict[str, Any] | None:
+    """``sum(weights[t] * metric(t))`` over teams ``t``, per seed; its mean and 95% interval.
+
+    The contrast is formed on every seed that all the weighted teams ran (paired: the same
+    world for every team), so, e.g., ``{"regret": 1, "ev": -1}`` is the paired difference
+    regret - ev and ``{"a": 1, "b": -1, "c": -1, "d": 1}`` an interaction. The interval is
+    clipped to the range the contrast can take (:func:`contrast_range`).
+
+    Returns ``{"mean", "ci95", "n", "significant"}`` (``significant``: at least two seeds
+    and an interval that excludes 0), or ``None`` without a common seed.
+    """
+    by: dict[str, dict[int, float]] = {t: {} for t in weights}
+    for r in unique_runs(runs):
+        if r["scenario"] == scenario and r["team"] in by:
+            by[r["team"]][r["seed"]] = float(r["metrics"][metric])
+    common = set.intersection(*(set(v) for v in by.values())) if by else set()
+    seeds = sorted(common)
+    if not seeds:
+        return None
+    values = [sum(w * by[t][s] for t, w in weights.items()) for s in seeds]
+    diff = Interval.of(values, contrast_range(metric, weights))
+    return {
+        **diff.to_dict(),
+        "n": diff.n,
         "significant": bool(diff.n >= 2 and (diff.lo > 0 or diff.hi < 0)),
     }
