@@ -49,6 +49,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     )
     add_common(choices, lists, seeds=30, quick=3)
     add_factorial(studies, lists)
+    add_planners(studies, lists)
 
 
 def add_factorial(studies: Any, lists: HelpLists) -> None:
@@ -64,7 +65,42 @@ def add_factorial(studies: Any, lists: HelpLists) -> None:
         metavar="S[,S...]",
         help=f"comma-separated scenarios with a station: {lists.scenarios}",
     )
-    add_common(parser, lists, seeds=50, quick=3)
+    add_common(parser, lists, seeds=100, quick=3)
+
+
+def add_planners(studies: Any, lists: HelpLists) -> None:
+    """``study planners``: the DP path planner against its alternatives."""
+    from regret_search_env.experiments.studies.planners import (
+        PLANNER_SCENARIOS,
+        PLANNER_TEAMS,
+        PLANNER_VARIANTS,
+    )
+
+    about = "the DP path planner, without revisits, greedy and lawnmower: paired effects"
+    parser = studies.add_parser("planners", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(PLANNER_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    parser.add_argument(
+        "--teams",
+        type=csv_list,
+        default=None,
+        metavar="T[,T...]",
+        help=f"teams (the path claims need regret; default: {','.join(PLANNER_TEAMS)}; "
+        f"--quick: regret): {lists.teams}",
+    )
+    parser.add_argument(
+        "--planners",
+        type=csv_list,
+        default=",".join(PLANNER_VARIANTS),
+        metavar="P[,P...]",
+        help="the planners compared with dp: " + ", ".join(PLANNER_VARIANTS),
+    )
+    add_common(parser, lists, seeds=20, quick=2)
 
 
 def add_common(
@@ -163,9 +199,22 @@ def _factorial(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     return run_factorial(args.out, scenarios=args.scenario, **common_kwargs(args, console))
 
 
+def _planners(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.planners import PLANNER_TEAMS, run_planners
+
+    return run_planners(
+        args.out,
+        scenarios=args.scenario,
+        teams=args.teams or (("regret",) if args.quick else PLANNER_TEAMS),
+        variants=args.planners,
+        **common_kwargs(args, console),
+    )
+
+
 #: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
 _STUDIES: dict[str, tuple[Any, str]] = {
     "factorial": (_factorial, "factorial.png"),
+    "planners": (_planners, "planners.png"),
 }
 
 

@@ -117,7 +117,7 @@ def attribute(effects: dict[str, dict[str, Any] | None], sign: int) -> str:
 
 def run_factorial(
     out: str | Path,
-    n_seeds: int = 50,
+    n_seeds: int = 100,
     first_seed: int = EVALUATION_SEEDS.start,
     scenarios: Sequence[str] = FACTORIAL_SCENARIOS,
     regret_preset: str | None = None,
