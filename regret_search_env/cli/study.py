@@ -50,6 +50,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     add_common(choices, lists, seeds=30, quick=3)
     add_factorial(studies, lists)
     add_planners(studies, lists)
+    add_robustness(studies, lists)
 
 
 def add_factorial(studies: Any, lists: HelpLists) -> None:
@@ -103,8 +104,35 @@ def add_planners(studies: Any, lists: HelpLists) -> None:
     add_common(parser, lists, seeds=20, quick=2)
 
 
+def add_robustness(studies: Any, lists: HelpLists) -> None:
+    """``study robustness``: the claims over a Latin hypercube of regret parameters."""
+    from regret_search_env.experiments.studies.robustness import ROBUSTNESS_SCENARIOS
+
+    about = "each paper claim over a Latin hypercube of regret parameter sets: outcome shares"
+    parser = studies.add_parser("robustness", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(ROBUSTNESS_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    parser.add_argument(
+        "--sets",
+        type=positive_int,
+        default=None,
+        help="parameter sets of the Latin hypercube, an integer >= 1 (default: 64; --quick: 4)",
+    )
+    add_common(parser, lists, seeds=30, quick=3, preset=False)
+
+
 def add_common(
-    parser: argparse.ArgumentParser, lists: HelpLists, *, seeds: int, quick: int
+    parser: argparse.ArgumentParser,
+    lists: HelpLists,
+    *,
+    seeds: int,
+    quick: int,
+    preset: bool = True,
 ) -> None:
     """The options every study takes: size, seeds, jobs, backend, preset, output.
 
@@ -113,6 +141,8 @@ def add_common(
         lists: The allowed values help texts list.
         seeds: The default number of paired seeds.
         quick: The number of paired seeds of ``--quick``.
+        preset: Whether the study takes ``--regret-preset`` (not one whose regret models
+            are its subject).
     """
     parser.add_argument(
         "--seeds",
@@ -139,12 +169,13 @@ def add_common(
     parser.add_argument(
         "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
     )
-    parser.add_argument(
-        "--regret-preset",
-        default=None,
-        metavar="PRESET",
-        help=f"regret parameters: {lists.presets}",
-    )
+    if preset:
+        parser.add_argument(
+            "--regret-preset",
+            default=None,
+            metavar="PRESET",
+            help=f"regret parameters: {lists.presets}",
+        )
     parser.add_argument(
         "--out", type=Path, required=True, help="directory of the results (required; resumed)"
     )
@@ -162,15 +193,17 @@ def n_seeds(args: argparse.Namespace) -> int:
 
 def common_kwargs(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     """The keyword arguments every ``run_<study>`` takes from the common options."""
-    return {
+    out = {
         "n_seeds": n_seeds(args),
         "first_seed": args.first_seed,
-        "regret_preset": args.regret_preset,
         "jobs": args.jobs,
         "backend": args.backend,
         "ray_address": args.ray_address,
         "console": console,
     }
+    if hasattr(args, "regret_preset"):
+        out["regret_preset"] = args.regret_preset
+    return out
 
 
 def cmd_study(args: argparse.Namespace, console: Console) -> int:
@@ -211,10 +244,20 @@ def _planners(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     )
 
 
+def _robustness(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.robustness import run_robustness
+
+    sets = args.sets if args.sets is not None else (4 if args.quick else 64)
+    return run_robustness(
+        args.out, n_sets=sets, scenarios=args.scenario, **common_kwargs(args, console)
+    )
+
+
 #: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
 _STUDIES: dict[str, tuple[Any, str]] = {
     "factorial": (_factorial, "factorial.png"),
     "planners": (_planners, "planners.png"),
+    "robustness": (_robustness, "robustness.png"),
 }
 
 

@@ -18,7 +18,8 @@ One module per figure, so that expensive episodes are run once and figures can b
   :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``) and
   :func:`plot_choices` (the paired effects of the modelling choices; ``choices``); the
   other studies' figures: :func:`plot_factorial` (the robots x station teams;
-  ``factorial``), :func:`plot_planners` (the path planners against the DP; ``planners``).
+  ``factorial``), :func:`plot_planners` (the path planners against the DP; ``planners``),
+  :func:`plot_robustness` (the claims' outcomes over parameter sets; ``robustness``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -37,6 +38,7 @@ from regret_search_env.figures.pareto import plot_pareto
 from regret_search_env.figures.path import plot_path
 from regret_search_env.figures.planners import plot_planners
 from regret_search_env.figures.recording import record_path, record_queue_timeline
+from regret_search_env.figures.robustness import plot_robustness
 from regret_search_env.figures.timeline import plot_queue_timeline
 
 __all__ = [
@@ -50,6 +52,7 @@ __all__ = [
     "plot_path",
     "plot_planners",
     "plot_queue_timeline",
+    "plot_robustness",
     "record_gif",
     "record_path",
     "record_queue_timeline",

@@ -12,6 +12,8 @@ figure beside them. Differences are paired per seed with 95% intervals.
   {regret, ev}; the main effects, the interaction, and which factor produces each claim.
 * :mod:`~regret_search_env.experiments.studies.planners`: the DP path planner against the DP
   without revisits, greedy and lawnmower; the path claims re-checked for each.
+* :mod:`~regret_search_env.experiments.studies.robustness`: every paper claim over a Latin
+  hypercube of regret parameter sets in the calibration's box: the share of sets per outcome.
 
 The shared machinery is :mod:`~regret_search_env.experiments.studies.common`. The package
 imports nothing itself, so the command line can list the studies' options without loading

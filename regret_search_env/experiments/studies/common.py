@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import io
+import os
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from regret_search_env._validation import check_int
 from regret_search_env.experiments.bench import BenchSpec, run_bench
 from regret_search_env.experiments.claims import (
     Interval,
@@ -97,33 +102,84 @@ def run_variants(
     console: Console | None = None,
     progress: bool = True,
     stats: RunStats | None = None,
+    per_variant: bool = False,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run (or resume) one bench per variant into ``out/NAME``; the runs of each.
 
     Every spec is validated before the first bench starts (a bad one is refused before
     anything is written); each bench is resumable on its own. ``stats``, when given, is
     increased by the episodes run and the seconds taken.
+
+    By default the benches run one after the other, each spreading its episodes over
+    ``jobs`` workers. With ``per_variant=True`` (and the process backend, ``jobs > 1``)
+    the benches themselves run ``jobs`` at a time, each in one worker process: for many
+    small benches (a grid of configurations) that saves starting a pool of workers per
+    bench, which otherwise costs more than the bench's episodes.
     """
     out = Path(out)
-    runs: dict[str, list[dict[str, Any]]] = {}
-    for name, spec in variants.items():
-        if console is not None:
-            console.print(f"{name}: {out / name}/")
-        start, before = time.perf_counter(), _count(spec, out / name)
-        run_bench(
-            spec,
-            out / name,
-            jobs=jobs,
-            backend=backend,
-            ray_address=ray_address,
-            console=console,
-            progress=progress,
-        )
-        runs[name] = bench_runs(spec, out / name)
-        if stats is not None:
-            stats.episodes += len(runs[name]) - before
-            stats.seconds += time.perf_counter() - start
+    jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
+    start = time.perf_counter()
+    before = {name: _count(spec, out / name) for name, spec in variants.items()}
+    if per_variant and backend == "process" and jobs > 1 and len(variants) > 1:
+        _run_in_pool(out, variants, jobs, console, progress)
+    else:
+        for name, spec in variants.items():
+            if console is not None:
+                console.print(f"{name}: {out / name}/")
+            run_bench(
+                spec,
+                out / name,
+                jobs=jobs,
+                backend=backend,
+                ray_address=ray_address,
+                console=console,
+                progress=progress,
+            )
+    runs = {name: bench_runs(spec, out / name) for name, spec in variants.items()}
+    if stats is not None:
+        stats.episodes += sum(len(runs[name]) - before[name] for name in variants)
+        stats.seconds += time.perf_counter() - start
     return runs
+
+
+def _one_bench(args: tuple[BenchSpec, Path]) -> str:
+    """A pool worker's bench (one worker, no progress bar); what it printed."""
+    spec, out = args
+    text = io.StringIO()
+    run_bench(spec, out, jobs=1, console=Console(file=text, width=150), progress=False)
+    return text.getvalue()
+
+
+def _run_in_pool(
+    out: Path,
+    variants: Mapping[str, BenchSpec],
+    jobs: int,
+    console: Console | None,
+    progress: bool,
+) -> None:
+    """The benches of ``variants``, ``jobs`` at a time, one worker process each."""
+    console = console or Console(width=150)
+    pool = ProcessPoolExecutor(max_workers=jobs)
+    try:
+        futures = {
+            pool.submit(_one_bench, (spec, out / name)): name for name, spec in variants.items()
+        }
+        with Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+            disable=not progress,
+        ) as bar:
+            task = bar.add_task("benches", total=len(futures))
+            for fut in as_completed(futures):
+                printed = fut.result().strip()
+                if printed:
+                    bar.console.print(f"{futures[fut]}: {out / futures[fut]}/\n{printed}")
+                bar.advance(task)
+    finally:  # on an error or an interruption, drop the benches not started yet
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def paired_effect(
