@@ -10,13 +10,20 @@ regret_station  :class:`ExpectedValueAgent`   regret (preset)
 always          :class:`AlwaysRequestAgent`   expected value
 never           :class:`NeverRequestAgent`    expected value
 random          :class:`RandomAgent`          expected value
+ev_cw<F>        :class:`ExpectedValueAgent`   expected value
 ==============  ============================  ================
 
 The paper compares ``regret`` against ``ev``; the two mixed teams (``regret_robots``,
 ``regret_station``) give the regret model to one side only, so that the robots' and the
 station's shares of an effect can be told apart (the ``factorial`` study); the three simple
 baselines bracket them and let the station (risk-neutral) decide whom to serve.
-``learned:PATH`` and ``ppo`` are added by :mod:`regret_search_env.agents.learned`.
+The ``ev_cw<F>`` teams (``F`` in :data:`DECISION_COST_FACTORS`, e.g. ``ev_cw0.5``) are
+expected-value robots and station that decide with the wrong-detection cost ``F c_w``
+instead of the scenario's ``c_w``
+(:class:`~regret_search_env.decision.decision_cost.DecisionCostEVModel`); the environment
+still charges ``c_w``. They trace the expected-value trade-off between the human's workload
+and the objects found (the ``front`` study). ``learned:PATH`` and ``ppo`` are added by
+:mod:`regret_search_env.agents.learned`.
 """
 
 from __future__ import annotations
@@ -34,16 +41,22 @@ from regret_search_env.agents.analytic import (
     RegretAgent,
 )
 from regret_search_env.agents.base import Agent
-from regret_search_env.decision.models import RegretModel
+from regret_search_env.decision.decision_cost import DecisionCostEVModel
+from regret_search_env.decision.models import DecisionModel, RegretModel
+from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.regret_search_v0 import parallel_env
 
 
 @dataclass(frozen=True)
 class TeamSpec:
-    """How to build a team: the station's model and a factory for the robots' agent."""
+    """How to build a team: the station's model and a factory for the robots' agent.
 
-    station: str
+    ``station`` is ``"regret"`` or ``"ev"``, or a function of the scenario's configuration
+    that returns the station's model.
+    """
+
+    station: str | Callable[[ScenarioConfig], DecisionModel]
     build: Callable[..., Agent]
     description: str
 
@@ -54,6 +67,40 @@ def _regret(env: RegretSearchEnv, **kw: Any) -> Agent:
         env, model=model, regret_preset=None if model else kw.get("regret_preset")
     )
 
+
+def _own_cost_robots(env: RegretSearchEnv, **kw: Any) -> Agent:
+    """Expected-value robots deciding with the station's model (its own ``c_w``)."""
+    base = getattr(env, "unwrapped", env)
+    cfg = base.config
+    return ExpectedValueAgent(base.layout, cfg.c_wrong, cfg.cost_range, base.station_model)
+
+
+def _own_cost_team(factor: float) -> TeamSpec:
+    """The ``ev_cw<factor>`` team: expected value deciding with ``factor x c_w``."""
+    return TeamSpec(
+        lambda cfg: DecisionCostEVModel(factor * cfg.c_wrong),
+        _own_cost_robots,
+        f"expected value deciding with {factor:g} x c_w (charged: c_w)",
+    )
+
+
+#: The factors ``F`` of the ``ev_cw<F>`` teams: decision cost ``F c_w``, charged ``c_w``.
+DECISION_COST_FACTORS: tuple[float, ...] = (
+    0.1,
+    0.2,
+    0.3,
+    0.4,
+    0.5,
+    0.6,
+    0.7,
+    0.85,
+    1.2,
+    1.5,
+    2.0,
+    3.0,
+    5.0,
+    10.0,
+)
 
 TEAMS: dict[str, TeamSpec] = {
     "regret": TeamSpec("regret", _regret, "regret robots, regret station (the paper's team)"),
@@ -71,6 +118,7 @@ TEAMS: dict[str, TeamSpec] = {
         lambda env, **kw: RandomAgent.for_env(env, seed=kw.get("seed")),
         "ask with probability 1/2",
     ),
+    **{f"ev_cw{f:g}": _own_cost_team(f) for f in DECISION_COST_FACTORS},
 }
 
 
@@ -125,7 +173,9 @@ def make_team(
         raise fail("team", team, "one of " + ", ".join(repr(t) for t in team_names()))
     spec = TEAMS[team]
     station: Any = spec.station
-    if station == "regret" and regret_model is not None:
+    if callable(station):
+        station = station(ScenarioConfig.from_scenario(scenario, **overrides))
+    elif station == "regret" and regret_model is not None:
         station = regret_model
     env = parallel_env(
         scenario,

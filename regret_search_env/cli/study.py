@@ -51,6 +51,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     add_factorial(studies, lists)
     add_planners(studies, lists)
     add_robustness(studies, lists)
+    add_front(studies, lists)
 
 
 def add_factorial(studies: Any, lists: HelpLists) -> None:
@@ -122,6 +123,29 @@ def add_robustness(studies: Any, lists: HelpLists) -> None:
         type=positive_int,
         default=None,
         help="parameter sets of the Latin hypercube, an integer >= 1 (default: 64; --quick: 4)",
+    )
+    add_common(parser, lists, seeds=30, quick=3, preset=False)
+
+
+def add_front(studies: Any, lists: HelpLists) -> None:
+    """``study front``: the expected-value curve as its decision c_w varies, and the points."""
+    from regret_search_env.experiments.studies.front import FRONT_PRESETS, FRONT_SCENARIOS
+
+    about = "EV with its decision c_w swept (a curve) against the regret presets and baselines"
+    parser = studies.add_parser("front", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(FRONT_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    parser.add_argument(
+        "--presets",
+        type=csv_list,
+        default=",".join(FRONT_PRESETS),
+        metavar="P[,P...]",
+        help=f"the regret presets drawn as points: {lists.presets}",
     )
     add_common(parser, lists, seeds=30, quick=3, preset=False)
 
@@ -253,11 +277,20 @@ def _robustness(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     )
 
 
+def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.front import run_front
+
+    return run_front(
+        args.out, scenarios=args.scenario, presets=args.presets, **common_kwargs(args, console)
+    )
+
+
 #: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
 _STUDIES: dict[str, tuple[Any, str]] = {
     "factorial": (_factorial, "factorial.png"),
     "planners": (_planners, "planners.png"),
     "robustness": (_robustness, "robustness.png"),
+    "front": (_front, "front.png"),
 }
 
 

@@ -4,6 +4,8 @@
 * :class:`RegretModel` (with :meth:`RegretModel.preset`) and :class:`ExpectedValueModel`:
   the net advantage ``e(n)`` of asking the human at line position ``n``, both in the
   separable form of :class:`SeparableModel` (:func:`combine_terms`);
+  :class:`DecisionCostEVModel`, expected value deciding with a wrong-detection cost of its
+  own (the charged cost unchanged);
 * :func:`fit` and :class:`FitResult`: maximum-likelihood fits of either model to choices;
 * human-cost schedules ``c_H(n)``: :class:`LinearHumanCost`, :class:`TabularHumanCost` and
   :func:`as_human_cost`.
@@ -11,6 +13,7 @@
 This layer imports nothing from the rest of the package.
 """
 
+from regret_search_env.decision.decision_cost import DecisionCostEVModel
 from regret_search_env.decision.fit import FitResult, fit
 from regret_search_env.decision.functions import (
     ALPHA_MAX,
@@ -49,6 +52,7 @@ __all__ = [
     "PRESETS",
     "SINH_ARGUMENT_CAP",
     "CallableHumanCost",
+    "DecisionCostEVModel",
     "DecisionModel",
     "ExpectedValueModel",
     "FitResult",

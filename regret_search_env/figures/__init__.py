@@ -19,7 +19,9 @@ One module per figure, so that expensive episodes are run once and figures can b
   :func:`plot_choices` (the paired effects of the modelling choices; ``choices``); the
   other studies' figures: :func:`plot_factorial` (the robots x station teams;
   ``factorial``), :func:`plot_planners` (the path planners against the DP; ``planners``),
-  :func:`plot_robustness` (the claims' outcomes over parameter sets; ``robustness``).
+  :func:`plot_robustness` (the claims' outcomes over parameter sets; ``robustness``),
+  :func:`plot_front` (the expected-value curve over its decision cost, the regret presets
+  and baselines against it; ``front``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -33,6 +35,7 @@ from regret_search_env.figures.choices import plot_choices
 from regret_search_env.figures.common import SCENARIO_MARKERS, TEAM_COLOURS, check_writable_file
 from regret_search_env.figures.factorial import plot_factorial
 from regret_search_env.figures.fatigue import plot_fatigue_trend
+from regret_search_env.figures.front import plot_front
 from regret_search_env.figures.gif import record_gif
 from regret_search_env.figures.pareto import plot_pareto
 from regret_search_env.figures.path import plot_path
@@ -48,6 +51,7 @@ __all__ = [
     "plot_choices",
     "plot_factorial",
     "plot_fatigue_trend",
+    "plot_front",
     "plot_pareto",
     "plot_path",
     "plot_planners",

@@ -14,6 +14,9 @@ figure beside them. Differences are paired per seed with 95% intervals.
   without revisits, greedy and lawnmower; the path claims re-checked for each.
 * :mod:`~regret_search_env.experiments.studies.robustness`: every paper claim over a Latin
   hypercube of regret parameter sets in the calibration's box: the share of sets per outcome.
+* :mod:`~regret_search_env.experiments.studies.front`: the expected-value team's curve in the
+  (human services, objects found) plane as its decision ``c_w`` varies, and whether it passes
+  above the regret presets and the baselines.
 
 The shared machinery is :mod:`~regret_search_env.experiments.studies.common`. The package
 imports nothing itself, so the command line can list the studies' options without loading
