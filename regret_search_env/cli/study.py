@@ -52,6 +52,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     add_planners(studies, lists)
     add_robustness(studies, lists)
     add_front(studies, lists)
+    add_sensitivity(studies, lists)
 
 
 def add_factorial(studies: Any, lists: HelpLists) -> None:
@@ -147,7 +148,44 @@ def add_front(studies: Any, lists: HelpLists) -> None:
         metavar="P[,P...]",
         help=f"the regret presets drawn as points: {lists.presets}",
     )
-    add_common(parser, lists, seeds=30, quick=3, preset=False)
+    add_common(parser, lists, seeds=100, quick=3, preset=False)
+
+
+def float_list(value: str) -> tuple[float, ...]:
+    """An argparse ``type=`` for ``X,Y,Z``: the numbers (a bad one fails naming the flag)."""
+    try:
+        return tuple(float(v) for v in csv_list(value))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{value!r} is not a comma-separated list of numbers"
+        ) from None
+
+
+def add_sensitivity(studies: Any, lists: HelpLists) -> None:
+    """``study sensitivity``: regret - ev over human-cost slope x sensor accuracy."""
+    from regret_search_env.experiments.studies.sensitivity import ACCURACIES, SLOPES
+
+    about = "regret - ev over a grid of human-cost slope x sensor accuracy: heat maps"
+    parser = studies.add_parser("sensitivity", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--slopes",
+        type=float_list,
+        default=None,
+        metavar="X[,X...]",
+        help="human-cost slopes, in [-100, 0] (default: "
+        + ",".join(f"{s:g}" for s in SLOPES)
+        + "; --quick: -1.5,-10)",
+    )
+    parser.add_argument(
+        "--accuracies",
+        type=float_list,
+        default=None,
+        metavar="A[,A...]",
+        help="sensor accuracies a = d, in [0.5, 1] (default: "
+        + ",".join(f"{a:g}" for a in ACCURACIES)
+        + "; --quick: 0.5,0.7)",
+    )
+    add_common(parser, lists, seeds=20, quick=3)
 
 
 def add_common(
@@ -285,12 +323,27 @@ def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     )
 
 
+def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.sensitivity import (
+        ACCURACIES,
+        SLOPES,
+        run_sensitivity,
+    )
+
+    slopes = args.slopes or ((-1.5, -10.0) if args.quick else SLOPES)
+    accuracies = args.accuracies or ((0.5, 0.7) if args.quick else ACCURACIES)
+    return run_sensitivity(
+        args.out, slopes=slopes, accuracies=accuracies, **common_kwargs(args, console)
+    )
+
+
 #: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
 _STUDIES: dict[str, tuple[Any, str]] = {
     "factorial": (_factorial, "factorial.png"),
     "planners": (_planners, "planners.png"),
     "robustness": (_robustness, "robustness.png"),
     "front": (_front, "front.png"),
+    "sensitivity": (_sensitivity, "sensitivity.png"),
 }
 
 

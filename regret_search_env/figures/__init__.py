@@ -21,7 +21,8 @@ One module per figure, so that expensive episodes are run once and figures can b
   ``factorial``), :func:`plot_planners` (the path planners against the DP; ``planners``),
   :func:`plot_robustness` (the claims' outcomes over parameter sets; ``robustness``),
   :func:`plot_front` (the expected-value curve over its decision cost, the regret presets
-  and baselines against it; ``front``).
+  and baselines against it; ``front``), :func:`plot_sensitivity` (regret - ev heat maps
+  over human-cost slope x sensor accuracy; ``sensitivity``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -42,6 +43,7 @@ from regret_search_env.figures.path import plot_path
 from regret_search_env.figures.planners import plot_planners
 from regret_search_env.figures.recording import record_path, record_queue_timeline
 from regret_search_env.figures.robustness import plot_robustness
+from regret_search_env.figures.sensitivity import plot_sensitivity
 from regret_search_env.figures.timeline import plot_queue_timeline
 
 __all__ = [
@@ -57,6 +59,7 @@ __all__ = [
     "plot_planners",
     "plot_queue_timeline",
     "plot_robustness",
+    "plot_sensitivity",
     "record_gif",
     "record_path",
     "record_queue_timeline",

@@ -17,6 +17,8 @@ figure beside them. Differences are paired per seed with 95% intervals.
 * :mod:`~regret_search_env.experiments.studies.front`: the expected-value team's curve in the
   (human services, objects found) plane as its decision ``c_w`` varies, and whether it passes
   above the regret presets and the baselines.
+* :mod:`~regret_search_env.experiments.studies.sensitivity`: regret - ev over a grid of the
+  human-cost slope x the sensor accuracy, and where risk-averse turns risk-seeking.
 
 The shared machinery is :mod:`~regret_search_env.experiments.studies.common`. The package
 imports nothing itself, so the command line can list the studies' options without loading

@@ -152,7 +152,7 @@ def compare_with_curve(
 
 def run_front(
     out: str | Path,
-    n_seeds: int = 30,
+    n_seeds: int = 100,
     first_seed: int = EVALUATION_SEEDS.start,
     scenarios: Sequence[str] = FRONT_SCENARIOS,
     presets: Sequence[str] = FRONT_PRESETS,
