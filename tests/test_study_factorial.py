@@ -126,3 +126,18 @@ def test_bad_scenario_is_refused_by_name(tmp_path, capsys) -> None:
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "scenario = 'nope'" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_small_effects_keep_their_digits() -> None:
+    from regret_search_env.experiments.studies.common import format_interval
+
+    assert format_interval({"mean": 0.04, "ci95": [0.03, 0.05], "significant": True}) == (
+        "+0.040 [+0.030, +0.050]"
+    )
+    assert format_interval({"mean": 0.5, "ci95": [-0.2, 1.2], "significant": False}) == (
+        "+0.5 [-0.2, +1.2] (n.s.)"
+    )
+    assert format_interval({"mean": 0.0, "ci95": [0.0, 0.0], "significant": False}) == (
+        "0 (identical)"
+    )
+    assert format_interval(None) == "-"

@@ -134,3 +134,18 @@ def test_benches_run_side_by_side_resume_to_the_same_summary(study, capsys) -> N
     out = capsys.readouterr().out.replace("\n", " ")  # the console wraps long lines
     assert out.count("resuming: 3 runs found") == 7 and "0 episodes run (all resumed)" in out
     assert (study / "summary.json").read_bytes() == before
+
+
+@pytest.mark.slow
+def test_ray_backend_gives_the_same_study(tmp_path) -> None:
+    """--backend ray: every bench as Ray tasks in one local Ray session, the same summary."""
+    kw = {"n_seeds": 2, "n_sets": 2, "scenarios": (LOW,), "progress": False}
+    local = run_robustness(tmp_path / "local", jobs=2, **kw)
+    distributed = run_robustness(tmp_path / "ray", backend="ray", **kw)
+    assert (
+        distributed["run"]["episodes"] == local["run"]["episodes"] == 5 * 2
+    )  # ev, 2 presets, 2 sets
+    drop = ("run",)
+    assert {k: v for k, v in distributed.items() if k not in drop} == {
+        k: v for k, v in local.items() if k not in drop
+    }

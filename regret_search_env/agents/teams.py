@@ -98,7 +98,9 @@ DECISION_COST_FACTORS: tuple[float, ...] = (
     1.5,
     2.0,
     3.0,
+    4.0,
     5.0,
+    7.0,
     10.0,
 )
 

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,7 @@ __all__ = [
     "RunStats",
     "bench_runs",
     "contrast_range",
+    "format_interval",
     "paired_contrast",
     "paired_effect",
     "run_variants",
@@ -114,7 +116,8 @@ def run_variants(
     ``jobs`` workers. With ``per_variant=True`` (and the process backend, ``jobs > 1``)
     the benches themselves run ``jobs`` at a time, each in one worker process: for many
     small benches (a grid of configurations) that saves starting a pool of workers per
-    bench, which otherwise costs more than the bench's episodes.
+    bench, which otherwise costs more than the bench's episodes. With ``backend="ray"`` one
+    Ray session (local, or the cluster at ``ray_address``) serves every bench.
     """
     out = Path(out)
     jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
@@ -123,23 +126,56 @@ def run_variants(
     if per_variant and backend == "process" and jobs > 1 and len(variants) > 1:
         _run_in_pool(out, variants, jobs, console, progress)
     else:
-        for name, spec in variants.items():
-            if console is not None:
-                console.print(f"{name}: {out / name}/")
-            run_bench(
-                spec,
-                out / name,
-                jobs=jobs,
-                backend=backend,
-                ray_address=ray_address,
-                console=console,
-                progress=progress,
-            )
+        session = _ray_session(ray_address) if backend == "ray" else contextlib.nullcontext()
+        with session:
+            _run_in_turn(out, variants, jobs, backend, ray_address, console, progress)
     runs = {name: bench_runs(spec, out / name) for name, spec in variants.items()}
     if stats is not None:
         stats.episodes += sum(len(runs[name]) - before[name] for name in variants)
         stats.seconds += time.perf_counter() - start
     return runs
+
+
+@contextlib.contextmanager
+def _ray_session(address: str | None) -> Iterator[None]:
+    """One Ray session for all the benches (each bench would start and stop its own)."""
+    try:
+        import ray
+    except ImportError:  # the bench says how to install it
+        yield
+        return
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    try:
+        yield
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _run_in_turn(
+    out: Path,
+    variants: Mapping[str, BenchSpec],
+    jobs: int,
+    backend: str,
+    ray_address: str | None,
+    console: Console | None,
+    progress: bool,
+) -> None:
+    """The benches of ``variants`` one after the other, each with ``jobs`` workers."""
+    for name, spec in variants.items():
+        if console is not None:
+            console.print(f"{name}: {out / name}/")
+        run_bench(
+            spec,
+            out / name,
+            jobs=jobs,
+            backend=backend,
+            ray_address=ray_address,
+            console=console,
+            progress=progress,
+        )
 
 
 def _one_bench(args: tuple[BenchSpec, Path]) -> str:
@@ -256,3 +292,23 @@ def paired_contrast(
         "n": diff.n,
         "significant": bool(diff.n >= 2 and (diff.lo > 0 or diff.hi < 0)),
     }
+
+
+def format_interval(effect: dict[str, Any] | None) -> str:
+    """An effect as ``+1.2 [+0.3, +2.1]``, with as many decimals as its size needs.
+
+    One decimal when the largest of the mean and the bounds is at least 1 in size, two below
+    1, three below 0.1 (so that a small significant effect does not read ``+0.0 [+0.0,
+    +0.0]``); ``(n.s.)`` marks an interval that contains 0, ``0 (identical)`` an effect that
+    is exactly 0 on every seed, ``-`` no effect (no common seed).
+    """
+    if effect is None:
+        return "-"
+    mean = effect["mean"]
+    lo, hi = effect["ci95"]
+    if mean == 0.0 and lo == 0.0 and hi == 0.0:
+        return "0 (identical)"
+    size = max(abs(mean), abs(lo), abs(hi))
+    digits = 1 if size >= 1 else 2 if size >= 0.1 else 3
+    mark = "" if effect["significant"] else " (n.s.)"
+    return f"{mean:+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]{mark}"

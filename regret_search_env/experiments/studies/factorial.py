@@ -220,8 +220,7 @@ def run_factorial(
 
 def factorial_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the teams, the factors' effects and the claims."""
-    from regret_search_env.experiments.studies.choices import format_effect
-    from regret_search_env.experiments.studies.common import STUDY_METRICS
+    from regret_search_env.experiments.studies.common import STUDY_METRICS, format_interval
 
     labels = dict(STUDY_METRICS)
     seeds = summary["seeds"]
@@ -248,7 +247,7 @@ def factorial_table(summary: dict[str, Any]) -> str:
         ]
         for factor in FACTORS:
             cells = [
-                format_effect(summary["effects"][scenario][m][factor]) for m in summary["metrics"]
+                format_interval(summary["effects"][scenario][m][factor]) for m in summary["metrics"]
             ]
             parts.append(f"| {factor} | " + " | ".join(cells) + " |")
         parts.append("")

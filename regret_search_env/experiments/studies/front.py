@@ -260,6 +260,8 @@ def run_front(
 
 def front_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the curve, then each point against it."""
+    from regret_search_env.experiments.studies.common import format_interval
+
     seeds = summary["seeds"]
     parts = [
         "# Regret against the expected-value front (human services, objects found %)",
@@ -294,10 +296,10 @@ def front_table(summary: dict[str, Any]) -> str:
             if p["difference"] is None:
                 between = curve_found = diff = "-"
             else:
-                lo, hi = p["difference"]["ci95"]
                 between = f"`{p['between'][0]}`, `{p['between'][1]}` (lam {p['lam']:.2f})"
                 curve_found = f"{p['curve_found']:.1f}"
-                diff = f"{p['difference']['mean']:+.1f} [{lo:+.1f}, {hi:+.1f}]"
+                lo, hi = p["difference"]["ci95"]
+                diff = format_interval({**p["difference"], "significant": lo > 0 or hi < 0})
             parts.append(
                 f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {between} | "
                 f"{curve_found} | {diff} | {p['verdict']} |"

@@ -185,7 +185,7 @@ def run_planners(
 
 def planners_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the planners, their effects against the DP, the path claims."""
-    from regret_search_env.experiments.studies.choices import format_effect
+    from regret_search_env.experiments.studies.common import format_interval
 
     labels = dict(PLANNER_METRICS)
     seeds = summary["seeds"]
@@ -213,7 +213,9 @@ def planners_table(summary: dict[str, Any]) -> str:
         ]
         for v, by_scenario in summary["effects"].items():
             for team in summary["teams"]:
-                cells = [format_effect(by_scenario[scenario][team][m]) for m in summary["metrics"]]
+                cells = [
+                    format_interval(by_scenario[scenario][team][m]) for m in summary["metrics"]
+                ]
                 parts.append(f"| `{v}` | {team} | " + " | ".join(cells) + " |")
         parts.append("")
     claims = summary["path_claims"]

@@ -193,7 +193,7 @@ def run_sensitivity(
 
 def sensitivity_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the attitudes, then one slopes x accuracies table per metric."""
-    from regret_search_env.experiments.studies.choices import format_effect
+    from regret_search_env.experiments.studies.common import format_interval
 
     labels = dict(SENSITIVITY_METRICS)
     seeds = summary["seeds"]
@@ -219,7 +219,7 @@ def sensitivity_table(summary: dict[str, Any]) -> str:
     for m in summary["metrics"]:
         parts += ["", f"## {labels.get(m, m)}: regret - ev", "", head, rule]
         for s in summary["slopes"]:
-            cells = [format_effect(by[(s, a)]["effects"][m]) for a in summary["accuracies"]]
+            cells = [format_interval(by[(s, a)]["effects"][m]) for a in summary["accuracies"]]
             parts.append(f"| {s:g} | " + " | ".join(cells) + " |")
     parts.append("")
     return "\n".join(parts)
