@@ -35,7 +35,8 @@ def study(tmp_path_factory):
 
 def test_quick_study_writes_summary_table_and_figure(study) -> None:
     summary = json.loads((study / "summary.json").read_text())
-    assert summary["slopes"] == [-1.5, -10.0] and summary["accuracies"] == [0.5, 0.7]
+    assert summary["rows"]["values"] == [-1.5, -10.0] and summary["cols"]["values"] == [0.5, 0.7]
+    assert summary["grid"] == "slope-accuracy"
     assert [c["name"] for c in summary["cells"]] == [
         "slope=-1.5,a=0.5",
         "slope=-1.5,a=0.7",
@@ -55,11 +56,11 @@ def test_the_paper_corners_are_the_paper_scenarios(study) -> None:
     section 8): the same worlds give the same episodes, and the two attitudes."""
     summary = json.loads((study / "summary.json").read_text())
     by = {c["name"]: c for c in summary["cells"]}
-    assert by[cell_name(-1.5, 0.7)]["attitude"] == "risk-averse"
-    assert by[cell_name(-10, 0.5)]["attitude"] == "risk-seeking"
+    assert by[cell_name("slope", -1.5, "a", 0.7)]["attitude"] == "risk-averse"
+    assert by[cell_name("slope", -10, "a", 0.5)]["attitude"] == "risk-seeking"
     records = [
         json.loads(line)
-        for line in (study / cell_name(-10, 0.5) / "runs.jsonl").read_text().splitlines()
+        for line in (study / "slope=-10,a=0.5" / "runs.jsonl").read_text().splitlines()
     ]
     ev = next(r for r in records if r["team"] == "ev" and r["seed"] == 10_001)
     expected = run_episode(*make_team("ev", "low_accuracy_high_cost"), seed=10_001)
@@ -68,12 +69,30 @@ def test_the_paper_corners_are_the_paper_scenarios(study) -> None:
 
 
 def test_bad_grids_are_refused_by_name(tmp_path, capsys) -> None:
-    with pytest.raises(ValueError, match=r"^slopes = 1.0 .*\[-100, 0\]"):
-        run_sensitivity(tmp_path / "x", slopes=(-1.0, 1.0))
-    with pytest.raises(ValueError, match=r"^accuracies = \(0.7,\) .*at least two distinct"):
-        run_sensitivity(tmp_path / "x", accuracies=(0.7,))
-    argv = ["study", "sensitivity", "--accuracies", "0.5,0.2", "--out", str(tmp_path / "y")]
+    with pytest.raises(ValueError, match=r"^slope = 1.0 .*\[-100, 0\]"):
+        run_sensitivity(tmp_path / "x", rows=(-1.0, 1.0))
+    with pytest.raises(ValueError, match=r"^a = \(0.7,\) .*at least two distinct"):
+        run_sensitivity(tmp_path / "x", cols=(0.7,))
+    with pytest.raises(ValueError, match=r"^k = 2.5 .*an integer in \[1, 10\]"):
+        run_sensitivity(tmp_path / "x", grid="cw-k", cols=(1, 2.5))
+    with pytest.raises(ValueError, match=r"^grid = 'x' "):
+        run_sensitivity(tmp_path / "x", grid="x")
+    argv = ["study", "sensitivity", "--cols", "0.5,0.2", "--out", str(tmp_path / "y")]
     assert cli_entry(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "accuracies = 0.2" in err
+    assert err.count("\n") == 1 and "a = 0.2" in err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_the_cost_and_capacity_grid(tmp_path) -> None:
+    """The cw-k grid: each cell's bench is configured with its own c_w and k."""
+    argv = ["study", "sensitivity", "--grid", "cw-k", "--quick", "--seeds", "2"]
+    assert main([*argv, "--jobs", "2", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["rows"]["name"] == "c_w" and summary["cols"]["values"] == [1.0, 3.0]
+    cell = next(c for c in summary["cells"] if c["name"] == "c_w=-60,k=3")
+    assert cell["overrides"] == {"c_wrong": -60.0, "service_rate": 3}
+    config = json.loads((tmp_path / "c_w=-60,k=3" / "config.json").read_text())
+    scenario = config["scenarios"]["high_accuracy_low_cost"]
+    assert scenario["c_wrong"] == -60.0 and scenario["service_rate"] == 3
+    assert (tmp_path / "sensitivity.png").is_file()

@@ -162,28 +162,43 @@ def float_list(value: str) -> tuple[float, ...]:
 
 
 def add_sensitivity(studies: Any, lists: HelpLists) -> None:
-    """``study sensitivity``: regret - ev over human-cost slope x sensor accuracy."""
-    from regret_search_env.experiments.studies.sensitivity import ACCURACIES, SLOPES
+    """``study sensitivity``: regret - ev over a grid of two configuration fields."""
+    from regret_search_env.experiments.studies.sensitivity import GRIDS
 
-    about = "regret - ev over a grid of human-cost slope x sensor accuracy: heat maps"
+    about = "regret - ev over a grid (human-cost slope x sensor accuracy, or c_w x k): heat maps"
     parser = studies.add_parser("sensitivity", help=about, description=about, **lists.fmt)
     parser.add_argument(
-        "--slopes",
+        "--grid",
+        choices=list(GRIDS),
+        default="slope-accuracy",
+        help="the two fields: human-cost slope x sensor accuracy a = d, or the wrong-detection "
+        "cost c_w x the human's services per step k",
+    )
+
+    def sizes(i: int) -> str:
+        return "; ".join(
+            f"{g}: "
+            + ",".join(f"{v:g}" for v in axes[i].values)
+            + " (--quick: "
+            + ",".join(f"{v:g}" for v in axes[i].quick)
+            + ")"
+            for g, axes in GRIDS.items()
+        )
+
+    parser.add_argument(
+        "--rows",
         type=float_list,
         default=None,
         metavar="X[,X...]",
-        help="human-cost slopes, in [-100, 0] (default: "
-        + ",".join(f"{s:g}" for s in SLOPES)
-        + "; --quick: -1.5,-10)",
+        help=f"the rows' values: slopes in [-100, 0], or c_w in [-1000, -0.01] ({sizes(0)})",
     )
     parser.add_argument(
-        "--accuracies",
+        "--cols",
         type=float_list,
         default=None,
-        metavar="A[,A...]",
-        help="sensor accuracies a = d, in [0.5, 1] (default: "
-        + ",".join(f"{a:g}" for a in ACCURACIES)
-        + "; --quick: 0.5,0.7)",
+        metavar="Y[,Y...]",
+        help=f"the columns' values: accuracies a = d in [0.5, 1], or k, integers in [1, 10] "
+        f"({sizes(1)})",
     )
     add_common(parser, lists, seeds=20, quick=3)
 
@@ -324,16 +339,15 @@ def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
 
 def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
-    from regret_search_env.experiments.studies.sensitivity import (
-        ACCURACIES,
-        SLOPES,
-        run_sensitivity,
-    )
+    from regret_search_env.experiments.studies.sensitivity import GRIDS, run_sensitivity
 
-    slopes = args.slopes or ((-1.5, -10.0) if args.quick else SLOPES)
-    accuracies = args.accuracies or ((0.5, 0.7) if args.quick else ACCURACIES)
+    rows, cols = GRIDS[args.grid]
     return run_sensitivity(
-        args.out, slopes=slopes, accuracies=accuracies, **common_kwargs(args, console)
+        args.out,
+        grid=args.grid,
+        rows=args.rows or (rows.quick if args.quick else None),
+        cols=args.cols or (cols.quick if args.quick else None),
+        **common_kwargs(args, console),
     )
 
 

@@ -1,4 +1,4 @@
-"""The sensitivity figure: regret - ev over the human-cost slope x sensor accuracy grid."""
+"""The sensitivity figure: regret - ev over a grid (human-cost slope x sensor accuracy, ...)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,8 @@ LABELS = {
 def plot_sensitivity(summary: dict[str, Any], path: PathLike) -> Path:
     """Heat maps of the ``sensitivity`` study, one per metric.
 
-    Rows are the human-cost slopes, columns the sensor accuracies ``a = d``; the colour is
+    Rows and columns are the grid's axes (e.g. the human-cost slopes and the sensor
+    accuracies ``a = d``); the colour is
     the mean paired difference regret - ev (a diverging scale centred at 0, red above),
     written in each cell, bold where the 95% interval excludes 0 and grey in parentheses
     where it does not. The dashed black line is the boundary where the mean difference in
@@ -38,10 +39,11 @@ def plot_sensitivity(summary: dict[str, Any], path: PathLike) -> Path:
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
     """
-    slopes, accs, metrics = summary["slopes"], summary["accuracies"], summary["metrics"]
+    rows, cols = summary["rows"], summary["cols"]
+    slopes, accs, metrics = rows["values"], cols["values"], summary["metrics"]
     if len(slopes) < 2 or len(accs) < 2 or not metrics:
         raise ValueError("plot_sensitivity needs a grid of at least 2 x 2 and a metric")
-    by = {(c["slope"], c["accuracy"]): c for c in summary["cells"]}
+    by = {(c["row"], c["col"]): c for c in summary["cells"]}
 
     def grid(metric: str, key: str = "mean") -> np.ndarray:
         out = np.full((len(slopes), len(accs)), np.nan)
@@ -96,8 +98,8 @@ def plot_sensitivity(summary: dict[str, Any], path: PathLike) -> Path:
             )
         ax.set_xticks(range(len(accs)), [f"{a:g}" for a in accs])
         ax.set_yticks(range(len(slopes)), [f"{s:g}" for s in slopes])
-        ax.set_xlabel("sensor accuracy a = d")
-        ax.set_ylabel("human-cost slope")
+        ax.set_xlabel(cols["label"])
+        ax.set_ylabel(rows["label"])
         ax.set_title(f"{LABELS.get(metric, metric)}: regret - ev", fontsize=10)
         fig.colorbar(image, ax=ax, shrink=0.85)
     handle = Line2D([], [], color="black", ls="--", label="services: regret - ev = 0")

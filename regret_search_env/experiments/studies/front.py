@@ -25,7 +25,8 @@ is outside the curve's range of services is ``"outside the curve"``, with no int
 
 Output (``regret-search study front --out DIR``)::
 
-    DIR/ev/                the expected-value teams and the baselines (resumable)
+    DIR/ev/                the expected-value teams and the baselines (resumable; one
+                           bench, so a curve of other factors needs a new DIR)
     DIR/regret-<preset>/   the regret team with each preset (resumable)
     DIR/summary.json       the curve, the points, each point's comparison
     DIR/table.md           the same as tables
