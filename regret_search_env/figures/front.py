@@ -23,7 +23,8 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
     """One panel per scenario: objects found (%) against human services.
 
     The expected-value curve joins its teams in the order of the decision-cost factor ``F``
-    (labelled with ``F``, ``F = 1`` in bold, except labels that would overlap; bars: 95%
+    (labelled with ``F``, ``F = 1`` in bold above its point, except labels that would overlap;
+    bars: 95%
     intervals over the seeds); the regret presets and
     the baselines are points with their 95% intervals, each labelled in the legend with its
     verdict against the curve (``dominated``: the curve passes above it).
@@ -76,7 +77,7 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
                 f"{c['factor']:g}",
                 (x, y),
                 textcoords="offset points",
-                xytext=(4, -9),
+                xytext=(4, 5) if c["team"] == "ev" else (4, -9),
                 fontsize=7,
                 color="#1f77b4",
                 fontweight="bold" if c["team"] == "ev" else "normal",
@@ -87,7 +88,9 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
             lo_y, hi_y = p["found_ci95"]
             diff = p["difference"]
             verdict = p["verdict"]
-            if diff is not None:
+            if diff is not None and diff["mean"] == diff["ci95"][0] == diff["ci95"][1] == 0.0:
+                verdict += " (identical on every seed)"
+            elif diff is not None:
                 verdict += f", curve - point {diff['mean']:+.1f} [{diff['ci95'][0]:+.1f}, "
                 verdict += f"{diff['ci95'][1]:+.1f}]"
             ax.errorbar(
