@@ -9,7 +9,7 @@ import pytest
 
 from regret_search_env.agents import make_team, run_episode
 from regret_search_env.cli import cli_entry, main
-from regret_search_env.decision import ExpectedValueModel
+from regret_search_env.decision import ExpectedValueModel, RegretModel
 from regret_search_env.decision.decision_cost import DecisionCostEVModel
 from regret_search_env.experiments.studies.front import compare_with_curve, curve_teams, run_front
 
@@ -106,6 +106,11 @@ def test_quick_study_writes_summary_table_and_figure(study) -> None:
         }
     assert points["never"]["services"] == 0.0
     assert "| regret (calibrated) |" in (study / "table.md").read_text()
+    sweep = summary["attitude_sweep"]["curve"][S]
+    assert [p["alpha2"] for p in sweep] == [1.0, 3.0]
+    config = json.loads((study / "regret-alpha2=3" / "config.json").read_text())
+    calibrated = RegretModel.preset("calibrated").params()
+    assert config["regret_params"] == {**calibrated, "alpha2": 3.0}
     assert (study / "front.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -116,3 +121,8 @@ def test_unknown_preset_is_refused_by_name(tmp_path, capsys) -> None:
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "preset = 'nope'" in err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+    with pytest.raises(ValueError, match=r"^alpha2 = \(1.0, 1.0\) .*distinct"):
+        run_front(tmp_path / "x", alpha2=(1.0, 1.0))
+    with pytest.raises(ValueError, match=r"alpha2 = -1"):
+        run_front(tmp_path / "x", alpha2=(-1.0,))
+    assert not (tmp_path / "x").exists()

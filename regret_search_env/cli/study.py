@@ -148,6 +148,14 @@ def add_front(studies: Any, lists: HelpLists) -> None:
         metavar="P[,P...]",
         help=f"the regret presets drawn as points: {lists.presets}",
     )
+    parser.add_argument(
+        "--alpha2",
+        type=float_list,
+        default=None,
+        metavar="X[,X...]",
+        help="the calibrated preset's alpha2 (risk attitude) swept as a second curve, numbers "
+        "in (0, 1e100] (default: 0.5,1,1.5,2,2.5,3; --quick: 1,3)",
+    )
     add_common(parser, lists, seeds=100, quick=3, preset=False)
 
 
@@ -331,10 +339,15 @@ def _robustness(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
 
 def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
-    from regret_search_env.experiments.studies.front import run_front
+    from regret_search_env.experiments.studies.front import FRONT_ALPHA2, run_front
 
+    alpha2 = args.alpha2 or ((1.0, 3.0) if args.quick else FRONT_ALPHA2)
     return run_front(
-        args.out, scenarios=args.scenario, presets=args.presets, **common_kwargs(args, console)
+        args.out,
+        scenarios=args.scenario,
+        presets=args.presets,
+        alpha2=alpha2,
+        **common_kwargs(args, console),
     )
 
 

@@ -27,7 +27,9 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
     bars: 95%
     intervals over the seeds); the regret presets and
     the baselines are points with their 95% intervals, each labelled in the legend with its
-    verdict against the curve (``dominated``: the curve passes above it).
+    verdict against the curve (``dominated``: the curve passes above it); the calibrated
+    regret team with its risk attitude swept (``alpha2``) is the dashed red curve, its
+    points' verdicts in the legend.
 
     Args:
         summary: The summary of :func:`~regret_search_env.experiments.studies.front.run_front`.
@@ -81,6 +83,21 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
                 fontsize=7,
                 color="#1f77b4",
                 fontweight="bold" if c["team"] == "ev" else "normal",
+            )
+        sweep = summary.get("attitude_sweep", {}).get("curve", {}).get(scenario, [])
+        if sweep:
+            ax.plot(
+                [p["services"] for p in sweep],
+                [p["found"] for p in sweep],
+                color="#d62728",
+                ls="--",
+                marker=".",
+                lw=1.2,
+                alpha=0.8,
+                label="regret (calibrated), alpha2 "
+                + ", ".join(f"{p['alpha2']:g}" for p in sweep)
+                + ": "
+                + ", ".join(p["verdict"].split()[0] for p in sweep),
             )
         for name, p in summary["points"][scenario].items():
             colour, marker = POINT_STYLES.get(name, ("black", "o"))

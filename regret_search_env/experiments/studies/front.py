@@ -7,8 +7,10 @@ expected-value team that weighs a wrong detection more (or less): EV with the de
 ``c_w``) traces, as ``F`` sweeps :data:`~regret_search_env.agents.teams.DECISION_COST_FACTORS`
 (and ``F = 1``, the ``ev`` team itself), a curve in the plane (human services, objects
 found %). The regret presets (``calibrated``, ``yg``) and the baselines ``never``,
-``always`` and ``random`` are points in that plane. A point below the curve is *dominated*:
-an expected-value team with another cost finds more objects for the same workload.
+``always`` and ``random`` are points in that plane, and the ``calibrated`` preset with its
+risk attitude swept (``alpha2``, :data:`FRONT_ALPHA2`) a second curve. A point below the
+curve is *dominated*: an expected-value team with another cost finds more objects for the
+same workload.
 
 **How a point is compared with the curve** (:func:`compare_with_curve`). The curve's points
 are taken in the order of ``F`` (mean services and mean found over the seeds). For a point
@@ -28,6 +30,7 @@ Output (``regret-search study front --out DIR``)::
     DIR/ev/                the expected-value teams and the baselines (resumable; one
                            bench, so a curve of other factors needs a new DIR)
     DIR/regret-<preset>/   the regret team with each preset (resumable)
+    DIR/regret-alpha2=X/   the calibrated regret team with alpha2 = X
     DIR/summary.json       the curve, the points, each point's comparison
     DIR/table.md           the same as tables
     DIR/front.png          the curve and the points, one panel per scenario
@@ -48,6 +51,7 @@ from regret_search_env.files import write_atomic
 
 __all__ = [
     "BASELINES",
+    "FRONT_ALPHA2",
     "FRONT_PRESETS",
     "FRONT_SCENARIOS",
     "compare_with_curve",
@@ -56,6 +60,10 @@ __all__ = [
     "run_front",
 ]
 
+#: The curvature ``alpha2`` of the regret function Q swept for the ``calibrated`` preset (the
+#: calibration's range, docs/model.md section 4): the larger, the more a large regret looms,
+#: the stronger the risk attitude (the ``calibrated`` preset has 2.68).
+FRONT_ALPHA2: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 #: The regret presets drawn as points.
 FRONT_PRESETS = ("calibrated", "yg")
 #: The baselines drawn as points.
@@ -157,6 +165,7 @@ def run_front(
     first_seed: int = EVALUATION_SEEDS.start,
     scenarios: Sequence[str] = FRONT_SCENARIOS,
     presets: Sequence[str] = FRONT_PRESETS,
+    alpha2: Sequence[float] = FRONT_ALPHA2,
     jobs: int | None = None,
     backend: str = "process",
     ray_address: str | None = None,
@@ -173,6 +182,9 @@ def run_front(
         first_seed: The first evaluation seed.
         scenarios: The scenarios (default: both paper scenarios).
         presets: The regret presets drawn as points (default: :data:`FRONT_PRESETS`).
+        alpha2: The values of ``alpha2`` of the ``calibrated`` preset's risk-attitude sweep,
+            a second curve (default: :data:`FRONT_ALPHA2`; empty: none; each in
+            ``(0, 1e100]``, distinct).
         jobs: Worker processes (``None``: the CPU cores).
         backend: ``"process"`` or ``"ray"``.
         ray_address: An existing Ray cluster for ``backend="ray"``.
@@ -182,7 +194,7 @@ def run_front(
     Raises:
         ValueError: Naming the argument, for an unknown preset or scenario, or a bad seed.
     """
-    from regret_search_env.decision import PRESETS
+    from regret_search_env.decision import PRESETS, RegretModel
     from regret_search_env.experiments.bench import BenchSpec
     from regret_search_env.experiments.claims import summarise
     from regret_search_env.experiments.studies.common import RunStats, run_variants
@@ -192,11 +204,19 @@ def run_front(
         raise fail("presets", presets, "at least one of " + ", ".join(PRESETS))
     for p in presets:
         check_choice("preset", p, tuple(PRESETS))
+    alpha2 = tuple(alpha2)
+    if len(set(alpha2)) != len(alpha2):
+        raise fail("alpha2", alpha2, "distinct numbers in (0, 1e100]")
+    calibrated = RegretModel.preset("calibrated").params()
+    sweep = {f"regret-alpha2={a:g}": {**calibrated, "alpha2": a} for a in sorted(alpha2)}
     curve = curve_teams()
     kw = {"scenarios": tuple(scenarios), "n_seeds": n_seeds, "first_seed": first_seed}
     variants = {"ev": BenchSpec(teams=tuple(t for _, t in curve) + BASELINES, **kw)}
     variants.update(
         {f"regret-{p}": BenchSpec(teams=("regret",), regret_preset=p, **kw) for p in presets}
+    )
+    variants.update(
+        {v: BenchSpec(teams=("regret",), regret_params=q, **kw) for v, q in sweep.items()}
     )
     stats = RunStats()
     runs = run_variants(
@@ -241,6 +261,16 @@ def run_front(
             m = regret_rows.get((s, name)) or rows[(s, name)]
             pt["services_ci95"] = m[X_METRIC]["ci95"]
             pt["found_ci95"] = m[Y_METRIC]["ci95"]
+    attitude_curve = {
+        s: [
+            {
+                "alpha2": q["alpha2"],
+                **compare_with_curve(runs["ev"], runs[v], s, curve, "regret"),
+            }
+            for v, q in sweep.items()
+        ]
+        for s in scenarios
+    }
     summary = {
         "study": "front",
         "seeds": {"first": first_seed, "count": n_seeds, **EVALUATION_SEEDS.to_dict()},
@@ -249,6 +279,7 @@ def run_front(
         "y": Y_METRIC,
         "curve": curves,
         "points": points,
+        "attitude_sweep": {"preset": "calibrated", "parameter": "alpha2", "curve": attitude_curve},
     }
     out = Path(out)
     write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
@@ -305,5 +336,24 @@ def front_table(summary: dict[str, Any]) -> str:
                 f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {between} | "
                 f"{curve_found} | {diff} | {p['verdict']} |"
             )
+        sweep = summary["attitude_sweep"]["curve"][s]
+        if sweep:
+            parts += [
+                "",
+                "The calibrated regret team with its risk attitude swept (alpha2, the curvature "
+                "of Q):",
+                "",
+                "| alpha2 | services | found (%) | curve - point | verdict |",
+                "|---|---|---|---|---|",
+            ]
+            for p in sweep:
+                diff = "-"
+                if p["difference"] is not None:
+                    lo, hi = p["difference"]["ci95"]
+                    diff = format_interval({**p["difference"], "significant": lo > 0 or hi < 0})
+                parts.append(
+                    f"| {p['alpha2']:g} | {p['services']:.1f} | {p['found']:.1f} | {diff} | "
+                    f"{p['verdict']} |"
+                )
         parts.append("")
     return "\n".join(parts)
