@@ -41,7 +41,7 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
     scenarios = summary["scenarios"]
     if not scenarios:
         raise ValueError("plot_front needs at least one scenario")
-    fig = Figure(figsize=(6.2 * len(scenarios), 5.6), layout="constrained")
+    fig = Figure(figsize=(6.2 * len(scenarios), 7.0), layout="constrained")
     axes = fig.subplots(1, len(scenarios), squeeze=False)[0]
     for ax, scenario in zip(axes, scenarios, strict=True):
         curve = summary["curve"][scenario]
@@ -94,10 +94,12 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
                 marker=".",
                 lw=1.2,
                 alpha=0.8,
-                label="regret (calibrated), alpha2 "
-                + ", ".join(f"{p['alpha2']:g}" for p in sweep)
-                + ": "
-                + ", ".join(p["verdict"].split()[0] for p in sweep),
+                label=f"regret (calibrated), alpha2 {sweep[0]['alpha2']:g} .. "
+                f"{sweep[-1]['alpha2']:g}: "
+                + ", ".join(
+                    f"{sum(p['verdict'] == v for p in sweep)} {v}"
+                    for v in dict.fromkeys(p["verdict"] for p in sweep)
+                ),
             )
         for name, p in summary["points"][scenario].items():
             colour, marker = POINT_STYLES.get(name, ("black", "o"))
@@ -126,7 +128,7 @@ def plot_front(summary: dict[str, Any], path: PathLike) -> Path:
         ax.set_ylabel("objects found (%)")
         ax.set_title(scenario, fontsize=10)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False)
     fig.suptitle(
         f"Is regret beyond the expected-value front? ({summary['seeds']['count']} evaluation "
         "seeds, 95% CIs; F = decision c_w / charged c_w)",
