@@ -130,6 +130,7 @@ def add_robustness(studies: Any, lists: HelpLists) -> None:
 
 def add_front(studies: Any, lists: HelpLists) -> None:
     """``study front``: the expected-value curve as its decision c_w varies, and the points."""
+    from regret_search_env.decision import PRESETS
     from regret_search_env.experiments.studies.front import FRONT_PRESETS, FRONT_SCENARIOS
 
     about = "EV with its decision c_w swept (a curve) against the regret presets and baselines"
@@ -146,7 +147,9 @@ def add_front(studies: Any, lists: HelpLists) -> None:
         type=csv_list,
         default=",".join(FRONT_PRESETS),
         metavar="P[,P...]",
-        help=f"the regret presets drawn as points: {lists.presets}",
+        help="the regret presets drawn as points, comma-separated: "
+        + ", ".join(PRESETS)
+        + " (default: %(default)s)",
     )
     parser.add_argument(
         "--alpha2",
@@ -184,7 +187,7 @@ def add_sensitivity(studies: Any, lists: HelpLists) -> None:
     )
 
     def sizes(i: int) -> str:
-        return "; ".join(
+        return "default, per grid: " + "; ".join(
             f"{g}: "
             + ",".join(f"{v:g}" for v in axes[i].values)
             + " (--quick: "
