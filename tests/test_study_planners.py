@@ -61,6 +61,7 @@ def study(tmp_path_factory):
 def test_quick_study_writes_summary_table_and_figure(study) -> None:
     summary = json.loads((study / "summary.json").read_text())
     assert summary["teams"] == ["regret"] and summary["seeds"]["count"] == 2
+    assert summary["scenarios"] == ["path_planning", "low_accuracy_high_cost"]
     assert list(summary["effects"]) == ["dp_no_revisits", "greedy", "lawnmower"]
     assert set(summary["path_claims"]) == set(PLANNER_VARIANTS)
     for claims in summary["path_claims"].values():

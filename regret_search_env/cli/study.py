@@ -84,9 +84,11 @@ def add_planners(studies: Any, lists: HelpLists) -> None:
     parser.add_argument(
         "--scenario",
         type=csv_list,
-        default=",".join(PLANNER_SCENARIOS),
+        default=None,
         metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios}",
+        help=f"comma-separated scenarios: {lists.scenarios} (default: "
+        + ",".join(PLANNER_SCENARIOS)
+        + "; --quick: path_planning,low_accuracy_high_cost)",
     )
     parser.add_argument(
         "--teams",
@@ -321,11 +323,16 @@ def _factorial(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
 
 def _planners(args: argparse.Namespace, console: Console) -> dict[str, Any]:
-    from regret_search_env.experiments.studies.planners import PLANNER_TEAMS, run_planners
+    from regret_search_env.experiments.studies.planners import (
+        PLANNER_SCENARIOS,
+        PLANNER_TEAMS,
+        run_planners,
+    )
 
+    quick = ("path_planning", "low_accuracy_high_cost")
     return run_planners(
         args.out,
-        scenarios=args.scenario,
+        scenarios=args.scenario or (quick if args.quick else PLANNER_SCENARIOS),
         teams=args.teams or (("regret",) if args.quick else PLANNER_TEAMS),
         variants=args.planners,
         **common_kwargs(args, console),
