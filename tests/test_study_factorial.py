@@ -141,3 +141,12 @@ def test_small_effects_keep_their_digits() -> None:
         "0 (identical)"
     )
     assert format_interval(None) == "-"
+
+
+def test_json_prints_the_summary_and_the_work_done(study, capsys) -> None:
+    argv = ["study", "factorial", "--quick", "--jobs", "1", "--json", "--out", str(study)]
+    assert main(argv) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["run"]["episodes"] == 0 and printed["out"] == str(study)
+    on_disk = json.loads((study / "summary.json").read_text())
+    assert {k: v for k, v in printed.items() if k not in ("run", "out")} == on_disk
