@@ -47,14 +47,205 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
         metavar="F[,F...]",
         help="the choices to switch, by field: " + ", ".join(c.field for c in CHOICES),
     )
-    add_common(choices, lists)
+    add_common(choices, lists, seeds=30, quick=3)
+    add_factorial(studies, lists)
+    add_planners(studies, lists)
+    add_robustness(studies, lists)
+    add_front(studies, lists)
+    add_sensitivity(studies, lists)
 
 
-def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
-    """The options every study takes: seeds, jobs, backend, preset, output."""
+def add_factorial(studies: Any, lists: HelpLists) -> None:
+    """``study factorial``: robots {regret, ev} x station {regret, ev}."""
+    from regret_search_env.experiments.studies.factorial import FACTORIAL_SCENARIOS
+
+    about = "robots {regret, ev} x station {regret, ev}: which factor produces each claim"
+    parser = studies.add_parser("factorial", help=about, description=about, **lists.fmt)
     parser.add_argument(
-        "--seeds", type=positive_int, default=30, help="how many paired seeds, an integer >= 1"
+        "--scenario",
+        type=csv_list,
+        default=",".join(FACTORIAL_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios with a station: {lists.scenarios}",
     )
+    add_common(parser, lists, seeds=100, quick=3)
+
+
+def add_planners(studies: Any, lists: HelpLists) -> None:
+    """``study planners``: the DP path planner against its alternatives."""
+    from regret_search_env.experiments.studies.planners import (
+        PLANNER_SCENARIOS,
+        PLANNER_TEAMS,
+        PLANNER_VARIANTS,
+    )
+
+    about = "the DP path planner, without revisits, greedy and lawnmower: paired effects"
+    parser = studies.add_parser("planners", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=None,
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios} (default: "
+        + ",".join(PLANNER_SCENARIOS)
+        + "; --quick: path_planning,low_accuracy_high_cost)",
+    )
+    parser.add_argument(
+        "--teams",
+        type=csv_list,
+        default=None,
+        metavar="T[,T...]",
+        help=f"teams (the path claims need regret; default: {','.join(PLANNER_TEAMS)}; "
+        f"--quick: regret): {lists.teams}",
+    )
+    parser.add_argument(
+        "--planners",
+        type=csv_list,
+        default=",".join(PLANNER_VARIANTS),
+        metavar="P[,P...]",
+        help="the planners compared with dp: " + ", ".join(PLANNER_VARIANTS),
+    )
+    add_common(parser, lists, seeds=20, quick=2)
+
+
+def add_robustness(studies: Any, lists: HelpLists) -> None:
+    """``study robustness``: the claims over a Latin hypercube of regret parameters."""
+    from regret_search_env.experiments.studies.robustness import ROBUSTNESS_SCENARIOS
+
+    about = "each paper claim over a Latin hypercube of regret parameter sets: outcome shares"
+    parser = studies.add_parser("robustness", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(ROBUSTNESS_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    parser.add_argument(
+        "--sets",
+        type=positive_int,
+        default=None,
+        help="parameter sets of the Latin hypercube, an integer >= 1 (default: 64; --quick: 4)",
+    )
+    add_common(parser, lists, seeds=30, quick=3, preset=False)
+
+
+def add_front(studies: Any, lists: HelpLists) -> None:
+    """``study front``: the expected-value curve as its decision c_w varies, and the points."""
+    from regret_search_env.decision import PRESETS
+    from regret_search_env.experiments.studies.front import FRONT_PRESETS, FRONT_SCENARIOS
+
+    about = "EV with its decision c_w swept (a curve) against the regret presets and baselines"
+    parser = studies.add_parser("front", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(FRONT_SCENARIOS),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
+    parser.add_argument(
+        "--presets",
+        type=csv_list,
+        default=",".join(FRONT_PRESETS),
+        metavar="P[,P...]",
+        help="the regret presets drawn as points, comma-separated: "
+        + ", ".join(PRESETS)
+        + " (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--alpha2",
+        type=float_list,
+        default=None,
+        metavar="X[,X...]",
+        help="the calibrated preset's alpha2 (risk attitude) swept as a second curve, numbers "
+        "in (0, 1e100] (default: 0.5,1,1.5,2,2.5,3; --quick: 1,3)",
+    )
+    add_common(parser, lists, seeds=100, quick=3, preset=False)
+
+
+def float_list(value: str) -> tuple[float, ...]:
+    """An argparse ``type=`` for ``X,Y,Z``: the numbers (a bad one fails naming the flag)."""
+    try:
+        return tuple(float(v) for v in csv_list(value))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{value!r} is not a comma-separated list of numbers"
+        ) from None
+
+
+def add_sensitivity(studies: Any, lists: HelpLists) -> None:
+    """``study sensitivity``: regret - ev over a grid of two configuration fields."""
+    from regret_search_env.experiments.studies.sensitivity import GRIDS
+
+    about = "regret - ev over a grid (human-cost slope x sensor accuracy, or c_w x k): heat maps"
+    parser = studies.add_parser("sensitivity", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--grid",
+        choices=list(GRIDS),
+        default="slope-accuracy",
+        help="the two fields: human-cost slope x sensor accuracy a = d, or the wrong-detection "
+        "cost c_w x the human's services per step k",
+    )
+
+    def sizes(i: int) -> str:
+        return "default, per grid: " + "; ".join(
+            f"{g}: "
+            + ",".join(f"{v:g}" for v in axes[i].values)
+            + " (--quick: "
+            + ",".join(f"{v:g}" for v in axes[i].quick)
+            + ")"
+            for g, axes in GRIDS.items()
+        )
+
+    parser.add_argument(
+        "--rows",
+        type=float_list,
+        default=None,
+        metavar="X[,X...]",
+        help=f"the rows' values: slopes in [-100, 0], or c_w in [-1000, -0.01] ({sizes(0)})",
+    )
+    parser.add_argument(
+        "--cols",
+        type=float_list,
+        default=None,
+        metavar="Y[,Y...]",
+        help=f"the columns' values: accuracies a = d in [0.5, 1], or k, integers in [1, 10] "
+        f"({sizes(1)})",
+    )
+    add_common(parser, lists, seeds=20, quick=3)
+
+
+def add_common(
+    parser: argparse.ArgumentParser,
+    lists: HelpLists,
+    *,
+    seeds: int,
+    quick: int,
+    preset: bool = True,
+) -> None:
+    """The options every study takes: size, seeds, jobs, backend, preset, output.
+
+    Args:
+        parser: The study's parser.
+        lists: The allowed values help texts list.
+        seeds: The default number of paired seeds.
+        quick: The number of paired seeds of ``--quick``.
+        preset: Whether the study takes ``--regret-preset`` (not one whose regret models
+            are its subject).
+    """
+    parser.add_argument(
+        "--seeds",
+        type=positive_int,
+        default=None,
+        help=f"how many paired seeds, an integer >= 1 (default: {seeds}; --quick: {quick})",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="the smallest useful size (a smoke test: a minute or less; its seeds and grid)",
+    )
+    parser.set_defaults(default_seeds=seeds, quick_seeds=quick)
     add_first_seed(parser)
     parser.add_argument(
         "--jobs",
@@ -68,12 +259,13 @@ def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
     parser.add_argument(
         "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
     )
-    parser.add_argument(
-        "--regret-preset",
-        default=None,
-        metavar="PRESET",
-        help=f"regret parameters: {lists.presets}",
-    )
+    if preset:
+        parser.add_argument(
+            "--regret-preset",
+            default=None,
+            metavar="PRESET",
+            help=f"regret parameters: {lists.presets}",
+        )
     parser.add_argument(
         "--out", type=Path, required=True, help="directory of the results (required; resumed)"
     )
@@ -82,13 +274,123 @@ def add_common(parser: argparse.ArgumentParser, lists: HelpLists) -> None:
     )
 
 
+def n_seeds(args: argparse.Namespace) -> int:
+    """The seeds asked for: ``--seeds``, else the study's ``--quick`` or default size."""
+    if args.seeds is not None:
+        return int(args.seeds)
+    return int(args.quick_seeds if args.quick else args.default_seeds)
+
+
+def common_kwargs(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    """The keyword arguments every ``run_<study>`` takes from the common options."""
+    out = {
+        "n_seeds": n_seeds(args),
+        "first_seed": args.first_seed,
+        "jobs": args.jobs,
+        "backend": args.backend,
+        "ray_address": args.ray_address,
+        "console": console,
+    }
+    if hasattr(args, "regret_preset"):
+        out["regret_preset"] = args.regret_preset
+    return out
+
+
 def cmd_study(args: argparse.Namespace, console: Console) -> int:
     """``regret-search study NAME``."""
+    if args.study == "choices":
+        return cmd_choices(args, console)
+    run, figure = _STUDIES[args.study]
+    summary = run(args, console)
+    if args.json:
+        print(json.dumps({**summary, "out": str(args.out)}, indent=2))
+        return 0
+    from rich.markdown import Markdown
+
+    console.print(Markdown((Path(args.out) / "table.md").read_text(encoding="utf-8")))
+    console.print(f"results in {args.out}/ (summary.json, table.md, {figure})")
+    from regret_search_env.experiments.studies.common import RunStats
+
+    run = summary["run"]
+    console.print(RunStats(run["episodes"], run["seconds"]).line())
+    return 0
+
+
+def _factorial(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.factorial import run_factorial
+
+    return run_factorial(args.out, scenarios=args.scenario, **common_kwargs(args, console))
+
+
+def _planners(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.planners import (
+        PLANNER_SCENARIOS,
+        PLANNER_TEAMS,
+        run_planners,
+    )
+
+    quick = ("path_planning", "low_accuracy_high_cost")
+    return run_planners(
+        args.out,
+        scenarios=args.scenario or (quick if args.quick else PLANNER_SCENARIOS),
+        teams=args.teams or (("regret",) if args.quick else PLANNER_TEAMS),
+        variants=args.planners,
+        **common_kwargs(args, console),
+    )
+
+
+def _robustness(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.robustness import run_robustness
+
+    sets = args.sets if args.sets is not None else (4 if args.quick else 64)
+    return run_robustness(
+        args.out, n_sets=sets, scenarios=args.scenario, **common_kwargs(args, console)
+    )
+
+
+def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.front import FRONT_ALPHA2, run_front
+
+    alpha2 = args.alpha2 or ((1.0, 3.0) if args.quick else FRONT_ALPHA2)
+    return run_front(
+        args.out,
+        scenarios=args.scenario,
+        presets=args.presets,
+        alpha2=alpha2,
+        **common_kwargs(args, console),
+    )
+
+
+def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.sensitivity import GRIDS, run_sensitivity
+
+    rows, cols = GRIDS[args.grid]
+    return run_sensitivity(
+        args.out,
+        grid=args.grid,
+        rows=args.rows or (rows.quick if args.quick else None),
+        cols=args.cols or (cols.quick if args.quick else None),
+        **common_kwargs(args, console),
+    )
+
+
+#: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
+_STUDIES: dict[str, tuple[Any, str]] = {
+    "factorial": (_factorial, "factorial.png"),
+    "planners": (_planners, "planners.png"),
+    "robustness": (_robustness, "robustness.png"),
+    "front": (_front, "front.png"),
+    "sensitivity": (_sensitivity, "sensitivity.png"),
+}
+
+
+def cmd_choices(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search study choices``."""
     from regret_search_env.experiments.studies.choices import run_choices
 
     summary = run_choices(
         args.out,
-        n_seeds=args.seeds,
+        n_seeds=n_seeds(args),
         first_seed=args.first_seed,
         scenarios=args.scenario,
         teams=args.teams,

@@ -16,7 +16,13 @@ One module per figure, so that expensive episodes are run once and figures can b
   and :func:`plot_fatigue_trend` (request rate, line length and risk attitude over one
   episode with a tiring human, from
   :func:`regret_search_env.experiments.fatigue.summarise_fatigue`; ``fatigue``) and
-  :func:`plot_choices` (the paired effects of the modelling choices; ``choices``).
+  :func:`plot_choices` (the paired effects of the modelling choices; ``choices``); the
+  other studies' figures: :func:`plot_factorial` (the robots x station teams;
+  ``factorial``), :func:`plot_planners` (the path planners against the DP; ``planners``),
+  :func:`plot_robustness` (the claims' outcomes over parameter sets; ``robustness``),
+  :func:`plot_front` (the expected-value curve over its decision cost, the regret presets
+  and baselines against it; ``front``), :func:`plot_sensitivity` (regret - ev heat maps
+  over human-cost slope x sensor accuracy; ``sensitivity``).
 
 :func:`record_gif` (``gif``) renders a whole episode (``render_mode="rgb_array"``) to an
 animated GIF. Everything draws on matplotlib's Agg canvas through
@@ -28,11 +34,16 @@ processes. Colours, markers and the output-path check are shared
 
 from regret_search_env.figures.choices import plot_choices
 from regret_search_env.figures.common import SCENARIO_MARKERS, TEAM_COLOURS, check_writable_file
+from regret_search_env.figures.factorial import plot_factorial
 from regret_search_env.figures.fatigue import plot_fatigue_trend
+from regret_search_env.figures.front import plot_front
 from regret_search_env.figures.gif import record_gif
 from regret_search_env.figures.pareto import plot_pareto
 from regret_search_env.figures.path import plot_path
+from regret_search_env.figures.planners import plot_planners
 from regret_search_env.figures.recording import record_path, record_queue_timeline
+from regret_search_env.figures.robustness import plot_robustness
+from regret_search_env.figures.sensitivity import plot_sensitivity
 from regret_search_env.figures.timeline import plot_queue_timeline
 
 __all__ = [
@@ -40,10 +51,15 @@ __all__ = [
     "TEAM_COLOURS",
     "check_writable_file",
     "plot_choices",
+    "plot_factorial",
     "plot_fatigue_trend",
+    "plot_front",
     "plot_pareto",
     "plot_path",
+    "plot_planners",
     "plot_queue_timeline",
+    "plot_robustness",
+    "plot_sensitivity",
     "record_gif",
     "record_path",
     "record_queue_timeline",
