@@ -9,7 +9,13 @@ from typing import Any
 
 from rich.console import Console
 
-from regret_search_env.cli.args import HelpLists, add_first_seed, csv_list, positive_int
+from regret_search_env.cli.args import (
+    HelpLists,
+    add_first_seed,
+    add_workers,
+    csv_list,
+    positive_int,
+)
 from regret_search_env.tables import FitTable
 
 
@@ -247,18 +253,7 @@ def add_common(
     )
     parser.set_defaults(default_seeds=seeds, quick_seeds=quick)
     add_first_seed(parser)
-    parser.add_argument(
-        "--jobs",
-        type=positive_int,
-        default=None,
-        help="worker processes, an integer >= 1 (default: the CPU cores)",
-    )
-    parser.add_argument(
-        "--backend", choices=["process", "ray"], default="process", help="where episodes run"
-    )
-    parser.add_argument(
-        "--ray-address", default=None, help="ray backend: an existing cluster (default: local)"
-    )
+    add_workers(parser)
     if preset:
         parser.add_argument(
             "--regret-preset",
