@@ -20,7 +20,6 @@ Output (``regret-search study choices --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -30,7 +29,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_choice, fail
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 if TYPE_CHECKING:
     from regret_search_env.experiments.bench import BenchSpec
@@ -154,6 +152,7 @@ def run_choices(
         STUDY_METRICS,
         paired_effect,
         run_variants,
+        write_study,
     )
 
     names = tuple(c.field for c in CHOICES)
@@ -206,12 +205,7 @@ def run_choices(
         "choices": [{**asdict(c), "variant": c.variant} for c in chosen],
         "effects": effects,
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", choices_table(summary))
-    from regret_search_env.figures.choices import plot_choices
-
-    plot_choices(summary, out / "choices.png")
+    write_study(out, summary, choices_table(summary), "choices")
     return summary
 
 
@@ -232,15 +226,14 @@ def format_effect(effect: dict[str, Any] | None) -> str:
 
 def choices_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the choices, then their effects per scenario."""
-    from regret_search_env.experiments.studies.common import STUDY_METRICS
+    from regret_search_env.experiments.studies.common import STUDY_METRICS, seeds_line
 
     seeds = summary["seeds"]
     labels = dict(STUDY_METRICS)
     parts = [
         "# Modelling choices and their effects",
         "",
-        f"Paired over evaluation seeds {seeds['first']}..{seeds['first'] + seeds['count'] - 1}"
-        f" ({seeds['count']} seeds): each effect is alternative - ours, mean [95% interval]; "
+        seeds_line(seeds) + ": each effect is alternative - ours, mean [95% interval]; "
         "(n.s.) marks an interval that contains 0; 0 (identical), the same value on every seed.",
         "",
         "| choice | the paper | ours | alternative | docs/model.md |",

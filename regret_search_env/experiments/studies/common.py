@@ -24,6 +24,7 @@ from regret_search_env.experiments.claims import (
     unique_runs,
 )
 from regret_search_env.experiments.store import config_digest, jsonable, load_runs
+from regret_search_env.files import write_atomic
 
 __all__ = [
     "STUDY_METRICS",
@@ -34,6 +35,8 @@ __all__ = [
     "paired_contrast",
     "paired_effect",
     "run_variants",
+    "seeds_line",
+    "write_study",
 ]
 
 #: The headline quantities of docs/model.md section 10, in order: (metric, label).
@@ -312,3 +315,26 @@ def format_interval(effect: dict[str, Any] | None) -> str:
     digits = 1 if size >= 1 else 2 if size >= 0.1 else 3
     mark = "" if effect["significant"] else " (n.s.)"
     return f"{mean:+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]{mark}"
+
+
+def seeds_line(seeds: Mapping[str, Any]) -> str:
+    """``"Paired over evaluation seeds 10000..10029 (30 seeds)"`` of a summary's ``seeds``."""
+    first, count = seeds["first"], seeds["count"]
+    return f"Paired over evaluation seeds {first}..{first + count - 1} ({count} seeds)"
+
+
+def write_study(out: str | Path, summary: dict[str, Any], table: str, figure: str) -> None:
+    """Write a study's ``summary.json``, ``table.md`` and ``FIGURE.png`` into ``out``.
+
+    ``figure`` names the figure module: :mod:`regret_search_env.figures` ``.FIGURE``'s
+    ``plot_FIGURE(summary, path)`` draws it (imported here, so a study module loads without
+    matplotlib until it writes).
+    """
+    import importlib
+    import json
+
+    out = Path(out)
+    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
+    write_atomic(out / "table.md", table)
+    module = importlib.import_module(f"regret_search_env.figures.{figure}")
+    getattr(module, f"plot_{figure}")(summary, out / f"{figure}.png")

@@ -37,7 +37,6 @@ Output (``regret-search study factorial --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -46,7 +45,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_choice, fail
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 __all__ = [
     "FACTORIAL_SCENARIOS",
@@ -155,7 +153,12 @@ def run_factorial(
         paired_difference,
         summarise,
     )
-    from regret_search_env.experiments.studies.common import STUDY_METRICS, RunStats, run_variants
+    from regret_search_env.experiments.studies.common import (
+        STUDY_METRICS,
+        RunStats,
+        run_variants,
+        write_study,
+    )
 
     scenarios = tuple(scenarios)
     if not scenarios:
@@ -209,26 +212,24 @@ def run_factorial(
         "effects": effects,
         "claims": claims,
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", factorial_table(summary))
-    from regret_search_env.figures.factorial import plot_factorial
-
-    plot_factorial(summary, out / "factorial.png")
+    write_study(out, summary, factorial_table(summary), "factorial")
     return {**summary, "run": stats.to_dict()}
 
 
 def factorial_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the teams, the factors' effects and the claims."""
-    from regret_search_env.experiments.studies.common import STUDY_METRICS, format_interval
+    from regret_search_env.experiments.studies.common import (
+        STUDY_METRICS,
+        format_interval,
+        seeds_line,
+    )
 
     labels = dict(STUDY_METRICS)
     seeds = summary["seeds"]
     parts = [
         "# Robots x station: which factor produces each effect",
         "",
-        f"Paired over evaluation seeds {seeds['first']}..{seeds['first'] + seeds['count'] - 1}"
-        f" ({seeds['count']} seeds); mean [95% interval], (n.s.): the interval contains 0.",
+        seeds_line(seeds) + "; mean [95% interval], (n.s.): the interval contains 0.",
         "Main effects average over the other factor (robots + station = total, regret - ev);",
         "the interaction is regret - regret_robots - regret_station + ev.",
         "",

@@ -38,7 +38,6 @@ Output (``regret-search study front --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -47,7 +46,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_choice, fail
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 __all__ = [
     "BASELINES",
@@ -197,7 +195,7 @@ def run_front(
     from regret_search_env.decision import PRESETS, RegretModel
     from regret_search_env.experiments.bench import BenchSpec
     from regret_search_env.experiments.claims import summarise
-    from regret_search_env.experiments.studies.common import RunStats, run_variants
+    from regret_search_env.experiments.studies.common import RunStats, run_variants, write_study
 
     presets = tuple(presets)
     if not presets:
@@ -281,12 +279,7 @@ def run_front(
         "points": points,
         "attitude_sweep": {"preset": "calibrated", "parameter": "alpha2", "curve": attitude_curve},
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", front_table(summary))
-    from regret_search_env.figures.front import plot_front
-
-    plot_front(summary, out / "front.png")
+    write_study(out, summary, front_table(summary), "front")
     return {**summary, "run": stats.to_dict()}
 
 

@@ -33,7 +33,6 @@ Output (``regret-search study planners --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -42,7 +41,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_choice, fail
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 __all__ = [
     "PLANNER_METRICS",
@@ -120,7 +118,12 @@ def run_planners(
         ValueError: Naming the argument, for an unknown planner, scenario or team.
     """
     from regret_search_env.experiments.bench import BenchSpec
-    from regret_search_env.experiments.studies.common import RunStats, paired_effect, run_variants
+    from regret_search_env.experiments.studies.common import (
+        RunStats,
+        paired_effect,
+        run_variants,
+        write_study,
+    )
 
     names = tuple(PLANNER_VARIANTS)
     chosen = names if variants is None else tuple(variants)
@@ -174,26 +177,20 @@ def run_planners(
         "effects": effects,
         "path_claims": {v: path_claims(runs[v]) for v in chosen},
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", planners_table(summary))
-    from regret_search_env.figures.planners import plot_planners
-
-    plot_planners(summary, out / "planners.png")
+    write_study(out, summary, planners_table(summary), "planners")
     return {**summary, "run": stats.to_dict()}
 
 
 def planners_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the planners, their effects against the DP, the path claims."""
-    from regret_search_env.experiments.studies.common import format_interval
+    from regret_search_env.experiments.studies.common import format_interval, seeds_line
 
     labels = dict(PLANNER_METRICS)
     seeds = summary["seeds"]
     parts = [
         "# Path planners against the DP",
         "",
-        f"Paired over evaluation seeds {seeds['first']}..{seeds['first'] + seeds['count'] - 1}"
-        f" ({seeds['count']} seeds): each effect is planner - dp, mean [95% interval]; "
+        seeds_line(seeds) + ": each effect is planner - dp, mean [95% interval]; "
         "(n.s.): the interval contains 0; 0 (identical): the same value on every seed. "
         "Costs are negative (a cost of -100 is 100 paid): a positive effect costs less.",
         "",

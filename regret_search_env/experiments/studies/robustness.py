@@ -26,7 +26,6 @@ Output (``regret-search study robustness --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,7 +34,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_int
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 __all__ = [
     "LHS_SEED",
@@ -165,7 +163,7 @@ def run_robustness(
         ValueError: Naming the argument, for a bad number of sets or seeds, or a scenario.
     """
     from regret_search_env.experiments.bench import BenchSpec
-    from regret_search_env.experiments.studies.common import RunStats, run_variants
+    from regret_search_env.experiments.studies.common import RunStats, run_variants, write_study
 
     sets = parameter_sets(n_sets)
 
@@ -211,12 +209,7 @@ def run_robustness(
         "shares": outcome_shares(per_set),
         "presets": presets,
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", robustness_table(summary))
-    from regret_search_env.figures.robustness import plot_robustness
-
-    plot_robustness(summary, out / "robustness.png")
+    write_study(out, summary, robustness_table(summary), "robustness")
     return {**summary, "run": stats.to_dict()}
 
 

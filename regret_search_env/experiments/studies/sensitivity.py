@@ -28,7 +28,6 @@ Output (``regret-search study sensitivity --out DIR``)::
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +37,6 @@ from rich.console import Console
 
 from regret_search_env._validation import check_choice, check_real, fail
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
-from regret_search_env.files import write_atomic
 
 __all__ = [
     "ACCURACIES",
@@ -189,6 +187,7 @@ def run_sensitivity(
         RunStats,
         paired_contrast,
         run_variants,
+        write_study,
     )
 
     check_choice("grid", grid, tuple(GRIDS))
@@ -252,12 +251,7 @@ def run_sensitivity(
         "metrics": metrics,
         "cells": cells,
     }
-    out = Path(out)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
-    write_atomic(out / "table.md", sensitivity_table(summary))
-    from regret_search_env.figures.sensitivity import plot_sensitivity
-
-    plot_sensitivity(summary, out / "sensitivity.png")
+    write_study(out, summary, sensitivity_table(summary), "sensitivity")
     return {**summary, "run": stats.to_dict()}
 
 
