@@ -5,10 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-
-from regret_search_env.figures.common import PathLike, save_figure, team_colour
+from regret_search_env.figures.common import PathLike
+from regret_search_env.figures.effects import plot_effect_grid
 
 #: Labels of the compared quantities on the panels' x axes.
 LABELS = {
@@ -36,56 +34,17 @@ def plot_planners(summary: dict[str, Any], path: PathLike) -> Path:
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
     """
-    scenarios, metrics, teams = summary["scenarios"], summary["metrics"], summary["teams"]
     variants = list(summary["effects"])
-    if not (scenarios and metrics and teams and variants):
-        raise ValueError("plot_planners needs a scenario, a metric, a team and a planner")
-    fig = Figure(
-        figsize=(3.0 * len(metrics) + 1.6, 0.5 * len(variants) * len(teams) * len(scenarios) + 2.4),
-        layout="constrained",
-    )
-    axes = fig.subplots(len(scenarios), len(metrics), squeeze=False, sharey=True)
-    step = 1.0 / (len(teams) + 1)
-    for i, scenario in enumerate(scenarios):
-        for j, metric in enumerate(metrics):
-            ax = axes[i][j]
-            for y, v in enumerate(variants):
-                for k, team in enumerate(teams):
-                    e = summary["effects"][v][scenario][team][metric]
-                    if e is None:
-                        continue
-                    yy = y + (k + 1) * step - 0.5
-                    lo, hi = e["ci95"]
-                    colour = team_colour(team, teams)
-                    if e["mean"] == lo == hi == 0.0:
-                        ax.plot(0.0, yy, marker="x", color=colour, ms=7)
-                        continue
-                    ax.errorbar(
-                        e["mean"],
-                        yy,
-                        xerr=[[e["mean"] - lo], [hi - e["mean"]]],
-                        fmt="o",
-                        color=colour,
-                        mfc=colour if e["significant"] else "white",
-                        ms=6,
-                        capsize=3,
-                    )
-            ax.axvline(0.0, color="black", lw=0.8)
-            ax.grid(True, axis="x", alpha=0.3)
-            ax.set_yticks(range(len(variants)), variants, fontsize=8)
-            ax.set_ylim(len(variants) - 0.5, -0.5)
-            if i == len(scenarios) - 1:
-                ax.set_xlabel(f"{LABELS.get(metric, metric)}\nplanner - dp")
-            if j == 0:
-                ax.set_ylabel(scenario, fontsize=9)
     seeds = summary["seeds"]
-    fig.suptitle(
-        f"Path planners against the DP: paired effect (95% CI, {seeds['count']} evaluation "
-        "seeds; hollow = contains 0, x = identical on every seed)",
-        fontsize=11,
+    return plot_effect_grid(
+        path,
+        scenarios=summary["scenarios"],
+        metrics=summary["metrics"],
+        items=variants,
+        teams=summary["teams"],
+        effect=lambda v, s, t, m: summary["effects"][v][s][t][m],
+        labels=LABELS,
+        difference="planner - dp",
+        title=f"Path planners against the DP: paired effect (95% CI, {seeds['count']} "
+        "evaluation seeds; hollow = contains 0, x = identical on every seed)",
     )
-    handles = [
-        Line2D([], [], marker="o", ls="", color=team_colour(t, teams), label=t) for t in teams
-    ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=len(teams), frameon=False)
-    return save_figure(fig, path)
