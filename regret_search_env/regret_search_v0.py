@@ -6,7 +6,11 @@ Follows PettingZoo's convention for environments written in the parallel API:
   (a ``ParallelEnv``);
 * :func:`raw_env` is its AEC form through PettingZoo's ``parallel_to_aec``;
 * :func:`env` is the AEC form with PettingZoo's standard wrappers
-  (``AssertOutOfBoundsWrapper``, ``OrderEnforcingWrapper``).
+  (``AssertOutOfBoundsWrapper``, ``OrderEnforcingWrapper``);
+* :func:`mo_parallel_env` is the multi-objective variant
+  (:class:`~regret_search_env.env.multi_objective.MORegretSearchEnv`: a reward vector per
+  robot, MOMAland's ``MOParallelEnv`` API; its AEC form is MOMAland's
+  ``mo_parallel_to_aec``).
 
 Example::
 
@@ -26,6 +30,7 @@ from pettingzoo.utils.env import AECEnv
 
 from regret_search_env.decision.models import DecisionModel
 from regret_search_env.env.config import SCENARIOS, ScenarioConfig
+from regret_search_env.env.multi_objective import MORegretSearchEnv
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
@@ -71,6 +76,34 @@ def parallel_env(
     )
 
 
+def mo_parallel_env(
+    scenario: str = "high_accuracy_low_cost",
+    station: str | DecisionModel = "regret",
+    ordering: str = "paper",
+    render_mode: str | None = None,
+    *,
+    regret_preset: str | None = None,
+    world: World | None = None,
+    observation_mode: str = "box",
+    **overrides: Any,
+) -> MORegretSearchEnv:
+    """The multi-objective environment: :func:`parallel_env` with a reward vector per robot.
+
+    Same arguments as :func:`parallel_env`; the rewards are the ``float32`` vectors of
+    :mod:`regret_search_env.env.multi_objective` and ``reward_space(agent)`` their ``Box``.
+    """
+    config = ScenarioConfig.from_scenario(scenario, **overrides)
+    return MORegretSearchEnv(
+        config,
+        station=station,
+        ordering=ordering,
+        render_mode=render_mode,
+        regret_preset=regret_preset,
+        world=world,
+        observation_mode=observation_mode,
+    )
+
+
 def raw_env(*args: Any, **kwargs: Any) -> AECEnv:
     """The AEC form of :func:`parallel_env` (PettingZoo's ``parallel_to_aec``), unwrapped."""
     return parallel_to_aec(parallel_env(*args, **kwargs))
@@ -83,4 +116,4 @@ def env(*args: Any, **kwargs: Any) -> AECEnv:
     return wrappers.OrderEnforcingWrapper(aec)
 
 
-__all__ = ["SCENARIOS", "env", "metadata", "parallel_env", "raw_env"]
+__all__ = ["SCENARIOS", "env", "metadata", "mo_parallel_env", "parallel_env", "raw_env"]
