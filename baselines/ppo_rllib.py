@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         station=args.station,
         ordering="paper",
         regret_preset=None,
-        reward="team",
+        reward="team",  # the credit, under its old key
         timesteps=done,
         seed=args.seed,
         seconds=time.perf_counter() - start,
@@ -151,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
             ["python", "baselines/ppo_rllib.py", *(sys.argv[1:] if argv is None else argv)]
         ),
     )
+    # The signal it learned: the mission cost, every robot credited the team's mean.
+    meta |= {"credit": "team", "workload_weight": None, "training_signal": "mission cost"}
     module_dir = checkpoint / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
     layers, output, source = rllib_layers(RLModule.from_checkpoint(module_dir))
     write_policy(out, layers, output, meta, source=source)

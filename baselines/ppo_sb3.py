@@ -125,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         station=args.station,
         ordering="paper",
         regret_preset=None,
-        reward="team",
+        reward="team",  # the credit, under its old key
         timesteps=int(model.num_timesteps),
         seed=args.seed,
         seconds=time.perf_counter() - start,
@@ -134,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
             ["python", "baselines/ppo_sb3.py", *(sys.argv[1:] if argv is None else argv)]
         ),
     )
+    # The signal it learned: the mission cost, every robot credited the team's mean.
+    meta |= {"credit": "team", "workload_weight": None, "training_signal": "mission cost"}
     layers, output, source = sb3_layers(model, "ppo")
     write_policy(args.out, layers, output, meta, source=source)
     print(f"trained {model.num_timesteps:,} robot-steps in {time.perf_counter() - start:.0f} s")

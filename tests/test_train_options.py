@@ -3,6 +3,7 @@ the progress bar on, ``--timesteps`` rounding said, ``--out`` not overwritten si
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import os
 import re
@@ -68,6 +69,17 @@ INT = "an integer in"
         (["--backend", "rllib", "--algo", "dqn"], _range("--algo", "'dqn'", "ppo (the rllib")),
         (["--backend", "rllib", "--n-envs", "4"], _range("--n-envs", "4", "not given with")),
         (["--backend", "rllib", "--no-progress"], _range("--no-progress", "True", "not given")),
+        (["--credit", "x"], "argument --credit: invalid choice: 'x' (choose from 'team', 'own')"),
+        (
+            ["--workload-weight", "-1"],
+            _range("workload_weight (--workload-weight)", "-1.0", "a finite real number in [0,"),
+        ),
+        (["--workload-weight", "nan"], "workload_weight (--workload-weight) = nan is out of"),
+        (["--workload-weight", "x"], "argument --workload-weight: invalid float value: 'x'"),
+        (
+            ["--backend", "rllib", "--workload-weight", "inf"],
+            "workload_weight (--workload-weight) = inf is out of range",
+        ),
     ],
 )
 def test_bad_train_options_are_refused_before_any_work(capsys, tmp_path, flags, message):
@@ -215,3 +227,83 @@ def test_overwrite_replaces_what_the_earlier_run_wrote(tmp_path):
     )
     assert not (out / "checkpoints").exists() and (out / "notes.txt").read_text() == "mine"
     assert read_metadata(out)["seed"] == 1
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"credit": "mission"}, "credit (--credit) = 'mission' is out of range: expected one of"),
+        ({"workload_weight": -0.5}, "workload_weight (--workload-weight) = -0.5 is out of range"),
+        ({"workload_weight": "1"}, "workload_weight (--workload-weight) = '1'"),
+        ({"workload_weight": True}, "workload_weight (--workload-weight) = True"),
+    ],
+)
+def test_training_signal_options_are_checked_by_name(tmp_path, kw, message):
+    pytest.importorskip("stable_baselines3")
+    from regret_search_env.training.sb3 import train
+
+    with pytest.raises(ValueError, match=re.escape(message)):
+        train(out=tmp_path / "out", progress_bar=False, **kw)
+    assert not (tmp_path / "out").exists()
+
+
+def test_reward_flag_is_a_deprecated_alias_of_credit(capsys, tmp_path):
+    """``--reward`` warns (one line) and means ``--credit``; against ``--credit`` it is refused."""
+    out = tmp_path / "out"
+    message = _error(capsys, ["train", "--reward", "own", "--credit", "team", "--out", str(out)])
+    assert (
+        message
+        == "--reward = 'own' is out of range: expected the same as --credit team (its old name)"
+    )
+    from regret_search_env.cli.train import resolve_credit_flag, train_defaults
+
+    args = train_defaults(out)
+    args.update(reward="own")
+    ns = argparse.Namespace(**args)
+    resolve_credit_flag(ns)
+    assert (ns.credit, ns.reward) == ("own", None)
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "regret-search: warning: --reward is deprecated and removed in the next release: "
+        "use --credit own (whose reward each robot learns from)"
+    ]
+    ns = argparse.Namespace(**train_defaults(out))
+    resolve_credit_flag(ns)
+    assert (ns.credit, ns.reward) == ("team", None) and capsys.readouterr().err == ""
+
+
+@pytest.mark.slow
+def test_deprecated_reward_argument_of_train_warns_and_trains_that_credit(tmp_path):
+    from regret_search_env.training.sb3 import train
+
+    kw = dict(n_envs=1, checkpoint_freq=0, progress_bar=False, hyper=SMALL_PPO)
+    with pytest.warns(FutureWarning, match="reward= of the trainers is deprecated"):
+        train("ppo", "low_accuracy_high_cost", "ev", 320, 0, tmp_path / "p", reward="own", **kw)
+    meta = read_metadata(tmp_path / "p")
+    assert meta["credit"] == meta["reward"] == "own" and meta["workload_weight"] is None
+    assert meta["training_signal"] == "mission cost"
+
+
+@pytest.mark.slow
+def test_train_on_the_tradeoff_writes_a_loadable_policy(tmp_path):
+    """``--workload-weight 0.5``: a tiny SB3 run; the policy loads and plays an episode."""
+    from regret_search_env.agents import make_team
+
+    out = tmp_path / "tradeoff"
+    argv = ["train", "--timesteps", "2560", "--n-envs", "1", "--workload-weight", "0.5"]
+    argv += ["--credit", "own", "--checkpoint-freq", "0", "--no-progress", "--out", str(out)]
+    proc = _cli(argv)
+    assert proc.returncode == 0, proc.stderr
+    assert "Warning" not in proc.stderr + proc.stdout
+    text = " ".join(proc.stdout.split())
+    assert "ppo trained (found - 0.5 * services, credit own) for 2,560 robot-steps" in text
+    meta = read_metadata(out)
+    assert meta["credit"] == "own" and meta["workload_weight"] == 0.5
+    assert meta["training_signal"] == "found - 0.5 * services"
+    assert "--workload-weight 0.5" in meta["command"] and "--credit own" in meta["command"]
+    assert meta["config"]["reward"] == "mission"  # the environment's own accounting
+    agent = LearnedAgent.load(out)
+    env, team = make_team(f"learned:{out}", "high_accuracy_low_cost", seed=0)
+    obs, _ = env.reset(seed=0)
+    while env.agents:
+        obs, *_ = env.step(team.act(obs))
+    assert env.metrics()["duration_steps"] > 0 and agent.metadata["timesteps"] == 2_560

@@ -49,10 +49,24 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     tr.add_argument("--out", type=Path, required=True, help="directory for the policy (required)")
     tr.add_argument("--overwrite", action="store_true", help="replace a policy already in --out")
     tr.add_argument(
+        "--credit",
+        choices=["team", "own"],
+        default=None,
+        help="whose reward each robot learns from: the team's mean or its own (default: team)",
+    )
+    tr.add_argument(
+        "--workload-weight",
+        type=float,
+        default=None,
+        metavar="LAMBDA",
+        help="train on found - LAMBDA * workload (the human's services), a real number >= 0 "
+        "(default: none, train on the mission cost)",
+    )
+    tr.add_argument(
         "--reward",
         choices=["team", "own"],
-        default="team",
-        help="each robot's reward: the team's or its own",
+        default=None,
+        help="deprecated: the old name of --credit (removed in the next release)",
     )
     add_decision_options(tr, lists, profile=False)
     tr.add_argument(
@@ -160,12 +174,38 @@ def train_command_line(args: argparse.Namespace, always: tuple[str, ...]) -> str
     return shlex.join([*parts, "--out", str(args.out)])
 
 
+def resolve_credit_flag(args: argparse.Namespace) -> None:
+    """``--credit`` (default ``team``), or the deprecated ``--reward`` (a warning line on stderr).
+
+    ``--reward`` is refused (one error line) when it contradicts a ``--credit`` given too.
+    The recorded command line then says ``--credit``.
+    """
+    import sys
+
+    from regret_search_env._validation import fail
+
+    if args.reward is not None:
+        if args.credit is not None and args.credit != args.reward:
+            raise fail(
+                "--reward", args.reward, f"the same as --credit {args.credit} (its old name)"
+            )
+        print(
+            "regret-search: warning: --reward is deprecated and removed in the next release: "
+            f"use --credit {args.reward} (whose reward each robot learns from)",
+            file=sys.stderr,
+        )
+        args.credit = args.reward
+    args.credit, args.reward = args.credit or "team", None
+
+
 def cmd_train(args: argparse.Namespace, console: Console) -> int:
     """``regret-search train``: check the flags, train, then say where the policy went."""
     from regret_search_env._validation import fail
 
     def log(line: str) -> None:
         console.print(line, markup=False, highlight=False)
+
+    resolve_credit_flag(args)
 
     out = Path(args.out)
     if args.backend == "rllib":
@@ -182,7 +222,8 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
             args.out,
             ray_address=args.ray_address,
             num_env_runners=args.num_env_runners,
-            reward=args.reward,
+            credit=args.credit,
+            workload_weight=args.workload_weight,
             ordering=args.ordering,
             regret_preset=args.regret_preset,
             checkpoint_every=args.checkpoint_every,
@@ -204,7 +245,8 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
             args.out,
             n_envs=args.n_envs,
             num_cpus=args.num_cpus,
-            reward=args.reward,
+            credit=args.credit,
+            workload_weight=args.workload_weight,
             ordering=args.ordering,
             regret_preset=args.regret_preset,
             checkpoint_freq=args.checkpoint_freq,
@@ -217,7 +259,8 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
         what, resume = args.algo, "SB3's model.zip"
     meta = json.loads((out / "metadata.json").read_text())
     log(
-        f"{what} trained for {meta['timesteps']:,} robot-steps in "
+        f"{what} trained ({meta['training_signal']}, credit {meta['credit']}) for "
+        f"{meta['timesteps']:,} robot-steps in "
         f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
         f"{resume} to resume from) - use --team learned:{out}"
     )

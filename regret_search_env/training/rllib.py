@@ -7,9 +7,11 @@ Read it top to bottom; :func:`train_rllib` is the whole recipe:
    package installed);
 2. the environment: the library's ``ParallelEnv`` through RLlib's PettingZoo wrapper
    (``ParallelPettingZooEnv``), registered under a name so that every env runner builds
-   its own copy. As in :mod:`regret_search_env.training.sb3`, ``reward="team"`` gives every
-   robot the team's mean cost in the step, ``"own"`` the environment's reward; both scaled
-   by ``1 / |c_w|`` (:mod:`regret_search_env.training.common`);
+   its own copy. As in :mod:`regret_search_env.training.sb3` the signal is the mission cost
+   (scaled by ``1 / |c_w|``) or, with ``workload_weight=lambda``, ``found - lambda *
+   workload`` from the multi-objective environment; ``credit="team"`` gives every robot
+   the team's mean reward in the step, ``"own"`` its own (both written once in
+   :mod:`regret_search_env.training.common`);
 3. one RLModule, ``"shared"``, that every robot maps to (parameter sharing), PPO on
    ``num_env_runners`` env runners (0: sample in the driver);
 4. train until ``timesteps`` robot-steps (whole iterations: RLlib stops at the first
@@ -41,8 +43,11 @@ from regret_search_env.training.common import (
     cpu_count,
     opt,
     require,
-    reward_scale,
+    resolve_credit,
     shape_rewards,
+    signal_name,
+    signal_scale,
+    training_env,
 )
 
 _EXTRA = "pip install 'regret-search-env[rl,ray]'"
@@ -70,13 +75,17 @@ ENV_NAME = "regret_search_v0"
 
 
 class TeamRewardPettingZooEnv(ParallelPettingZooEnv):
-    """RLlib's PettingZoo wrapper, with every robot rewarded the team's mean cost (or its own)."""
+    """RLlib's PettingZoo wrapper: every robot rewarded the team's mean signal (or its own).
+
+    ``env_config`` holds the arguments of
+    :func:`~regret_search_env.training.common.training_env` and ``credit``.
+    """
 
     def __init__(self, env_config: dict[str, Any]) -> None:
         cfg = dict(env_config)
-        self.team = cfg.pop("reward", "team") == "team"
-        super().__init__(parallel_env(**cfg))
-        self.scale = reward_scale(self.par_env.config)
+        self.team = cfg.pop("credit", "team") == "team"
+        super().__init__(training_env(**cfg))
+        self.scale = signal_scale(self.par_env.config, cfg.get("workload_weight"))
 
     def step(self, action_dict: dict[str, Any]) -> Any:  # noqa: D102
         obs, rewards, terminateds, truncateds, infos = super().step(action_dict)
@@ -96,7 +105,8 @@ def train_rllib(
     *,
     ray_address: str | None = None,
     num_env_runners: int = 0,
-    reward: str = "team",
+    credit: str = "team",
+    workload_weight: float | None = None,
     ordering: str = "paper",
     regret_preset: str | None = None,
     train_batch_size: int = 2000,
@@ -112,6 +122,7 @@ def train_rllib(
     command: str | None = None,
     log: Callable[[str], Any] | None = print,
     overwrite: bool = False,
+    reward: str | None = None,
 ) -> Path:
     """Train one RLlib PPO policy shared by every robot; return the ``out`` directory.
 
@@ -126,7 +137,10 @@ def train_rllib(
         ray_address: An existing Ray cluster (``"auto"`` or ``HOST:PORT``); ``None`` starts
             a local Ray.
         num_env_runners: Remote env runners sampling in parallel (0: the driver samples).
-        reward: ``"team"`` or ``"own"`` (see the module docstring).
+        credit: Whose reward a robot learns from, ``"team"`` or ``"own"`` (see the module
+            docstring).
+        workload_weight: ``None`` (the mission cost) or ``lambda >= 0`` (``found - lambda *
+            workload``, the workload being the human's services).
         ordering: The station's ordering.
         regret_preset: The preset of a ``"regret"`` station.
         train_batch_size: Env steps per training iteration (RLlib's unit; each env step is
@@ -144,7 +158,10 @@ def train_rllib(
         command: The command line recorded in the metadata.
         log: Where progress lines go (``None``: nowhere).
         overwrite: Replace a policy already in ``out``.
+        reward: Deprecated, the old name of ``credit`` (a ``FutureWarning``; removed in the
+            next release).
     """
+    credit = resolve_credit(credit, reward)
     check_options(
         scenario=scenario,
         station=station,
@@ -153,7 +170,8 @@ def train_rllib(
         out=out,
         ray_address=ray_address,
         num_env_runners=num_env_runners,
-        reward=reward,
+        credit=credit,
+        workload_weight=workload_weight,
         ordering=ordering,
         regret_preset=regret_preset,
         train_batch_size=train_batch_size,
@@ -194,7 +212,8 @@ def train_rllib(
         "station": station,
         "ordering": ordering,
         "regret_preset": regret_preset,
-        "reward": reward,
+        "workload_weight": workload_weight,
+        "credit": credit,
     }
     register_env(ENV_NAME, TeamRewardPettingZooEnv)
 
@@ -252,7 +271,7 @@ def train_rllib(
             station=station,
             ordering=ordering,
             regret_preset=regret_preset,
-            reward=reward,
+            reward=credit,  # the credit under its old key, for one release
             timesteps=done,
             seed=seed,
             seconds=time.perf_counter() - start,
@@ -270,6 +289,9 @@ def train_rllib(
             command=command,
         )
         meta["timesteps_requested"] = timesteps
+        meta["credit"] = credit
+        meta["workload_weight"] = workload_weight
+        meta["training_signal"] = signal_name(workload_weight)
         meta["config"] = probe.config.to_dict()  # the accounting it learned
         # The policy network, read back from the checkpoint just written (our own file).
         module_dir = checkpoint / "learner_group" / "learner" / "rl_module" / RLLIB_POLICY_ID
@@ -291,7 +313,8 @@ def check_options(
     out: Any,
     ray_address: Any,
     num_env_runners: Any,
-    reward: Any,
+    credit: Any,
+    workload_weight: Any,
     ordering: Any,
     regret_preset: Any,
     train_batch_size: Any,
@@ -316,7 +339,8 @@ def check_options(
         station=station,
         timesteps=timesteps,
         seed=seed,
-        reward=reward,
+        credit=credit,
+        workload_weight=workload_weight,
         ordering=ordering,
         regret_preset=regret_preset,
         out=out,

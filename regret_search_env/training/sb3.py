@@ -6,15 +6,19 @@ Read it top to bottom like a CleanRL script; :func:`train` is the whole recipe:
    into one slot of a vector env (``pettingzoo_env_to_vec_env_v1``) and stacks ``n_envs``
    copies (``concat_vec_envs_v1``, in ``num_cpus`` processes), so every robot's experience
    trains the one shared policy;
-2. the learning signal. The environment rewards each robot with its own cost. A robot that
-   declares "present" brings the end of the episode nearer for the whole team (the team
-   stops at ``K`` declared cells), a saving it shares with nine others while it alone pays
-   for a false alarm; trained on its own cost, the shared PPO policy learns to ask the human
-   on every reading, the ``always`` team's cost. ``reward="team"`` (the default) gives every
-   robot the team's cost in the step (the mean over robots; summed over an episode it is the
-   mission cost divided by ``R``), the usual signal for a cooperative team. ``reward="own"``
-   trains on the environment's rewards as they are. Either way rewards are scaled by ``1 / |c_w|``;
-   the environment itself is untouched;
+2. the learning signal, two separate choices written once in
+   :mod:`regret_search_env.training.common`. What a robot's reward is: by default the
+   environment's own, each robot's cost, which sums to the mission cost, scaled by
+   ``1 / |c_w|``; with ``workload_weight=lambda`` the trade-off ``found - lambda *
+   workload`` (objects found minus lambda times the human's services), read from the
+   multi-objective environment's reward vector (``training_env``, ``TradeoffRewards``).
+   Whose reward a robot learns from (``credit``): a robot that declares "present" brings
+   the end of the episode nearer for the whole team (the team stops at ``K`` declared
+   cells), a saving it shares with nine others while it alone pays for a false alarm;
+   trained on its own cost, the shared PPO policy learns to ask the human on every
+   reading, the ``always`` team's cost. ``credit="team"`` (the default) gives every robot
+   the team's mean reward in the step, the usual signal for a cooperative team;
+   ``credit="own"`` trains on each robot's own. The environment itself is untouched;
 3. the model (``PPO`` or ``DQN``, an ``MlpPolicy``) and ``learn`` with a progress bar,
    periodic checkpoints and, if asked, TensorBoard logs;
 4. the policy in the project's safe format in ``out``: ``policy.npz`` (the policy
@@ -54,8 +58,11 @@ from regret_search_env.training.common import (
     cpu_count,
     opt,
     require,
-    reward_scale,
+    resolve_credit,
     shape_rewards,
+    signal_name,
+    signal_scale,
+    training_env,
 )
 
 require(("stable_baselines3", "supersuit", "torch"), "regret-search train (Stable-Baselines3)")
@@ -75,7 +82,6 @@ from regret_search_env.agents.learned import (  # noqa: E402
     sb3_layers,
     write_policy,
 )
-from regret_search_env.regret_search_v0 import parallel_env  # noqa: E402
 
 #: Hyper-parameters used unless overridden (``hyper`` of :func:`train`).
 #: The team's saving from a declaration arrives when the episode ends, tens of steps later:
@@ -106,7 +112,7 @@ DQN_DEFAULTS: dict[str, Any] = {
 
 
 class TeamReward(VecEnvWrapper):
-    """Give every robot the team's mean cost in the step (``team=True``) or its own; scale.
+    """Give every robot the team's mean reward in the step (``team=True``) or its own; scale.
 
     SuperSuit's slots are env-major: robots ``0..R-1`` of copy 0, then of copy 1, ...
     """
@@ -145,7 +151,8 @@ def check_options(
     *,
     n_envs: Any,
     num_cpus: Any,
-    reward: Any,
+    credit: Any,
+    workload_weight: Any,
     ordering: Any,
     regret_preset: Any,
     checkpoint_freq: Any,
@@ -161,7 +168,8 @@ def check_options(
         station=station,
         timesteps=timesteps,
         seed=seed,
-        reward=reward,
+        credit=credit,
+        workload_weight=workload_weight,
         ordering=ordering,
         regret_preset=regret_preset,
         out=out,
@@ -197,7 +205,8 @@ def train(
     *,
     n_envs: int = 8,
     num_cpus: int = 0,
-    reward: str = "team",
+    credit: str = "team",
+    workload_weight: float | None = None,
     ordering: str = "paper",
     regret_preset: str | None = None,
     checkpoint_freq: int = 100_000,
@@ -208,6 +217,7 @@ def train(
     command: str | None = None,
     overwrite: bool = False,
     log: Callable[[str], Any] | None = None,
+    reward: str | None = None,
 ) -> Any:
     """Train one shared policy for every robot of ``scenario``; return the SB3 model.
 
@@ -227,7 +237,11 @@ def train(
         n_envs: Environment copies (each gives ``R`` slots of the vector env), 1 to 1024.
         num_cpus: Processes stepping the copies (0: in this process), at most the CPUs
             and ``n_envs``.
-        reward: ``"team"`` (every robot gets the team's mean cost) or ``"own"``.
+        credit: Whose reward a robot learns from: ``"team"`` (every robot gets the team's
+            mean reward in the step) or ``"own"``.
+        workload_weight: ``None`` (train on the mission cost, the environment's rewards) or
+            ``lambda >= 0``: train on ``found - lambda * workload``, the workload being the
+            human's services (:func:`~regret_search_env.training.common.tradeoff_rewards`).
         ordering: The station's ordering.
         regret_preset: The preset of a ``"regret"`` station.
         checkpoint_freq: Robot-steps between checkpoints (0: none).
@@ -239,7 +253,10 @@ def train(
         overwrite: Replace a policy already in ``out`` (what an earlier run wrote there is
             removed first).
         log: Where a note on the rounding of ``timesteps`` goes (``None``: nowhere).
+        reward: Deprecated, the old name of ``credit`` (a ``FutureWarning``; removed in the
+            next release).
     """
+    credit = resolve_credit(credit, reward)
     params = check_options(
         algo,
         scenario,
@@ -249,7 +266,8 @@ def train(
         out,
         n_envs=n_envs,
         num_cpus=num_cpus,
-        reward=reward,
+        credit=credit,
+        workload_weight=workload_weight,
         ordering=ordering,
         regret_preset=regret_preset,
         checkpoint_freq=checkpoint_freq,
@@ -261,7 +279,13 @@ def train(
     if tensorboard is not None:
         require(("tensorboard",), "--tensorboard", "pip install tensorboard")
     out = check_out(out, overwrite)
-    env = parallel_env(scenario, station=station, ordering=ordering, regret_preset=regret_preset)
+    env = training_env(
+        scenario,
+        station=station,
+        ordering=ordering,
+        regret_preset=regret_preset,
+        workload_weight=workload_weight,
+    )
     n_robots = env.config.n_robots
     total = planned_timesteps(algo, timesteps, n_envs * n_robots, params)
     if total != timesteps and log is not None:
@@ -287,9 +311,9 @@ def train(
         warnings.filterwarnings("ignore", "The `render_mode` attribute", UserWarning)
         venv = VecMonitor(venv)  # episode statistics (each robot's own cost) for the logs
 
-        # 2. The learning signal: the team's cost (or the robot's own), scaled.
-        scale = reward_scale(env.config)
-        venv = TeamReward(venv, n_robots, team=reward == "team", scale=scale)
+        # 2. The learning signal: the team's reward (or the robot's own), scaled.
+        scale = signal_scale(env.config, workload_weight)
+        venv = TeamReward(venv, n_robots, team=credit == "team", scale=scale)
 
     # 3. The model, and learning with checkpoints and a progress bar.
     model_cls = sb3.PPO if algo == "ppo" else sb3.DQN
@@ -329,7 +353,7 @@ def train(
         station=station,
         ordering=ordering,
         regret_preset=regret_preset,
-        reward=reward,
+        reward=credit,  # the credit under its old key, for one release
         timesteps=int(model.num_timesteps),
         seed=seed,
         seconds=seconds,
@@ -337,6 +361,9 @@ def train(
         command=command,
     )
     meta["timesteps_requested"] = timesteps
+    meta["credit"] = credit
+    meta["workload_weight"] = workload_weight
+    meta["training_signal"] = signal_name(workload_weight)
     meta["config"] = env.config.to_dict()  # the accounting it learned (reward, stop rule, ...)
     layers, output, source = sb3_layers(model, algo)
     write_policy(out, layers, output, meta, source=source)
