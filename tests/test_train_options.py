@@ -295,7 +295,7 @@ def test_train_on_the_tradeoff_writes_a_loadable_policy(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Warning" not in proc.stderr + proc.stdout
     text = " ".join(proc.stdout.split())
-    assert "ppo trained (found - 0.5 * services, credit own) for 2,560 robot-steps" in text
+    assert "ppo trained for 2,560 robot-steps on the found - 0.5 * services (credit own)" in text
     meta = read_metadata(out)
     assert meta["credit"] == "own" and meta["workload_weight"] == 0.5
     assert meta["training_signal"] == "found - 0.5 * services"

@@ -259,8 +259,8 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
         what, resume = args.algo, "SB3's model.zip"
     meta = json.loads((out / "metadata.json").read_text())
     log(
-        f"{what} trained ({meta['training_signal']}, credit {meta['credit']}) for "
-        f"{meta['timesteps']:,} robot-steps in "
+        f"{what} trained for {meta['timesteps']:,} robot-steps on the "
+        f"{meta['training_signal']} (credit {meta['credit']}) in "
         f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
         f"{resume} to resume from) - use --team learned:{out}"
     )
