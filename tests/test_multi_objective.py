@@ -59,6 +59,7 @@ CASES = [
 ] + [
     pytest.param("regret", "fatigue", {}, id="regret-fatigue"),
     pytest.param("random", "fatigue", {"human_cost_at": "admission"}, id="random-fatigue-adm"),
+    pytest.param("random", "path_planning", {}, id="random-path_planning"),
 ]
 
 
