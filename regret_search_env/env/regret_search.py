@@ -123,17 +123,15 @@ class RegretSearchEnv(ParallelEnv):
 
     Each robot's reward in a step is the cost it incurred in that step: ``c_w`` when a
     detection of its region became final and is wrong (by its own choice, by the station's
-    rejection, or by a mistaken human check), ``c_H(n)`` when it is admitted to the line at
-    position ``n``, and ``kappa * dist`` for its move: their sum is the episode's incurred
-    cost (``metrics()["incurred_cost"]``; ``"team_cost"`` is its alias for one release). At
-    the episode's end each robot is also charged ``c_w`` per object in a non-finalised cell
-    of its region (``metrics()["cost_missed"]``); incurred plus that is the mission cost
-    (``metrics()["mission_cost"]``). With ``config.reward = "incurred"`` (today's default)
-    the rewards sum to the incurred cost, with ``"mission"`` the final step's rewards carry
-    the end charge and they sum to the mission cost. ``config.human_cost_at``:
-    ``"admission"`` (today's default, as above) or ``"service"``: ``c_H(n)`` is charged in
-    the step the human serves the robot, at its admission position ``n``, and a robot turned
-    away after it was admitted pays no human cost.
+    rejection, or by a mistaken human check), ``c_H(n)`` when the human serves it, ``n`` the
+    position it was given when admitted (a robot turned away after admission pays none), and
+    ``kappa * dist`` for its move: their sum is the episode's incurred cost
+    (``metrics()["incurred_cost"]``; ``"team_cost"`` is its alias for one release). In the
+    final step each robot is also charged ``c_w`` per object in a non-finalised cell of its
+    region (``metrics()["cost_missed"]``), so the rewards of an episode sum to the mission
+    cost (``metrics()["mission_cost"]``): a team that stops early is charged for what it
+    never found. ``config.reward = "incurred"`` leaves the end charge out of the rewards;
+    ``config.human_cost_at = "admission"`` charges ``c_H(n)`` on admission instead.
 
     ## Fatigue
 
@@ -163,9 +161,9 @@ class RegretSearchEnv(ParallelEnv):
     ## Arguments
 
     ``config`` (a :class:`~regret_search_env.env.config.ScenarioConfig`; besides the task
-    it holds the accounting and mechanics options, each at today's behaviour by default:
-    ``reward`` (``"incurred"`` | ``"mission"``: what the rewards sum to), ``human_cost_at``
-    (``"admission"`` | ``"service"``: when ``c_H`` is charged), ``stop_rule``
+    it holds the accounting and mechanics options, defaults first: ``reward``
+    (``"mission"`` | ``"incurred"``: what the rewards sum to), ``human_cost_at``
+    (``"service"`` | ``"admission"``: when ``c_H`` is charged), ``stop_rule``
     (``"declared"`` | ``"all_cells"``), ``decision_p`` (``"posterior"`` |
     ``"prior_predictive"``: the ``p_r`` of every decision), ``exchange`` (``"next_step"`` |
     ``"same_step"``: when a robot leaving the line moves) and ``revisits`` (``True`` |
