@@ -226,7 +226,7 @@ def test_guide_pages_hold_the_readme_sections(site):
         "guide/install.html": ("source .venv/bin/activate", "constraints.txt", "torchrl 0.15.0"),
         "guide/decisions.html": ("brute_force", "learned:PATH", "Departures from the paper"),
         "guide/human.html": ("FatigueModel", "Fitting a regret model", "me.json.partial"),
-        "guide/learned.html": ("--reward team", "convert-policy", "--num-env-runners"),
+        "guide/learned.html": ("--credit team", "convert-policy", "--num-env-runners"),
         "guide/performance.html": ("regret-search perf scaling", "bit-identical"),
         "environment.html": ("MEMORY_LIMIT_BYTES", "max_cycles", "stop_rule", "mission_cost"),
         "cli.html": ("bench.lock", "runs.jsonl.fragment-*", "--record ep.gif"),
