@@ -22,7 +22,7 @@ Example::
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeVar
 
 from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec
@@ -35,6 +35,7 @@ from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.world import World
 
 metadata = RegretSearchEnv.metadata
+Env = TypeVar("Env", bound=RegretSearchEnv)
 
 
 def parallel_env(
@@ -64,19 +65,30 @@ def parallel_env(
         **overrides: Any field of :class:`~regret_search_env.env.config.ScenarioConfig`;
             ``max_cycles`` (PettingZoo's name) is an alias of ``max_steps``.
     """
-    config = ScenarioConfig.from_scenario(scenario, **overrides)
-    return RegretSearchEnv(
-        config,
-        station=station,
-        ordering=ordering,
-        render_mode=render_mode,
+    return _build(
+        RegretSearchEnv,
+        scenario,
+        station,
+        ordering,
+        render_mode,
         regret_preset=regret_preset,
         world=world,
         observation_mode=observation_mode,
+        **overrides,
     )
 
 
-def mo_parallel_env(
+def mo_parallel_env(*args: Any, **kwargs: Any) -> MORegretSearchEnv:
+    """The multi-objective environment: :func:`parallel_env` with a reward vector per robot.
+
+    Same arguments as :func:`parallel_env`; the rewards are the ``float32`` vectors of
+    :mod:`regret_search_env.env.multi_objective` and ``reward_space(agent)`` their ``Box``.
+    """
+    return _build(MORegretSearchEnv, *args, **kwargs)
+
+
+def _build(
+    cls: type[Env],
     scenario: str = "high_accuracy_low_cost",
     station: str | DecisionModel = "regret",
     ordering: str = "paper",
@@ -86,15 +98,10 @@ def mo_parallel_env(
     world: World | None = None,
     observation_mode: str = "box",
     **overrides: Any,
-) -> MORegretSearchEnv:
-    """The multi-objective environment: :func:`parallel_env` with a reward vector per robot.
-
-    Same arguments as :func:`parallel_env`; the rewards are the ``float32`` vectors of
-    :mod:`regret_search_env.env.multi_objective` and ``reward_space(agent)`` their ``Box``.
-    """
-    config = ScenarioConfig.from_scenario(scenario, **overrides)
-    return MORegretSearchEnv(
-        config,
+) -> Env:
+    """The environment of class ``cls`` for :func:`parallel_env`'s arguments."""
+    return cls(
+        ScenarioConfig.from_scenario(scenario, **overrides),
         station=station,
         ordering=ordering,
         render_mode=render_mode,
