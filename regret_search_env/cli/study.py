@@ -59,6 +59,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     add_robustness(studies, lists)
     add_front(studies, lists)
     add_sensitivity(studies, lists)
+    add_learned_front(studies, lists)
 
 
 def add_factorial(studies: Any, lists: HelpLists) -> None:
@@ -178,6 +179,54 @@ def float_list(value: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(
             f"{value!r} is not a comma-separated list of numbers"
         ) from None
+
+
+def add_learned_front(studies: Any, lists: HelpLists) -> None:
+    """``study learned-front``: PPO policies trained per workload weight, as a front."""
+    from regret_search_env.experiments.studies.learned_front import (
+        LEARNED_FRONT_SCENARIOS,
+        LEARNED_FRONT_TIMESTEPS,
+        LEARNED_FRONT_WEIGHTS,
+        QUICK_TIMESTEPS,
+        QUICK_WEIGHTS,
+    )
+
+    about = "PPO trained on found - lambda x services for each lambda: a front (resumable)"
+    parser = studies.add_parser("learned-front", help=about, description=about, **lists.fmt)
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=None,
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios} (default: "
+        + ",".join(LEARNED_FRONT_SCENARIOS)
+        + f"; --quick: {LEARNED_FRONT_SCENARIOS[0]})",
+    )
+    parser.add_argument(
+        "--weights",
+        type=float_list,
+        default=None,
+        metavar="L[,L...]",
+        help="the workload weights lambda, at least two distinct numbers in [0, 1e6] "
+        "(default: "
+        + ",".join(f"{w:g}" for w in LEARNED_FRONT_WEIGHTS)
+        + "; --quick: "
+        + ",".join(f"{w:g}" for w in QUICK_WEIGHTS)
+        + ")",
+    )
+    parser.add_argument(
+        "--timesteps",
+        type=positive_int,
+        default=None,
+        help=f"robot-steps of training per policy, an integer >= 1, rounded up to whole PPO "
+        f"rollouts (default: {LEARNED_FRONT_TIMESTEPS:,}; --quick: {QUICK_TIMESTEPS:,})",
+    )
+    parser.add_argument(
+        "--no-ev-front",
+        action="store_true",
+        help="leave EV's front (ev deciding with F x c_w) out of the benches",
+    )
+    add_common(parser, lists, seeds=30, quick=2, preset=False)
 
 
 def add_sensitivity(studies: Any, lists: HelpLists) -> None:
@@ -369,6 +418,29 @@ def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     )
 
 
+def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
+    from regret_search_env.experiments.studies.learned_front import (
+        LEARNED_FRONT_SCENARIOS,
+        LEARNED_FRONT_TIMESTEPS,
+        LEARNED_FRONT_WEIGHTS,
+        QUICK_TIMESTEPS,
+        QUICK_WEIGHTS,
+        run_learned_front,
+    )
+
+    quick = args.quick
+    scenarios = args.scenario or (LEARNED_FRONT_SCENARIOS[:1] if quick else LEARNED_FRONT_SCENARIOS)
+    return run_learned_front(
+        args.out,
+        scenarios=scenarios,
+        weights=args.weights or (QUICK_WEIGHTS if quick else LEARNED_FRONT_WEIGHTS),
+        timesteps=args.timesteps or (QUICK_TIMESTEPS if quick else LEARNED_FRONT_TIMESTEPS),
+        n_envs=2 if quick else 4,
+        ev_front=not args.no_ev_front,
+        **common_kwargs(args, console),
+    )
+
+
 #: The studies other than ``choices``: name -> (run from the arguments, the figure's file).
 _STUDIES: dict[str, tuple[Any, str]] = {
     "factorial": (_factorial, "factorial.png"),
@@ -376,6 +448,7 @@ _STUDIES: dict[str, tuple[Any, str]] = {
     "robustness": (_robustness, "robustness.png"),
     "front": (_front, "front.png"),
     "sensitivity": (_sensitivity, "sensitivity.png"),
+    "learned-front": (_learned_front, "learned_front.png"),
 }
 
 

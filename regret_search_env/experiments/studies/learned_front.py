@@ -1,0 +1,580 @@
+"""The ``learned-front`` study: PPO policies trained for the trade-off, as a front.
+
+For each paper scenario and each workload weight ``lambda`` (:data:`LEARNED_FRONT_WEIGHTS`)
+one SB3 PPO policy, shared by the ten robots, is trained on ``found - lambda * services``
+(:func:`regret_search_env.training.sb3.train` with ``workload_weight=lambda``, the team's
+mean reward as every robot's signal). ``lambda`` is the objects a team should give up to
+spare the human one service. In ``high_accuracy_low_cost`` the ``never`` team finds about a
+fifth of the objects without asking and the ``always`` team about three quarters with some
+360 services: the average service is worth about ``0.14`` objects, the first ones (a
+"present" reading of a likely cell) more, those beyond ``always`` (the regret team's 670
+services for 91 %) about ``0.06``. So at ``0`` a policy gains by asking on most readings
+and above about ``0.2`` by never asking; the weights (:data:`LEARNED_FRONT_WEIGHTS`) are
+spaced most densely in ``0.05 .. 0.2``, where the trained policies switch from asking a lot
+to not at all, and reach ``1`` so that the never-asking end is on the front in both
+scenarios.
+
+Every policy is evaluated as the team ``learned:PATH`` on the evaluation seeds, with the
+analytic teams (``regret``, ``ev``, ``never``, ``always``, ``random``) and the
+expected-value front of the ``front`` study (``ev`` deciding with ``F c_w``,
+:func:`~regret_search_env.experiments.studies.front.curve_teams`), all on the same worlds
+(paired by seed). Per scenario the policies run in one bench (named by a digest of the
+policies, :func:`learned_bench`: a bench cannot take other teams later), the analytic teams
+and EV's front in another, the regret presets other than the default in a third.
+
+**Comparisons** (:func:`front_comparisons`), all by
+:func:`~regret_search_env.experiments.studies.front.compare_with_curve` (linear
+interpolation between neighbouring points at the point's mean services, the difference in
+found % paired per seed, 95% interval):
+
+* each baseline (``never``, ``always``, ``random``), each regret preset and each point of
+  EV's front against the learned front (its policies in the order of ``lambda``):
+  ``dominated`` means the learned front finds more at that workload;
+* each learned policy against EV's front;
+* each policy's mission cost against the best analytic team's (the highest mean mission
+  cost among ``regret``, ``ev``, ``never``, ``always``, ``random``), paired per seed.
+
+**Resuming.** A policy is trained into a temporary directory beside its final place and
+renamed when complete, so an interrupted training leaves no half policy; a policy whose
+``metadata.json`` records the same training options (:func:`training_options`) is reused,
+one with other options is retrained. The benches resume as every bench does (a policy
+retrained changes its digest, so its old episodes are not mixed in).
+
+Output (``regret-search study learned-front --out DIR``)::
+
+    DIR/policies/<scenario>/lambda=<L>/   each policy (policy.npz, metadata.json,
+                                          training.json: wall and CPU seconds)
+    DIR/bench/<scenario>/learned-<digest>/ the policies (resumable; another set of weights or
+                                          a retrained policy: another digest, a new bench)
+    DIR/bench/<scenario>/analytic/        the analytic teams and EV's front (resumable)
+    DIR/bench/<scenario>/regret-<preset>/ the regret team with another preset
+    DIR/summary.json, DIR/table.md, DIR/learned_front.png
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import time
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env.experiments.seeds import EVALUATION_SEEDS
+
+__all__ = [
+    "ANALYTIC_TEAMS",
+    "LEARNED_FRONT_SCENARIOS",
+    "LEARNED_FRONT_TIMESTEPS",
+    "LEARNED_FRONT_WEIGHTS",
+    "QUICK_TIMESTEPS",
+    "QUICK_WEIGHTS",
+    "best_analytic",
+    "front_comparisons",
+    "learned_bench",
+    "learned_front_table",
+    "policy_dir",
+    "run_learned_front",
+    "train_policies",
+    "training_options",
+]
+
+#: The workload weights ``lambda`` of the front (see the module docstring for the range).
+LEARNED_FRONT_WEIGHTS: tuple[float, ...] = (0.0, 0.02, 0.05, 0.1, 0.13, 0.16, 0.2, 0.5, 1.0)
+#: The weights of ``--quick``.
+QUICK_WEIGHTS: tuple[float, ...] = (0.0, 0.5)
+#: Robot-steps of experience per policy by default (rounded up to whole PPO rollouts of
+#: 256 steps x 4 copies x 10 robots = 10,240 robot-steps: 256,000).
+LEARNED_FRONT_TIMESTEPS = 250_000
+#: Robot-steps per policy of ``--quick``.
+QUICK_TIMESTEPS = 5_000
+#: The paper scenarios.
+LEARNED_FRONT_SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost")
+#: The analytic teams every policy is compared with (the best by mission cost is the goal).
+ANALYTIC_TEAMS = ("regret", "ev", "never", "always", "random")
+#: The regret presets drawn as points (the first, the default preset, is the ``regret`` team
+#: of the main bench).
+PRESETS = ("calibrated", "yg")
+X_METRIC, Y_METRIC, COST = "human_services", "objects_found_pct", "mission_cost"
+
+
+def policy_dir(out: str | Path, scenario: str, weight: float) -> Path:
+    """Where the policy of ``scenario`` and ``lambda = weight`` lives in the study ``out``."""
+    return Path(out) / "policies" / scenario / f"lambda={weight:g}"
+
+
+def training_options(
+    scenario: str, weight: float, timesteps: int, seed: int, n_envs: int
+) -> dict[str, Any]:
+    """The options a policy is trained with, as its ``metadata.json`` records them.
+
+    A policy whose metadata holds the same values is reused (:func:`train_policies`).
+    """
+    return {
+        "algo": "ppo",
+        "scenario": scenario,
+        "workload_weight": float(weight),
+        "credit": "team",
+        "timesteps_requested": int(timesteps),
+        "seed": int(seed),
+        "n_envs": int(n_envs),
+    }
+
+
+def learned_bench(learned: Sequence[tuple[float, str]]) -> str:
+    """The name of the bench of the policies ``learned`` (``(lambda, "learned:PATH")``).
+
+    ``learned-`` and 12 hex digits of a digest of the weights and the policies' files: a
+    bench cannot take other teams or policies later, so another set of weights, or a policy
+    retrained, gets a bench of its own (the analytic teams' benches are kept).
+    """
+    import hashlib
+
+    from regret_search_env.agents.learned import policy_digest
+
+    digest = hashlib.sha256()
+    for w, team in learned:
+        path = team.removeprefix("learned:")
+        digest.update(f"{w!r}:{policy_digest(path)}\n".encode())
+    return f"learned-{digest.hexdigest()[:12]}"
+
+
+def _recorded_options(path: Path) -> dict[str, Any] | None:
+    """The training options recorded in ``path/metadata.json`` (``None``: no policy)."""
+    try:
+        meta = json.loads((path / "metadata.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    weight = meta.get("workload_weight")
+    return {
+        "algo": meta.get("algo"),
+        "scenario": meta.get("scenario"),
+        "workload_weight": None if weight is None else float(weight),
+        "credit": meta.get("credit"),
+        "timesteps_requested": meta.get("timesteps_requested"),
+        "seed": meta.get("seed"),
+        "n_envs": (meta.get("hyperparameters") or {}).get("n_envs"),
+    }
+
+
+def _train_one(job: tuple[str, dict[str, Any]]) -> dict[str, Any]:
+    """Train one policy into a temporary directory, then rename it into place.
+
+    Runs in a worker process (or in this one for ``jobs = 1``): one torch thread, the
+    environments stepped in this process, so the CPU seconds measured here are the policy's.
+    Returns its ``training.json``.
+    """
+    target, options = Path(job[0]), job[1]
+    from regret_search_env.training.sb3 import train
+
+    partial = target.with_name(f".{target.name}.partial")
+    if partial.exists():
+        shutil.rmtree(partial)
+    wall, cpu = time.perf_counter(), time.process_time()
+    model = train(
+        "ppo",
+        options["scenario"],
+        timesteps=options["timesteps_requested"],
+        seed=options["seed"],
+        out=partial,
+        n_envs=options["n_envs"],
+        credit=options["credit"],
+        workload_weight=options["workload_weight"],
+        checkpoint_freq=0,
+        progress_bar=False,
+        torch_threads=1,
+        command="regret-search study learned-front",
+    )
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    steps = int(model.num_timesteps)
+    record = {
+        "robot_steps": steps,
+        "wall_seconds": wall,
+        "cpu_seconds": cpu,
+        "robot_steps_per_second": steps / wall if wall > 0 else 0.0,
+    }
+    (partial / "training.json").write_text(json.dumps(record, indent=2), encoding="utf-8")
+    if target.exists():
+        shutil.rmtree(target)
+    os.replace(partial, target)
+    return record
+
+
+def train_policies(
+    out: str | Path,
+    scenarios: Sequence[str],
+    weights: Sequence[float],
+    timesteps: int,
+    seed: int = 0,
+    n_envs: int = 4,
+    jobs: int = 1,
+    console: Console | None = None,
+) -> dict[str, dict[float, dict[str, Any]]]:
+    """Train (or reuse) the policy of every scenario and weight; their training records.
+
+    Returns ``{scenario: {weight: training.json + {"path", "trained"}}}`` (``trained``:
+    whether this call trained it). ``jobs > 1`` trains that many policies at a time, each
+    in its own process with one torch thread.
+    """
+    todo: list[tuple[str, dict[str, Any]]] = []
+    for s in scenarios:
+        for w in weights:
+            path = policy_dir(out, s, w)
+            options = training_options(s, w, timesteps, seed, n_envs)
+            recorded = _recorded_options(path)
+            if recorded == options and (path / "training.json").is_file():
+                continue
+            if recorded is not None and console is not None:
+                console.print(f"{path}/: trained with other options, retraining")
+            todo.append((str(path), options))
+    if console is not None and todo:
+        console.print(f"training {len(todo)} PPO policies ({jobs} at a time)")
+    done: set[str] = set()
+    if jobs > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            for path, record in zip((p for p, _ in todo), pool.map(_train_one, todo), strict=True):
+                done.add(path)
+                _report(console, path, record)
+    else:
+        for job in todo:
+            record = _train_one(job)
+            done.add(job[0])
+            _report(console, job[0], record)
+    result: dict[str, dict[float, dict[str, Any]]] = {}
+    for s in scenarios:
+        result[s] = {}
+        for w in weights:
+            path = policy_dir(out, s, w)
+            record = json.loads((path / "training.json").read_text(encoding="utf-8"))
+            result[s][w] = {**record, "path": str(path), "trained": str(path) in done}
+    return result
+
+
+def _report(console: Console | None, path: str, record: Mapping[str, Any]) -> None:
+    if console is not None:
+        console.print(
+            f"{path}/: {record['robot_steps']:,} robot-steps in {record['wall_seconds']:.1f} s "
+            f"({record['robot_steps_per_second']:,.0f} robot-steps/s)"
+        )
+
+
+def best_analytic(runs: Sequence[dict[str, Any]], scenario: str) -> str:
+    """The analytic team (:data:`ANALYTIC_TEAMS`) of the highest mean mission cost."""
+    means: dict[str, float] = {}
+    for t in ANALYTIC_TEAMS:
+        values = [
+            float(r["metrics"][COST]) for r in runs if r["scenario"] == scenario and r["team"] == t
+        ]
+        if values:
+            means[t] = sum(values) / len(values)
+    if not means:
+        raise fail("runs", scenario, "runs of the analytic teams " + ", ".join(ANALYTIC_TEAMS))
+    return max(means, key=lambda t: means[t])
+
+
+def front_comparisons(
+    runs: Sequence[dict[str, Any]],
+    preset_runs: Mapping[str, Sequence[dict[str, Any]]],
+    scenario: str,
+    learned: Sequence[tuple[float, str]],
+    ev_curve: Sequence[tuple[float, str]],
+) -> dict[str, Any]:
+    """The study's comparisons in ``scenario`` (see the module docstring).
+
+    Args:
+        runs: The main bench's runs: the learned teams, the analytic teams, EV's front.
+        preset_runs: ``{preset: runs of its regret team}`` for presets in other benches.
+        scenario: The scenario.
+        learned: ``(lambda, team)`` of the learned front, in the order of ``lambda``.
+        ev_curve: ``(F, team)`` of EV's front, in the order of ``F`` (empty: none).
+
+    Returns:
+        ``{"points": {name: comparison with the learned front}, "policies": {team:
+        comparison with EV's front}, "best_analytic": team, "cost_vs_best": {team:
+        paired mission-cost difference policy - best}, "dominates": {baseline: bool}}``.
+    """
+    from regret_search_env.experiments.studies.front import BASELINES, compare_with_curve
+
+    points: dict[str, Any] = {}
+    for b in BASELINES:
+        points[b] = compare_with_curve(runs, runs, scenario, learned, b)
+    points[f"regret ({PRESETS[0]})"] = compare_with_curve(runs, runs, scenario, learned, "regret")
+    for p, prs in preset_runs.items():
+        points[f"regret ({p})"] = compare_with_curve(runs, prs, scenario, learned, "regret")
+    for f, t in ev_curve:
+        points[f"ev F={f:g}"] = compare_with_curve(runs, runs, scenario, learned, t)
+    policies = {}
+    if ev_curve:
+        for _, t in learned:
+            policies[t] = compare_with_curve(runs, runs, scenario, ev_curve, t)
+    best = best_analytic(runs, scenario)
+    cost = {t: _paired_difference(runs, scenario, t, best) for _, t in learned}
+    return {
+        "points": points,
+        "policies": policies,
+        "best_analytic": best,
+        "cost_vs_best": cost,
+        "dominates": {b: points[b]["verdict"] == "dominated" for b in BASELINES},
+    }
+
+
+def _paired_difference(
+    runs: Sequence[dict[str, Any]], scenario: str, team: str, base: str
+) -> dict[str, Any] | None:
+    """Mission cost ``team - base`` paired by seed (``{"mean", "ci95", "n", "significant"}``)."""
+    from regret_search_env.experiments.studies.common import paired_contrast
+
+    return paired_contrast(runs, scenario, COST, {team: 1.0, base: -1.0})
+
+
+def run_learned_front(
+    out: str | Path,
+    n_seeds: int = 30,
+    first_seed: int = EVALUATION_SEEDS.start,
+    scenarios: Sequence[str] = LEARNED_FRONT_SCENARIOS,
+    weights: Sequence[float] = LEARNED_FRONT_WEIGHTS,
+    timesteps: int = LEARNED_FRONT_TIMESTEPS,
+    train_seed: int = 0,
+    n_envs: int = 4,
+    ev_front: bool = True,
+    jobs: int | None = None,
+    backend: str = "process",
+    ray_address: str | None = None,
+    console: Console | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Train (or reuse) the policies, run (or resume) the benches; write and return the summary.
+
+    The summary returned also has ``run`` (this call's episodes and seconds, training
+    included, :class:`~.common.RunStats`).
+
+    Args:
+        out: The output directory (policies and benches inside it).
+        n_seeds: Paired evaluation seeds (>= 1; intervals need 2).
+        first_seed: The first evaluation seed.
+        scenarios: The scenarios (default: both paper scenarios).
+        weights: The workload weights ``lambda``, distinct numbers in ``[0, 1e6]`` (at
+            least two: a front).
+        timesteps: Robot-steps of training per policy (>= 1; rounded up to whole rollouts).
+        train_seed: The training seed of every policy.
+        n_envs: Environment copies per training (1 to 64).
+        ev_front: Whether EV's front (``ev`` deciding with ``F c_w``) runs in the benches.
+        jobs: Worker processes for the training and the benches (``None``: the CPU cores).
+        backend: ``"process"`` or ``"ray"`` (the benches).
+        ray_address: An existing Ray cluster for ``backend="ray"``.
+        console: Where progress and notices go.
+        progress: Whether to show progress bars.
+
+    Raises:
+        ValueError: Naming the argument, for an unknown scenario, a bad weight, seed or size.
+    """
+    from regret_search_env.env.config import SCENARIOS
+    from regret_search_env.experiments.bench import BenchSpec
+    from regret_search_env.experiments.claims import summarise
+    from regret_search_env.experiments.studies.common import RunStats, run_variants, write_study
+    from regret_search_env.experiments.studies.front import curve_teams
+
+    scenarios = tuple(scenarios)
+    if not scenarios:
+        raise fail("scenarios", scenarios, "at least one of " + ", ".join(SCENARIOS))
+    for s in scenarios:
+        check_choice("scenario", s, tuple(SCENARIOS))
+    weights = tuple(float(check_real("weights", w, low=0.0, high=1e6)) for w in weights)
+    if len(weights) < 2 or len(set(weights)) != len(weights):
+        raise fail("weights", weights, "at least two distinct numbers in [0, 1e6]")
+    weights = tuple(sorted(weights))
+    check_int("timesteps", timesteps, low=1)
+    check_int("n_envs", n_envs, low=1, high=64)
+    check_int("seeds", n_seeds, low=1)
+    jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
+    start = time.perf_counter()
+    trained = train_policies(
+        out, scenarios, weights, timesteps, train_seed, n_envs, jobs=jobs, console=console
+    )
+    training_call = time.perf_counter() - start
+    ev_curve = [(f, t) for f, t in curve_teams() if t != "ev"] if ev_front else []
+    full_curve = curve_teams() if ev_front else []
+    kw = {"n_seeds": n_seeds, "first_seed": first_seed}
+    variants: dict[str, BenchSpec] = {}
+    learned: dict[str, list[tuple[float, str]]] = {}
+    analytic_bench = "analytic" if ev_front else "analytic-no-ev-front"
+    for s in scenarios:
+        learned[s] = [(w, f"learned:{trained[s][w]['path']}") for w in weights]
+        variants[f"bench/{s}/{learned_bench(learned[s])}"] = BenchSpec(
+            scenarios=(s,), teams=tuple(t for _, t in learned[s]), **kw
+        )
+        variants[f"bench/{s}/{analytic_bench}"] = BenchSpec(
+            scenarios=(s,), teams=ANALYTIC_TEAMS + tuple(t for _, t in ev_curve), **kw
+        )
+        for p in PRESETS[1:]:
+            variants[f"bench/{s}/regret-{p}"] = BenchSpec(
+                scenarios=(s,), teams=("regret",), regret_preset=p, **kw
+            )
+    stats = RunStats()
+    runs = run_variants(
+        out,
+        variants,
+        jobs=jobs,
+        backend=backend,
+        ray_address=ray_address,
+        console=console,
+        progress=progress,
+        stats=stats,
+    )
+    scenario_summaries: dict[str, Any] = {}
+    for s in scenarios:
+        main = runs[f"bench/{s}/{learned_bench(learned[s])}"] + runs[f"bench/{s}/{analytic_bench}"]
+        rows = {r["team"]: r["metrics"] for r in summarise(main)}
+        preset_runs = {p: runs[f"bench/{s}/regret-{p}"] for p in PRESETS[1:]}
+        preset_rows = {
+            f"regret ({p})": next(iter(summarise(r)))["metrics"] for p, r in preset_runs.items()
+        }
+        comparisons = front_comparisons(main, preset_runs, s, learned[s], full_curve)
+
+        def stat(m: Mapping[str, Any]) -> dict[str, Any]:
+            return {
+                k: {"mean": m[k]["mean"], "ci95": m[k]["ci95"]} for k in (X_METRIC, Y_METRIC, COST)
+            }
+
+        policies = []
+        for w, team in learned[s]:
+            record = trained[s][w]
+            policies.append(
+                {
+                    "workload_weight": w,
+                    "team": team,
+                    **stat(rows[team]),
+                    "training": {
+                        k: record[k]
+                        for k in (
+                            "robot_steps",
+                            "wall_seconds",
+                            "cpu_seconds",
+                            "robot_steps_per_second",
+                        )
+                    },
+                    "trained_now": record["trained"],
+                    "vs_ev_front": comparisons["policies"].get(team),
+                    "cost_vs_best": comparisons["cost_vs_best"][team],
+                }
+            )
+        analytic = {t: stat(rows[t]) for t in ANALYTIC_TEAMS}
+        analytic["regret"] = {**analytic["regret"], "preset": PRESETS[0]}
+        scenario_summaries[s] = {
+            "policies": policies,
+            "analytic": analytic,
+            "presets": {name: stat(m) for name, m in preset_rows.items()},
+            "ev_front": [{"factor": f, "team": t, **stat(rows[t])} for f, t in full_curve],
+            "points": comparisons["points"],
+            "best_analytic": comparisons["best_analytic"],
+            "dominates": comparisons["dominates"],
+        }
+    training_wall = sum(trained[s][w]["wall_seconds"] for s in scenarios for w in weights)
+    summary = {
+        "study": "learned-front",
+        "seeds": {"first": first_seed, "count": n_seeds, **EVALUATION_SEEDS.to_dict()},
+        "scenarios": list(scenarios),
+        "weights": list(weights),
+        "training": {
+            "algo": "ppo",
+            "timesteps": timesteps,
+            "seed": train_seed,
+            "n_envs": n_envs,
+            "credit": "team",
+            "signal": "found - lambda * services",
+            "policy_wall_seconds": training_wall,
+            "call_wall_seconds": training_call,
+        },
+        "x": X_METRIC,
+        "y": Y_METRIC,
+        "results": scenario_summaries,
+    }
+    write_study(out, summary, learned_front_table(summary), "learned_front")
+    return {**summary, "run": stats.to_dict()}
+
+
+def _cell(stat: Mapping[str, Any], digits: int = 1) -> str:
+    lo, hi = stat["ci95"] if stat.get("ci95") is not None else (math.nan, math.nan)
+    if math.isnan(lo):
+        return f"{stat['mean']:.{digits}f}"
+    return f"{stat['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def _verdict(p: Mapping[str, Any], sep: str = " | ") -> str:
+    from regret_search_env.experiments.studies.common import format_interval
+
+    if p["difference"] is None:
+        return f"{p['verdict']}{sep}-"
+    lo, hi = p["difference"]["ci95"]
+    diff = format_interval({**p["difference"], "significant": lo > 0 or hi < 0})
+    return f"{p['verdict']}{sep}{diff}"
+
+
+def learned_front_table(summary: dict[str, Any]) -> str:
+    """The study's ``table.md``: the policies, the analytic teams, the comparisons."""
+    from regret_search_env.experiments.studies.common import format_interval, seeds_line
+
+    tr = summary["training"]
+    parts = [
+        "# The learned front: PPO trained on found - lambda x services",
+        "",
+        f"{seeds_line(summary['seeds'])}; means [95% CI]. One SB3 PPO policy per scenario and "
+        f"lambda, {tr['timesteps']:,} robot-steps requested (whole rollouts of "
+        f"{tr['n_envs']} copies), training seed {tr['seed']}, the team's mean reward as each "
+        "robot's signal. Mission cost: negative, higher is better. Comparisons with a front "
+        "interpolate it linearly at the point's mean services; the difference front - point "
+        "in found (%) is paired per seed (dominated = the front finds more there).",
+        "",
+    ]
+    for s in summary["scenarios"]:
+        r = summary["results"][s]
+        best = r["best_analytic"]
+        parts += [
+            f"## {s}",
+            "",
+            f"| lambda | services | found (%) | mission cost | - {best} (best analytic) | "
+            "robot-steps | wall s | CPU s | robot-steps/s | vs EV's front |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for p in r["policies"]:
+            t = p["training"]
+            ev = "-" if p["vs_ev_front"] is None else _verdict(p["vs_ev_front"], ": ")
+            parts.append(
+                f"| {p['workload_weight']:g} | {_cell(p[X_METRIC])} | {_cell(p[Y_METRIC])} | "
+                f"{_cell(p[COST], 0)} | {format_interval(p['cost_vs_best'])} | "
+                f"{t['robot_steps']:,} | {t['wall_seconds']:.1f} | {t['cpu_seconds']:.1f} | "
+                f"{t['robot_steps_per_second']:,.0f} | {ev} |"
+            )
+        parts += ["", "| team | services | found (%) | mission cost |", "|---|---|---|---|"]
+        teams = {**r["analytic"], **r["presets"]}
+        for name, m in teams.items():
+            label = f"regret ({m['preset']})" if "preset" in m else name
+            parts.append(
+                f"| {label} | {_cell(m[X_METRIC])} | {_cell(m[Y_METRIC])} | {_cell(m[COST], 0)} |"
+            )
+        for c in r["ev_front"]:
+            parts.append(
+                f"| ev F={c['factor']:g} | {_cell(c[X_METRIC])} | {_cell(c[Y_METRIC])} | "
+                f"{_cell(c[COST], 0)} |"
+            )
+        parts += [
+            "",
+            "Against the learned front: "
+            + ", ".join(
+                f"{b} {'dominated' if d else 'not dominated'}" for b, d in r["dominates"].items()
+            )
+            + ".",
+            "",
+            "| point | services | found (%) | verdict | learned front - point (found %) |",
+            "|---|---|---|---|---|",
+        ]
+        for name, p in r["points"].items():
+            parts.append(f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {_verdict(p)} |")
+        parts.append("")
+    return "\n".join(parts)

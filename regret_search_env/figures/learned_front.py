@@ -1,0 +1,121 @@
+"""The learned-front figure: PPO policies trained for the trade-off against the analytic teams."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from regret_search_env.figures.common import PathLike, interval_errors, save_figure, team_colour
+
+#: Markers of the analytic teams and the regret presets.
+MARKERS = {
+    "regret": "*",
+    "ev": "o",
+    "never": "v",
+    "always": "^",
+    "random": "s",
+    "regret (yg)": "D",
+}
+
+
+def _errorbar(ax: Any, m: dict[str, Any], **style: Any) -> None:
+    """A point at (services, found) with its 95% intervals."""
+    x, x_lo, x_hi = interval_errors(m["human_services"])
+    y, y_lo, y_hi = interval_errors(m["objects_found_pct"])
+    ax.errorbar(x, y, xerr=[[x_lo], [x_hi]], yerr=[[y_lo], [y_hi]], ls="", capsize=2, **style)
+
+
+def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
+    """One panel per scenario: objects found (%) against human services.
+
+    The learned front joins its policies in the order of ``lambda`` (labelled with
+    ``lambda``, one label for policies that land on the same point; bars: 95% intervals
+    over the seeds); EV's front (``ev`` deciding with
+    ``F c_w``, when the study ran it) is the dashed blue curve; the analytic teams and the
+    regret presets are points with their 95% intervals, each baseline's legend entry saying
+    whether the learned front dominates it.
+
+    Args:
+        summary: The summary of
+            :func:`~regret_search_env.experiments.studies.learned_front.run_learned_front`.
+        path: Where to write the PNG.
+
+    Returns:
+        ``path`` as a :class:`~pathlib.Path`.
+    """
+    scenarios = summary["scenarios"]
+    if not scenarios:
+        raise ValueError("plot_learned_front needs at least one scenario")
+    fig = Figure(figsize=(max(6.4 * len(scenarios), 9.0), 7.6), layout="constrained")
+    axes = fig.subplots(1, len(scenarios), squeeze=False)[0]
+    for ax, scenario in zip(axes, scenarios, strict=True):
+        r = summary["results"][scenario]
+        curve = r["ev_front"]
+        if curve:
+            ax.plot(
+                [c["human_services"]["mean"] for c in curve],
+                [c["objects_found_pct"]["mean"] for c in curve],
+                color="#1f77b4",
+                ls="--",
+                marker=".",
+                lw=1.2,
+                alpha=0.8,
+                label="EV's front (deciding with F x c_w)",
+            )
+        pols = r["policies"]
+        xs = [p["human_services"]["mean"] for p in pols]
+        ys = [p["objects_found_pct"]["mean"] for p in pols]
+        ax.plot(
+            xs, ys, color="#ff7f0e", lw=1.8, label="learned front (PPO, found - lambda x services)"
+        )
+        span_x = (max(xs) - min(xs)) or 1.0
+        span_y = (max(ys) - min(ys)) or 1.0
+        groups: list[tuple[float, float, list[str]]] = []  # labels of points that coincide
+        for p, x, y in zip(pols, xs, ys, strict=True):
+            _errorbar(ax, p, color="#ff7f0e", marker="o", ms=5)
+            for gx, gy, names in groups:
+                if abs(x - gx) / span_x < 0.04 and abs(y - gy) / span_y < 0.04:
+                    names.append(f"{p['workload_weight']:g}")
+                    break
+            else:
+                groups.append((x, y, [f"{p['workload_weight']:g}"]))
+        for x, y, names in groups:
+            ax.annotate(
+                "lambda " + ", ".join(names),
+                (x, y),
+                textcoords="offset points",
+                xytext=(5, -10),
+                fontsize=7,
+                color="#d35400",
+            )
+        named = {**r["analytic"], **r["presets"]}
+        order = list(named)
+        for name, m in named.items():
+            label = f"regret ({m['preset']})" if "preset" in m else name
+            if name in r["dominates"]:
+                verdict = r["points"][name]["verdict"]
+                label += f": {verdict}" if verdict != "dominated" else ": dominated by the front"
+            colour = team_colour(name.split(" ")[0], order) if name != "regret (yg)" else "#e377c2"
+            _errorbar(
+                ax,
+                m,
+                color=colour,
+                marker=MARKERS.get(name, "o"),
+                ms=12 if name == "regret" else 7,
+                label=label,
+            )
+        ax.set_xlabel("human services (per episode)")
+        ax.set_ylabel("objects found (%)")
+        ax.set_title(scenario, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(
+            fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False, ncol=2
+        )
+    fig.suptitle(
+        f"Learned front: PPO per workload weight lambda ({summary['seeds']['count']} evaluation "
+        "seeds, 95% CIs)",
+        fontsize=11,
+    )
+    return save_figure(fig, path)

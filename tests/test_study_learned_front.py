@@ -1,0 +1,159 @@
+"""``regret-search study learned-front``: PPO per workload weight, as a front."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from regret_search_env.cli import main
+from regret_search_env.experiments.studies.learned_front import (
+    best_analytic,
+    front_comparisons,
+    policy_dir,
+    run_learned_front,
+    train_policies,
+    training_options,
+)
+
+S = "high_accuracy_low_cost"
+LEARNED = [(0.0, "l0"), (0.1, "l1"), (0.5, "l5")]
+
+
+def runs(team: str, services: list[float], found: list[float], cost: float = -100.0) -> list:
+    """Records of ``team`` on seeds 10000.. (mission cost ``cost`` + the seed's index)."""
+    return [
+        {
+            "scenario": S,
+            "team": team,
+            "seed": 10_000 + i,
+            "metrics": {"human_services": x, "objects_found_pct": y, "mission_cost": cost + i},
+        }
+        for i, (x, y) in enumerate(zip(services, found, strict=True))
+    ]
+
+
+# The learned front in lambda order: 300, 100 and 0 services for 80, 60 and 30 % found.
+FRONT = (
+    runs("l0", [290, 310, 300, 300], [79, 81, 80, 80], cost=-50)
+    + runs("l1", [100, 100, 90, 110], [59, 61, 60, 60], cost=-80)
+    + runs("l5", [0, 0, 0, 0], [29, 31, 30, 30], cost=-200)
+)
+ANALYTIC = (
+    runs("never", [0, 0, 0, 0], [19, 21, 20, 20], cost=-300)  # below l5 at 0 services
+    + runs("always", [200, 200, 190, 210], [49, 51, 50, 50], cost=-70)  # front: 70 at 200
+    + runs("random", [50, 50, 50, 50], [35, 55, 40, 50], cost=-150)  # front: 45 at 50, spread
+    + runs("regret", [400] * 4, [90] * 4, cost=-90)  # beyond the front's workloads
+    + runs("ev", [150] * 4, [70, 71, 69, 70], cost=-60)
+)
+EV_CURVE = [(0.5, "ev_a"), (1.0, "ev")]
+EV_RUNS = runs("ev_a", [50] * 4, [40, 41, 39, 40])
+
+
+def test_the_front_dominates_the_baselines_below_it_and_not_those_on_it() -> None:
+    got = front_comparisons(FRONT + ANALYTIC + EV_RUNS, {}, S, LEARNED, EV_CURVE)
+    never, always, random = (got["points"][b] for b in ("never", "always", "random"))
+    # never: the learned front at 0 services is l5 (found 30, paired per seed: +10 each).
+    assert never["verdict"] == "dominated" and never["between"] == ["l1", "l5"]
+    assert never["lam"] == pytest.approx(1.0) and never["difference"]["mean"] == pytest.approx(10)
+    # always: half-way between l0 and l1 (at 200 services the front finds 70).
+    assert always["verdict"] == "dominated" and always["lam"] == pytest.approx(0.5)
+    assert always["curve_found"] == pytest.approx(70.0)
+    # random: 45 on average where the front finds 45; its seeds spread: on the front.
+    assert random["verdict"] == "on the curve"
+    assert got["dominates"] == {"never": True, "always": True, "random": False}
+    assert got["points"]["regret (calibrated)"]["verdict"] == "outside the curve"
+    # EV's front point by point, and each policy against EV's front.
+    assert got["points"]["ev F=1"]["verdict"] == "beyond the curve"  # 70 where the front has 65
+    assert got["points"]["ev F=0.5"]["verdict"] == "dominated"  # 40 where the front has 45
+    assert got["policies"]["l1"]["verdict"] == "beyond the curve"  # 60 at 100: EV has 50
+    assert got["policies"]["l0"]["verdict"] == "outside the curve"
+
+
+def test_mission_cost_is_compared_with_the_best_analytic_team_paired() -> None:
+    records = FRONT + ANALYTIC
+    assert best_analytic(records, S) == "ev"  # -60 + i: the highest mean
+    got = front_comparisons(records, {}, S, LEARNED, [])
+    beats = got["cost_vs_best"]["l0"]  # -50 + i against -60 + i: +10 on every seed
+    assert beats["mean"] == pytest.approx(10.0) and beats["ci95"] == pytest.approx([10.0, 10.0])
+    assert got["cost_vs_best"]["l5"]["mean"] == pytest.approx(-140.0)
+    assert got["policies"] == {}  # no EV front given
+    with pytest.raises(ValueError, match="runs of the analytic teams"):
+        best_analytic(FRONT, S)
+
+
+def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> None:
+    path = policy_dir(tmp_path, S, 0.05)
+    path.mkdir(parents=True)
+    options = training_options(S, 0.05, 1000, 3, 2)
+    meta = {**options, "hyperparameters": {"n_envs": options.pop("n_envs")}}
+    (path / "metadata.json").write_text(json.dumps(meta), encoding="utf-8")
+    record = {
+        "robot_steps": 5120,
+        "wall_seconds": 2.0,
+        "cpu_seconds": 1.5,
+        "robot_steps_per_second": 2560.0,
+    }
+    (path / "training.json").write_text(json.dumps(record), encoding="utf-8")
+    got = train_policies(tmp_path, [S], [0.05], 1000, seed=3, n_envs=2)
+    assert got[S][0.05] == {**record, "path": str(path), "trained": False}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"weights": (0.1,)}, "weights"),
+        ({"weights": (0.1, 0.1)}, "weights"),
+        ({"weights": (0.0, -1.0)}, "weights"),
+        ({"scenarios": ("nowhere",)}, "scenario"),
+        ({"timesteps": 0}, "timesteps"),
+    ],
+)
+def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        run_learned_front(tmp_path / "out", **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_quick_study_trains_evaluates_and_resumes(tmp_path: Path, capsys, monkeypatch) -> None:
+    # A relative --out, as from a checkout: the teams are learned:study/policies/...
+    monkeypatch.chdir(tmp_path)
+    out = Path("study")
+    stale = policy_dir(out, S, 0.0).with_name(".lambda=0.partial")  # a killed training's
+    stale.mkdir(parents=True)
+    (stale / "policy.npz").write_bytes(b"half")
+    args = ["study", "learned-front", "--quick", "--jobs", "2", "--out", str(out), "--json"]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["scenarios"] == [S] and summary["weights"] == [0.0, 0.5]
+    assert not stale.exists()
+    result = summary["results"][S]
+    for p, w in zip(result["policies"], (0.0, 0.5), strict=True):
+        meta = json.loads((policy_dir(out, S, w) / "metadata.json").read_text())
+        assert meta["workload_weight"] == w and meta["training_signal"].startswith("found")
+        assert p["training"]["robot_steps"] == meta["timesteps"] >= 5000
+        assert p["trained_now"] and p["training"]["robot_steps_per_second"] > 0
+        assert p["cost_vs_best"]["n"] == 2
+    assert set(result["dominates"]) == {"never", "always", "random"}
+    assert result["best_analytic"] in ("regret", "ev", "never", "always", "random")
+    assert (out / "learned_front.png").stat().st_size > 10_000
+    assert "lambda" in (out / "table.md").read_text()
+    # Again: every policy and episode is reused.
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert not any(p["trained_now"] for p in again["results"][S]["policies"])
+    assert again["run"]["episodes"] == 0
+    assert again["results"][S]["policies"] == [
+        {**p, "trained_now": False} for p in result["policies"]
+    ]
+    # Another weight: one policy more, a new bench of the policies, the analytic teams reused.
+    extra = [*args[:-1], "--weights", "0,0.5,1", "--json"]
+    assert main(extra) == 0
+    more = json.loads(capsys.readouterr().out)
+    assert [p["trained_now"] for p in more["results"][S]["policies"]] == [False, False, True]
+    assert more["run"]["episodes"] == 3 * 2  # the three policies on the two seeds
+    benches = sorted(p.name for p in (out / "bench" / S).iterdir())
+    assert [b for b in benches if not b.startswith("learned-")] == ["analytic", "regret-yg"]
+    assert len(benches) == 4  # and the benches of the two sets of policies
