@@ -18,6 +18,13 @@ from regret_search_env.experiments.studies.learned_front import (
 )
 
 S = "high_accuracy_low_cost"
+
+
+def no_training(*args, **kwargs):
+    """A trainer for tests that must not train."""
+    raise AssertionError("nothing is trained here")
+
+
 LEARNED = [(0.0, "l0"), (0.1, "l1"), (0.5, "l5")]
 
 
@@ -96,7 +103,7 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
         "robot_steps_per_second": 2560.0,
     }
     (path / "training.json").write_text(json.dumps(record), encoding="utf-8")
-    got = train_policies(tmp_path, [S], [0.05], 1000, seed=3, n_envs=2)
+    got = train_policies(no_training, tmp_path, [S], [0.05], 1000, seed=3, n_envs=2)
     assert got[S][0.05] == {**record, "path": str(path), "trained": False}
 
 
@@ -112,7 +119,7 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:
     with pytest.raises(ValueError, match=match):
-        run_learned_front(tmp_path / "out", **kwargs)
+        run_learned_front(no_training, tmp_path / "out", **kwargs)
     assert not (tmp_path / "out").exists()
 
 

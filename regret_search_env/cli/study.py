@@ -427,10 +427,12 @@ def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]
         QUICK_WEIGHTS,
         run_learned_front,
     )
+    from regret_search_env.training.sb3 import train
 
     quick = args.quick
     scenarios = args.scenario or (LEARNED_FRONT_SCENARIOS[:1] if quick else LEARNED_FRONT_SCENARIOS)
     return run_learned_front(
+        train,
         args.out,
         scenarios=scenarios,
         weights=args.weights or (QUICK_WEIGHTS if quick else LEARNED_FRONT_WEIGHTS),

@@ -58,7 +58,7 @@ import math
 import os
 import shutil
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -163,15 +163,15 @@ def _recorded_options(path: Path) -> dict[str, Any] | None:
     }
 
 
-def _train_one(job: tuple[str, dict[str, Any]]) -> dict[str, Any]:
-    """Train one policy into a temporary directory, then rename it into place.
+def _train_one(job: tuple[Callable[..., Any], str, dict[str, Any]]) -> dict[str, Any]:
+    """Train one policy (``job``: trainer, path, options) elsewhere, then move it to ``path``.
 
-    Runs in a worker process (or in this one for ``jobs = 1``): one torch thread, the
+    The policy is trained into a temporary directory beside ``path`` and renamed when
+    complete. Runs in a worker process (or in this one for ``jobs = 1``): one torch thread, the
     environments stepped in this process, so the CPU seconds measured here are the policy's.
     Returns its ``training.json``.
     """
-    target, options = Path(job[0]), job[1]
-    from regret_search_env.training.sb3 import train
+    train, target, options = job[0], Path(job[1]), job[2]
 
     partial = target.with_name(f".{target.name}.partial")
     if partial.exists():
@@ -207,6 +207,7 @@ def _train_one(job: tuple[str, dict[str, Any]]) -> dict[str, Any]:
 
 
 def train_policies(
+    trainer: Callable[..., Any],
     out: str | Path,
     scenarios: Sequence[str],
     weights: Sequence[float],
@@ -218,11 +219,13 @@ def train_policies(
 ) -> dict[str, dict[float, dict[str, Any]]]:
     """Train (or reuse) the policy of every scenario and weight; their training records.
 
-    Returns ``{scenario: {weight: training.json + {"path", "trained"}}}`` (``trained``:
-    whether this call trained it). ``jobs > 1`` trains that many policies at a time, each
-    in its own process with one torch thread.
+    ``trainer`` is :func:`regret_search_env.training.sb3.train` (passed in: the tools do not
+    import each other, and the CLI, which may, hands it over). Returns ``{scenario:
+    {weight: training.json + {"path", "trained"}}}`` (``trained``: whether this call
+    trained it). ``jobs > 1`` trains that many policies at a time, each in its own process
+    with one torch thread.
     """
-    todo: list[tuple[str, dict[str, Any]]] = []
+    todo: list[tuple[Callable[..., Any], str, dict[str, Any]]] = []
     for s in scenarios:
         for w in weights:
             path = policy_dir(out, s, w)
@@ -232,20 +235,20 @@ def train_policies(
                 continue
             if recorded is not None and console is not None:
                 console.print(f"{path}/: trained with other options, retraining")
-            todo.append((str(path), options))
+            todo.append((trainer, str(path), options))
     if console is not None and todo:
         console.print(f"training {len(todo)} PPO policies ({jobs} at a time)")
     done: set[str] = set()
     if jobs > 1 and len(todo) > 1:
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            for path, record in zip((p for p, _ in todo), pool.map(_train_one, todo), strict=True):
+            for path, record in zip((j[1] for j in todo), pool.map(_train_one, todo), strict=True):
                 done.add(path)
                 _report(console, path, record)
     else:
         for job in todo:
             record = _train_one(job)
-            done.add(job[0])
-            _report(console, job[0], record)
+            done.add(job[1])
+            _report(console, job[1], record)
     result: dict[str, dict[float, dict[str, Any]]] = {}
     for s in scenarios:
         result[s] = {}
@@ -334,6 +337,7 @@ def _paired_difference(
 
 
 def run_learned_front(
+    trainer: Callable[..., Any],
     out: str | Path,
     n_seeds: int = 30,
     first_seed: int = EVALUATION_SEEDS.start,
@@ -355,6 +359,9 @@ def run_learned_front(
     included, :class:`~.common.RunStats`).
 
     Args:
+        trainer: The trainer, :func:`regret_search_env.training.sb3.train` (passed in:
+            ``experiments`` does not import ``training``; any function with its signature
+            and its ``out`` format will do).
         out: The output directory (policies and benches inside it).
         n_seeds: Paired evaluation seeds (>= 1; intervals need 2).
         first_seed: The first evaluation seed.
@@ -395,7 +402,7 @@ def run_learned_front(
     jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
     start = time.perf_counter()
     trained = train_policies(
-        out, scenarios, weights, timesteps, train_seed, n_envs, jobs=jobs, console=console
+        trainer, out, scenarios, weights, timesteps, train_seed, n_envs, jobs=jobs, console=console
     )
     training_call = time.perf_counter() - start
     ev_curve = [(f, t) for f, t in curve_teams() if t != "ev"] if ev_front else []
