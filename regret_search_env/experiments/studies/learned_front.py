@@ -9,10 +9,10 @@ fifth of the objects without asking and the ``always`` team about three quarters
 360 services: the average service is worth about ``0.14`` objects, the first ones (a
 "present" reading of a likely cell) more, those beyond ``always`` (the regret team's 670
 services for 91 %) about ``0.06``. So at ``0`` a policy gains by asking on most readings
-and above about ``0.2`` by never asking; the weights (:data:`LEARNED_FRONT_WEIGHTS`) are
-spaced most densely in ``0.05 .. 0.2``, where the trained policies switch from asking a lot
-to not at all, and reach ``1`` so that the never-asking end is on the front in both
-scenarios.
+and from a weight near ``0.1 .. 0.2`` by never asking (the policies trained with the
+defaults switch between ``0.1`` and ``0.13``); the weights (:data:`LEARNED_FRONT_WEIGHTS`)
+are spaced most densely in ``0.05 .. 0.2`` and reach ``1`` so that the never-asking end is
+on the front in both scenarios.
 
 Every policy is evaluated as the team ``learned:PATH`` on the evaluation seeds, with the
 analytic teams (``regret``, ``ev``, ``never``, ``always``, ``random``) and the
