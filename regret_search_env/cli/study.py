@@ -32,13 +32,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
     studies = study.add_subparsers(dest="study", required=True, metavar="STUDY")
     about = "every modelling choice switched to its alternative: its paired effects"
     choices = studies.add_parser("choices", help=about, description=about, **fmt)
-    choices.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=",".join(CHOICES_SCENARIOS),
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios}",
-    )
+    add_scenarios(choices, lists, CHOICES_SCENARIOS)
     choices.add_argument(
         "--teams",
         type=csv_list,
@@ -121,13 +115,7 @@ def add_robustness(studies: Any, lists: HelpLists) -> None:
 
     about = "each paper claim over a Latin hypercube of regret parameter sets: outcome shares"
     parser = studies.add_parser("robustness", help=about, description=about, **lists.fmt)
-    parser.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=",".join(ROBUSTNESS_SCENARIOS),
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios}",
-    )
+    add_scenarios(parser, lists, ROBUSTNESS_SCENARIOS)
     parser.add_argument(
         "--sets",
         type=positive_int,
@@ -144,13 +132,7 @@ def add_front(studies: Any, lists: HelpLists) -> None:
 
     about = "EV with its decision c_w swept (a curve) against the regret presets and baselines"
     parser = studies.add_parser("front", help=about, description=about, **lists.fmt)
-    parser.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=",".join(FRONT_SCENARIOS),
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios}",
-    )
+    add_scenarios(parser, lists, FRONT_SCENARIOS)
     parser.add_argument(
         "--presets",
         type=csv_list,
@@ -269,6 +251,19 @@ def add_sensitivity(studies: Any, lists: HelpLists) -> None:
         f"({sizes(1)})",
     )
     add_common(parser, lists, seeds=20, quick=3)
+
+
+def add_scenarios(
+    parser: argparse.ArgumentParser, lists: HelpLists, default: tuple[str, ...]
+) -> None:
+    """``--scenario S[,S...]``: the scenarios a study runs (default: ``default``)."""
+    parser.add_argument(
+        "--scenario",
+        type=csv_list,
+        default=",".join(default),
+        metavar="S[,S...]",
+        help=f"comma-separated scenarios: {lists.scenarios}",
+    )
 
 
 def add_common(
