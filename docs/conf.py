@@ -208,7 +208,7 @@ def _markdown_headings(app, what, name, obj, options, lines) -> None:
 
 
 def _public_bases(app, name, obj, options, bases) -> None:
-    """Show a private base class (``_ObservationAgent``) as the public bases it stands for."""
+    """Show a private base class (a ``_Name``) as the public bases it stands for."""
     i = 0
     while i < len(bases):
         base = bases[i]

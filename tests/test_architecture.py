@@ -38,6 +38,7 @@ LAYERS = {
     f"{PACKAGE}.core": "core",
     f"{PACKAGE}.env": "env",
     f"{PACKAGE}.regret_search_v0": "env",
+    f"{PACKAGE}.vector": "env",  # the batched simulator: the environment with an episode axis
     f"{PACKAGE}.policies": "data",
     f"{PACKAGE}.agents": "agents",
     f"{PACKAGE}.tables": "tables",

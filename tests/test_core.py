@@ -18,8 +18,8 @@ from regret_search_env.core import EventLog, RobotStatus, SearchState
 from regret_search_env.core.mechanics import Mechanics
 from regret_search_env.env.config import ScenarioConfig
 from regret_search_env.env.observation import (
-    CELL_FIELDS,
     INDEX,
+    STATUS_FIELDS,
     ObservationBuilder,
     ObservationLayout,
 )
@@ -88,19 +88,24 @@ def test_observations_are_filled_by_field_name():
     assert (rows[:, INDEX["next_human_cost"]] == np.float32(cost)).all()
 
 
-def test_entry_table_columns_follow_the_field_names():
-    """The per-cell table holds CELL_FIELDS in order; only a pending robot sees p and o."""
+def test_cell_entries_follow_the_status():
+    """Only a pending robot sees p and o; the status entries are one-hot; the prior always."""
     env = started()
-    table = ObservationBuilder.entry_table(env.search)
-    assert table.shape == (3, 24, 4, len(CELL_FIELDS))
-    col = {name: i for i, name in enumerate(CELL_FIELDS)}
-    pending, waiting = int(RobotStatus.PENDING), int(RobotStatus.WAITING)
-    assert np.array_equal(
-        table[:, :, pending, col["p_correct"]], env.search.p_correct.astype(np.float32)
-    )
-    assert not table[:, :, waiting, col["p_correct"]].any()
-    assert (table[:, :, waiting, col["waiting"]] == 1).all()
-    assert not table[:, :, waiting, col["pending"]].any()
+    state = env.search
+    builder = ObservationBuilder(env.layout, state, env.config.c_wrong, env.config.sensors)
+    observed = state.world.observations.reshape(state.p_correct.shape)
+    for status in RobotStatus:
+        state.status[:] = int(status)
+        rows = builder.build()
+        for r in range(3):
+            c = int(state.cell[r])
+            pending = status == RobotStatus.PENDING
+            want_p = np.float32(state.p_correct[r, c]) if pending else 0.0
+            assert rows[r, INDEX["p_correct"]] == want_p
+            assert rows[r, INDEX["observed_present"]] == float(pending and observed[r, c])
+            assert rows[r, INDEX["cell_prior"]] == np.float32(state.priors[r, c])
+            hot = [rows[r, INDEX[name]] for name in STATUS_FIELDS]
+            assert hot == [float(i == int(status)) for i in range(len(STATUS_FIELDS))]
 
 
 def test_event_log_reads_line_p_from_the_state():

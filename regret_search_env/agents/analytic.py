@@ -15,7 +15,7 @@ exactly (:meth:`~regret_search_env.env.observation.ObservationLayout.human_cost_
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,8 +35,18 @@ _P = INDEX["p_correct"]
 _PENDING = INDEX["pending"]
 
 
-class _ObservationAgent(Agent):
-    """Shared plumbing: stack the observations, decide for the pending robots."""
+class ObservationAgent(Agent):
+    """An agent whose decision is a vectorised function of the observation rows.
+
+    Subclasses write :meth:`decide` on an ``(n, D)`` array; :meth:`act` stacks the
+    observations and keeps the decisions of the pending robots. A batch of episodes
+    (:class:`~regret_search_env.agents.batch.BatchTeam`) calls :meth:`decide` once on
+    every robot of every episode when the agent is :attr:`stateless`.
+    """
+
+    #: Whether :meth:`decide` depends on the rows alone (no state between calls): then
+    #: one call on the rows of many episodes gives each row the decision it gets alone.
+    stateless: ClassVar[bool] = True
 
     def __init__(self, layout: ObservationLayout, c_wrong: float, c_range: float) -> None:
         self.layout = layout
@@ -44,7 +54,7 @@ class _ObservationAgent(Agent):
         self.c_range = float(c_range)
 
     @classmethod
-    def for_env(cls, env: Any, **kwargs: Any) -> _ObservationAgent:
+    def for_env(cls, env: Any, **kwargs: Any) -> ObservationAgent:
         """Build the agent from ``env``'s public configuration (a wrapped env is fine)."""
         base = getattr(env, "unwrapped", env)
         cfg = base.config
@@ -64,7 +74,7 @@ class _ObservationAgent(Agent):
         """Whether each robot (one row of ``obs``) asks for the human, if it is pending."""
 
 
-class DecisionModelAgent(_ObservationAgent):
+class DecisionModelAgent(ObservationAgent):
     """Asks for the human iff its decision model's net advantage is positive."""
 
     def __init__(
@@ -119,7 +129,7 @@ class ExpectedValueAgent(DecisionModelAgent):
         return cls(base.layout, cfg.c_wrong, cfg.cost_range, ExpectedValueModel())
 
 
-class AlwaysRequestAgent(_ObservationAgent):
+class AlwaysRequestAgent(ObservationAgent):
     """Every pending robot asks for the human."""
 
     name = "always"
@@ -128,7 +138,7 @@ class AlwaysRequestAgent(_ObservationAgent):
         return np.ones(obs.shape[0], dtype=bool)
 
 
-class NeverRequestAgent(_ObservationAgent):
+class NeverRequestAgent(ObservationAgent):
     """No robot ever asks for the human (option R always)."""
 
     name = "never"
@@ -137,13 +147,14 @@ class NeverRequestAgent(_ObservationAgent):
         return np.zeros(obs.shape[0], dtype=bool)
 
 
-class RandomAgent(_ObservationAgent):
+class RandomAgent(ObservationAgent):
     """Each pending robot asks for the human with probability ``p_request``.
 
     Seeded by :meth:`reset` (``seed``) or at construction, so runs are reproducible.
     """
 
     name = "random"
+    stateless: ClassVar[bool] = False  # its random stream moves with every call
 
     def __init__(
         self,

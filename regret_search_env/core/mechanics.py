@@ -53,6 +53,32 @@ FinalRecord = tuple[int, int, bool, bool, str]
 PlanHook = Callable[[int, int, NDArray[np.bool_], NDArray[np.float64]], None]
 
 
+def line_terms(
+    model: SeparableModel, costs: NDArray[np.float64], c_wrong: float, c_range: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """The separable model's terms of the line positions, and what the compiled ordering needs.
+
+    ``costs`` is ``c_H(1..R)`` on its last axis (one schedule, or one per episode of a
+    batch: every entry is computed elementwise, so a row of a batch gets the floats of the
+    schedule alone). Returns ``qx`` and ``qy`` (float64, C-contiguous, ``costs``' shape),
+    whether each schedule's terms are all finite (the kernel's comparisons are numpy's on
+    finite values only: a user's model may give NaN or inf terms, and those schedules are
+    ordered in numpy) and whether both terms are non-increasing along the line (then
+    either rule, with ``w`` and ``1 - w >= 0``, is too, in floating point as well: the
+    kernel evaluates only the leading positions someone is willing to take).
+    """
+    x, y = model.terms_unchecked(costs, np.float64(c_wrong), np.float64(c_range))
+    x = np.ascontiguousarray(np.broadcast_to(x, costs.shape), dtype=np.float64)
+    y = np.ascontiguousarray(np.broadcast_to(y, costs.shape), dtype=np.float64)
+    finite = np.isfinite(x).all(axis=-1) & np.isfinite(y).all(axis=-1)
+    monotone = (
+        finite
+        & (np.diff(x, axis=-1) <= 0.0).all(axis=-1)
+        & (np.diff(y, axis=-1) <= 0.0).all(axis=-1)
+    )
+    return x, y, finite, monotone
+
+
 class _Step:
     """The working values of one step: rewards, statuses and what the events record."""
 
@@ -146,6 +172,11 @@ class Mechanics:
         self._n_total = n * config.cells_per_region
         self.set_human_costs(config.schedule.values(n).tolist())
 
+    @property
+    def travel_costs(self) -> NDArray[np.float64]:
+        """``(H, W)`` the travel cost ``kappa * dist`` of a move by cell offset ``(|dr|, |dc|)``."""
+        return np.array(self._cost_rows, dtype=np.float64)
+
     # -- episode set-up ----------------------------------------------------------------------
     def reset(self, state: SearchState) -> EventLog:
         """Prepare the per-episode tables of ``state`` (a new episode); its empty history."""
@@ -182,22 +213,14 @@ class Mechanics:
     def set_human_costs(self, cost_list: list[float]) -> None:
         """Derive the station's tables from the schedule ``c_H(1..R)`` (the state's list)."""
         costs = np.array(cost_list, dtype=np.float64)
-        cw, cr = np.float64(self.config.c_wrong), np.float64(self.config.cost_range)
         self._monotone = False
         x = y = costs
         if self._rule is not None:
             assert isinstance(self.model, SeparableModel)
-            x, y = self.model.terms_unchecked(costs, cw, cr)
-            x = np.ascontiguousarray(np.broadcast_to(x, costs.shape), dtype=np.float64)
-            y = np.ascontiguousarray(np.broadcast_to(y, costs.shape), dtype=np.float64)
-            # The kernel's comparisons are numpy's on finite values only (a user's model may
-            # give NaN or inf terms: those schedules are ordered in numpy).
-            self._finite_terms = bool(np.isfinite(x).all() and np.isfinite(y).all())
-            # Either rule, with w and 1 - w >= 0, is non-increasing along the line, in
-            # floating point too, whenever both terms are (expected value: qy = c_w).
-            self._monotone = self._finite_terms and bool(
-                (np.diff(x) <= 0.0).all() and (np.diff(y) <= 0.0).all()
+            x, y, finite, monotone = line_terms(
+                self.model, costs, self.config.c_wrong, self.config.cost_range
             )
+            self._finite_terms, self._monotone = bool(finite), bool(monotone)
         self._line_x, self._line_y = x, y
         self._costs = costs
 
@@ -487,4 +510,4 @@ class Mechanics:
         return out
 
 
-__all__ = ["FinalRecord", "Mechanics", "PlanHook"]
+__all__ = ["FinalRecord", "Mechanics", "PlanHook", "line_terms"]

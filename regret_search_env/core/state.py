@@ -42,6 +42,36 @@ class RobotStatus(IntEnum):
     FINISHED = 3
 
 
+def episode_tables(
+    world: World, sensors: NDArray[np.float64], c_wrong: float, decision_p: str = "posterior"
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The per-cell tables an episode derives from its world: priors, ``p_r``, local costs.
+
+    Written once for every simulator of the package (:meth:`SearchState.start` and the
+    batched :mod:`regret_search_env.vector`), so both decide and plan on the same floats.
+
+    Args:
+        world: The episode's world.
+        sensors: ``(R, 2)`` each robot's ``(a_r, d_r)``.
+        c_wrong: The cost ``c_w`` of a wrong final detection.
+        decision_p: ``"posterior"`` or ``"prior_predictive"`` (docs/model.md section 2).
+
+    Returns:
+        ``(R, H W)`` float64 arrays: the priors ``q`` (a view of the world's), the
+        ``p_correct`` of every decision and the planner's local cost ``(1 - pbar) c_w``.
+    """
+    n = world.n_robots
+    cells = int(np.prod(world.region_shape))
+    priors = world.priors.reshape(n, cells)
+    a, d = sensors[:, 0:1], sensors[:, 1:2]
+    if decision_p == "prior_predictive":
+        p_correct = detection_accuracy(priors, a, d)
+    else:
+        p_correct = posterior_correct(priors, a, d, world.observations.reshape(n, cells))
+    local_cost = (1.0 - detection_accuracy(priors, a, d)) * c_wrong
+    return priors, p_correct, local_cost
+
+
 @dataclass(eq=False, slots=True)
 class SearchState:
     """One episode of the search, as the mechanics advance it.
@@ -162,7 +192,7 @@ class SearchState:
         """
         n = world.n_robots
         cells = int(np.prod(world.region_shape))
-        priors = world.priors.reshape(n, cells)
+        priors, p_correct, local_cost = episode_tables(world, sensors, c_wrong, decision_p)
         observed = world.observations.reshape(n, cells)
         a, d = sensors[:, 0:1], sensors[:, 1:2]
         visited = np.zeros((n, cells), dtype=bool)
@@ -173,12 +203,8 @@ class SearchState:
             n_cells=cells,
             k_target=k_target,
             priors=priors,
-            p_correct=(
-                detection_accuracy(priors, a, d)
-                if decision_p == "prior_predictive"
-                else posterior_correct(priors, a, d, observed)
-            ),
-            local_cost=(1.0 - detection_accuracy(priors, a, d)) * c_wrong,
+            p_correct=p_correct,
+            local_cost=local_cost,
             observed=observed.tolist(),
             human=world.human_observations.reshape(n, cells).tolist(),
             objects=world.objects.reshape(n, cells).tolist(),
@@ -204,4 +230,4 @@ class SearchState:
         return self.terminated or self.truncated
 
 
-__all__ = ["RobotStatus", "SearchState"]
+__all__ = ["RobotStatus", "SearchState", "episode_tables"]

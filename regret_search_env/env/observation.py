@@ -60,19 +60,21 @@ FATIGUE_FIELD: tuple[str, float, float, str] = (
 )
 #: Index of every entry by name (``fatigue`` exists only in layouts with a fatigue model).
 INDEX: dict[str, int] = {f[0]: i for i, f in enumerate((*OBSERVATION_FIELDS, FATIGUE_FIELD))}
-#: The entries that depend only on the robot, its cell and its status, gathered from one
-#: table per episode (:meth:`ObservationBuilder.entry_table`); contiguous in the layout.
-CELL_FIELDS = ("p_correct", "observed_present", "cell_prior", "pending", "waiting", "exchange",
-               "finished")  # fmt: skip
-#: The one-hot status entries, in the order of :class:`RobotStatus`'s values.
+#: The one-hot status entries, in the order of :class:`RobotStatus`'s values (the compiled
+#: filling writes entry ``pending + status``: they must be contiguous, in that order).
 STATUS_FIELDS = ("pending", "waiting", "exchange", "finished")
-_CELL0 = INDEX[CELL_FIELDS[0]]
-if [INDEX[f] for f in CELL_FIELDS] != list(range(_CELL0, _CELL0 + len(CELL_FIELDS))):
-    raise AssertionError("CELL_FIELDS must be contiguous in OBSERVATION_FIELDS")  # pragma: no cover
-if [s.name.lower() for s in sorted(RobotStatus)] != list(STATUS_FIELDS):
+if [s.name.lower() for s in sorted(RobotStatus)] != list(STATUS_FIELDS) or [
+    INDEX[f] for f in STATUS_FIELDS
+] != list(range(INDEX["pending"], INDEX["pending"] + len(STATUS_FIELDS))):
     raise AssertionError("STATUS_FIELDS must follow RobotStatus")  # pragma: no cover
+
 # Indices the compiled filling writes (read as constants when it is compiled).
-_N_CELL = len(CELL_FIELDS)
+_PENDING = int(RobotStatus.PENDING)
+_P = INDEX["p_correct"]
+_OBSERVED = INDEX["observed_present"]
+_PRIOR = INDEX["cell_prior"]
+_STATUS0 = INDEX[STATUS_FIELDS[0]]
+_N_STATUS = len(STATUS_FIELDS)
 _LINE_POSITION = INDEX["line_position"]
 _LINE_LENGTH = INDEX["line_length"]
 _NEXT_HUMAN_COST = INDEX["next_human_cost"]
@@ -199,12 +201,11 @@ def vector_space(space: Any) -> Any:
 class ObservationBuilder:
     """Builds the ``(R, D)`` observations of an episode from its :class:`SearchState`.
 
-    One builder per episode: at construction it gathers the entries that depend only on
-    the robot, its cell and its status (:data:`CELL_FIELDS`, from the state's posteriors,
-    the world's readings and the priors) into one table, and the constant entries
-    (``c_wrong``, ``sensor_a``, ``sensor_d``) into a template. :meth:`build` then fills the
-    rest from the state's counters with a compiled loop. Every index comes from
-    :data:`INDEX`, i.e. from :data:`OBSERVATION_FIELDS`.
+    One builder per episode: at construction it gathers the constant entries
+    (``c_wrong``, ``sensor_a``, ``sensor_d``) into a template; :meth:`build` then fills the
+    rest from the state with :func:`fill_observations`, the compiled filling that the
+    batched simulator (:mod:`regret_search_env.vector`) calls for each of its episodes too.
+    Every index comes from :data:`INDEX`, i.e. from :data:`OBSERVATION_FIELDS`.
     """
 
     def __init__(
@@ -217,27 +218,12 @@ class ObservationBuilder:
         """The builder of ``state``'s episode under ``layout``."""
         self.layout = layout
         self.state = state
-        self.table = self.entry_table(state)
-        self.template = self.constant_part(layout, c_wrong, sensors)
-        n = layout.n_robots
-        self._line_pos = (np.arange(1, n + 1) / n).astype(np.float32)
-        self._line_buffer = np.zeros(n, dtype=np.int64)
-        self._shape = (n, layout.size)
-        self._scales = (float(layout.cells), layout.c_scale, layout.max_steps)
-
-    @staticmethod
-    def entry_table(state: SearchState) -> NDArray[np.float32]:
-        """The :data:`CELL_FIELDS` of every robot, cell and status: ``(R, H W, 4, 7)``."""
         n, cells = state.p_correct.shape
-        table = np.zeros((n, cells, len(STATUS_FIELDS), _N_CELL))
-        col = {name: i for i, name in enumerate(CELL_FIELDS)}
-        pending = int(RobotStatus.PENDING)  # p_correct and observed_present: pending only
-        table[:, :, pending, col["p_correct"]] = state.p_correct
-        table[:, :, pending, col["observed_present"]] = state.world.observations.reshape(n, cells)
-        table[:, :, :, col["cell_prior"]] = state.priors[:, :, None]
-        for status, name in enumerate(STATUS_FIELDS):
-            table[:, :, status, col[name]] = 1.0
-        return table.astype(np.float32)
+        self._observed = state.world.observations.reshape(n, cells)
+        self.template = self.constant_part(layout, c_wrong, sensors)
+        self._line_pos = line_positions(layout.n_robots)
+        self._line_buffer = np.zeros(layout.n_robots, dtype=np.int64)
+        self._shape = (layout.n_robots, layout.size)
 
     @staticmethod
     def constant_part(
@@ -252,40 +238,59 @@ class ObservationBuilder:
 
     def build(self) -> NDArray[np.float32]:
         """The ``(R, D)`` float32 observations of every robot now."""
-        state = self.state
+        state, layout = self.state, self.layout
         line = state.line
         length = len(line)
         buffer = self._line_buffer  # the line as int64, without building an array
         buffer[:length] = line
-        shape, (cells, c_scale, max_steps) = self._shape, self._scales
-        n, k = shape[0], state.k_target
-        out = np.empty(shape, dtype=np.float32)
-        _fill(
-            out, self.table, self.template, state.cell, state.status, buffer, length,
-            self._line_pos, state.final_count, cells,
-            length / n,
-            state.human_costs[min(length, n - 1)] / c_scale,
-            min(1.0, state.n_declared / k) if k else 0.0,
-            min(1.0, state.t / max_steps),
+        out = np.empty(self._shape, dtype=np.float32)
+        fill_observations(
+            out, self.template, state.p_correct, self._observed, state.priors, state.cell,
+            state.status, buffer, length, self._line_pos, state.final_count,
+            float(layout.cells), state.human_costs[min(length, layout.n_robots - 1)],
+            layout.c_scale, state.n_declared, state.k_target, state.t, layout.max_steps,
             -1.0 if state.fatigue is None else state.fatigue,
         )  # fmt: skip
         return out
 
 
-def _fill(out, table, template, cells, status, line, length, line_pos, final_count, n_cells,
-          length_obs, next_cost, declared, elapsed, fatigue):  # fmt: skip
-    """The observations of :meth:`ObservationBuilder.build` (compiled with numba).
+def line_positions(n_robots: int) -> NDArray[np.float32]:
+    """The ``line_position`` entry of positions ``1..R``: ``position / R`` as float32."""
+    return (np.arange(1, n_robots + 1) / n_robots).astype(np.float32)
 
-    ``fatigue`` is written only when the layout has the entry (``out`` is wide enough).
+
+def fill_observations(out, template, p_correct, observed, priors, cells, status, line, length,
+                      line_pos, final_count, n_cells, next_cost, c_scale, n_declared,
+                      k_target, t, max_steps, fatigue):  # fmt: skip
+    """Write one episode's ``(R, D)`` observations into ``out`` (compiled with numba).
+
+    The one filling of the package: :class:`ObservationBuilder` calls it for the
+    environment and :mod:`regret_search_env.vector` for each episode of a batch. Entries
+    are cast to float32 from the same float64 values either way. ``p_correct``, ``observed``
+    and ``priors`` are ``(R, H W)``; ``line[:length]`` the line; ``next_cost`` is
+    ``c_H(L + 1)`` (or ``c_H(R)`` for a full line); ``fatigue`` is written only when the
+    layout has the entry (``out`` is wide enough).
     """
-    for r in range(out.shape[0]):
+    n = out.shape[0]
+    length_obs = length / n
+    next_obs = next_cost / c_scale
+    declared = min(1.0, n_declared / k_target) if k_target else 0.0
+    elapsed = min(1.0, t / max_steps)
+    for r in range(n):
         for c in range(out.shape[1]):
             out[r, c] = template[r, c]
-        cell, state = cells[r], status[r]
-        for c in range(_N_CELL):
-            out[r, _CELL0 + c] = table[r, cell, state, c]
+        cell, x = cells[r], status[r]
+        if x == _PENDING:  # p_correct and observed_present: pending robots only
+            out[r, _P] = p_correct[r, cell]
+            out[r, _OBSERVED] = 1.0 if observed[r, cell] else 0.0
+        else:
+            out[r, _P] = 0.0
+            out[r, _OBSERVED] = 0.0
+        out[r, _PRIOR] = priors[r, cell]
+        for s in range(_N_STATUS):
+            out[r, _STATUS0 + s] = 1.0 if s == x else 0.0
         out[r, _LINE_LENGTH] = length_obs
-        out[r, _NEXT_HUMAN_COST] = next_cost
+        out[r, _NEXT_HUMAN_COST] = next_obs
         out[r, _DECLARED] = declared
         out[r, _PROGRESS] = final_count[r] / n_cells
         out[r, _ELAPSED] = elapsed
@@ -300,4 +305,4 @@ try:
 except ImportError:  # pragma: no cover - numba is a core dependency
     pass
 else:
-    _fill = _numba.njit(cache=True, nogil=True)(_fill)
+    fill_observations = _numba.njit(cache=True, nogil=True)(fill_observations)

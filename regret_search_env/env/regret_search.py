@@ -457,6 +457,11 @@ class RegretSearchEnv(ParallelEnv):
         return np.array(self.search.human_costs)
 
     @property
+    def fixed_world(self) -> World | None:
+        """The explicit world every reset starts from, or ``None`` (a world per seed)."""
+        return self._fixed_world
+
+    @property
     def step_count(self) -> int:
         """Steps taken in this episode."""
         return self._state("step_count").t

@@ -47,22 +47,14 @@ the bench's process does, even when it is killed (SIGKILL): see :func:`_worker_i
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import itertools
 import json
 import os
-import signal
-import sys
-import threading
-import time
 from collections import Counter
-from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -74,7 +66,7 @@ from rich.progress import (
 
 import regret_search_env
 from regret_search_env._validation import check_choice, check_int, fail
-from regret_search_env.agents import make_team, run_episode, team_names
+from regret_search_env.agents import team_names
 from regret_search_env.decision import DEFAULT_PRESET, RegretModel
 from regret_search_env.env.config import SCENARIOS, ScenarioConfig
 from regret_search_env.env.observation import OBSERVATION_VERSION
@@ -85,6 +77,8 @@ from regret_search_env.experiments.claims import (
     claim_warnings,
     summarise,
 )
+from regret_search_env.experiments.extras import episode_extras
+from regret_search_env.experiments.runner import ENGINES, execute, run_task
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS, check_evaluation_seeds
 from regret_search_env.experiments.store import (
     CONFIG_FILE,
@@ -284,68 +278,6 @@ class BenchSpec:
         return out
 
 
-def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
-    """Run one ``(scenario, team, seed)`` episode and return its record."""
-    start = time.perf_counter()
-    env, agent = make_team(
-        task["team"],
-        task["scenario"],
-        ordering=spec.ordering,
-        regret_preset=spec.regret_preset,
-        regret_model=spec.regret_model(),
-        seed=task["seed"],
-        trusted=spec.trust_policy_files,
-        **spec.overrides,
-    )
-    series = None
-    if env.config.fatigue is None:
-        metrics = run_episode(env, agent, seed=task["seed"])
-    else:  # a tiring human: keep the per-step series of experiments.fatigue as well
-        regret = spec.regret_model() or RegretModel.preset(spec.regret_preset or DEFAULT_PRESET)
-        metrics, series = fatigue.play_recording(env, agent, task["seed"], regret)
-    metrics.update(episode_extras(env))
-    record = {**task, "metrics": metrics, "seconds": time.perf_counter() - start}
-    if series is not None:
-        record["series"] = series
-    return record
-
-
-def episode_extras(env: Any) -> dict[str, float]:
-    """Measures of an episode beyond ``metrics()`` that the claims of docs/model.md section 9 use.
-
-    * ``overtakes``: waiting robots placed behind a newcomer, summed over steps (the line is
-      dynamic when this is positive);
-    * for one-robot scenarios, the path measures of the ``path_planning`` claim:
-      ``path_step_distance`` (mean length of a move), ``path_random_distance`` (mean
-      distance from the robot to the unvisited cells it could have gone to instead) and
-      ``path_early_cost_gain`` (expected local cost of the first half of the visited cells
-      minus that of the second half: positive when cheap cells come first).
-    """
-    out = {"overtakes": float(sum(len(ev.overtaken) for ev in env.history))}
-    if env.config.n_robots == 1:
-        cells = env.path_cells(0)
-        dist = env.distances()
-        moves = [dist[a, b] for a, b in itertools.pairwise(cells)]
-        unvisited = np.ones(env.config.cells_per_region, dtype=bool)
-        alternatives = []
-        for a in cells[:-1]:
-            unvisited[a] = False
-            if unvisited.any():
-                alternatives.append(float(dist[a, unvisited].mean()))
-        cost = env.local_costs(0)[cells]
-        half = len(cells) // 2
-        out["path_step_distance"] = float(np.mean(moves)) if moves else 0.0
-        out["path_random_distance"] = float(np.mean(alternatives)) if alternatives else 0.0
-        out["path_early_cost_gain"] = (
-            float(cost[:half].mean() - cost[half:].mean()) if half else 0.0
-        )
-    return out
-
-
-def _worker(args: tuple[dict[str, Any], BenchSpec]) -> dict[str, Any]:
-    return run_task(*args)
-
-
 def run_bench(
     spec: BenchSpec,
     out: str | Path,
@@ -354,8 +286,13 @@ def run_bench(
     ray_address: str | None = None,
     console: Console | None = None,
     progress: bool = True,
+    engine: str = "env",
 ) -> dict[str, Any]:
     """Run (or resume) a bench into ``out`` and write its summary, table and plots.
+
+    ``engine`` plays the episodes on the environment (``"env"``) or on the batched
+    simulator (``"vector"``, :mod:`regret_search_env.experiments.batch`); both write the
+    same records (the episodes are bit-identical), so a bench may be resumed on either.
 
     The directory is locked for the whole bench (a second bench on it is refused with a
     ``ValueError``), a cut-off last line of ``runs.jsonl`` is set aside, and only records of
@@ -365,12 +302,13 @@ def run_bench(
     Returns the summary (also written to ``out/summary.json``).
     """
     check_choice("backend", backend, ("process", "ray"))
+    check_choice("engine", engine, ENGINES)
     jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
     console = console or Console(width=150)
     out = Path(out)
     prepare_directory(out)
     with DirectoryLock(out):
-        return _run_locked(spec, out, jobs, backend, ray_address, console, progress)
+        return _run_locked(spec, out, jobs, backend, ray_address, console, progress, engine)
 
 
 def _run_locked(
@@ -381,6 +319,7 @@ def _run_locked(
     ray_address: str | None,
     console: Console,
     progress: bool,
+    engine: str,
 ) -> dict[str, Any]:
     """:func:`run_bench` once ``out`` exists and is locked."""
     fingerprint = jsonable(spec.fingerprint())
@@ -425,7 +364,7 @@ def _run_locked(
     with (
         sink,
         _progress(console, progress) as bar,
-        contextlib.closing(_execute(todo, spec, jobs, backend, ray_address)) as finished,
+        contextlib.closing(execute(todo, spec, jobs, backend, ray_address, engine)) as finished,
     ):
         task_id = bar.add_task("episodes", total=len(todo))
         for record in finished:
@@ -487,99 +426,6 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
         name = "fatigue_trend.png" if scenario == "fatigue" else f"fatigue_trend_{scenario}.png"
         written.append(plots.plot_fatigue_trend(trend, out / name, scenario=scenario))
     return written
-
-
-def _execute(
-    todo: list[dict[str, Any]], spec: BenchSpec, jobs: int, backend: str, address: str | None
-) -> Iterable[dict[str, Any]]:
-    """Yield run records as they finish."""
-    if not todo:
-        return
-    if backend == "ray":
-        yield from _execute_ray(todo, spec, address)
-    elif jobs == 1:
-        for task in todo:
-            yield run_task(task, spec)
-    else:
-        pool = ProcessPoolExecutor(
-            max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),)
-        )
-        try:
-            futures = [pool.submit(_worker, (task, spec)) for task in todo]
-            for fut in as_completed(futures):
-                yield fut.result()
-        finally:  # on an error or an interruption, drop the runs not started yet
-            pool.shutdown(wait=True, cancel_futures=True)
-
-
-#: Seconds between two looks of a pool worker at its parent (the portable fallback).
-PARENT_POLL_SECONDS = 0.5
-_PR_SET_PDEATHSIG = 1
-
-
-def _worker_init(bench_pid: int) -> None:
-    """Pool initializer: make this worker end when the bench's process ends.
-
-    Without it, workers of a bench killed with SIGKILL run on (and then wait forever) while
-    holding their memory. On Linux the kernel sends the worker SIGTERM when its parent dies
-    (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread also checks every
-    :data:`PARENT_POLL_SECONDS` whether the worker's parent changed (it is re-parented when
-    the parent dies) and ends the worker then. A worker whose bench ``bench_pid`` is already
-    gone when it starts ends at once (a bench that is itself process 1, as in a container,
-    is fine).
-    """
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
-        except (OSError, AttributeError):  # pragma: no cover - no prctl: the thread remains
-            pass
-    parent = os.getppid()
-    if parent != bench_pid and not _alive(bench_pid):
-        os._exit(1)  # the bench died before this worker was set up
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(PARENT_POLL_SECONDS)
-        os._exit(1)
-
-    if os.name == "posix":  # elsewhere getppid() does not change when the parent dies
-        threading.Thread(target=watch, name="exit-with-bench", daemon=True).start()
-
-
-def _alive(pid: int) -> bool:
-    """Whether process ``pid`` exists (POSIX: signal 0)."""
-    if os.name != "posix":  # os.kill would terminate the process on Windows
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _execute_ray(
-    todo: list[dict[str, Any]], spec: BenchSpec, address: str | None
-) -> Iterable[dict[str, Any]]:
-    """The same work as Ray tasks, on a local Ray or the cluster at ``address``."""
-    try:
-        import ray
-    except ImportError as exc:  # pragma: no cover - depends on the extra
-        raise ImportError("--backend ray needs Ray: pip install 'regret-search-env[ray]'") from exc
-    started = not ray.is_initialized()
-    if started:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
-    remote = ray.remote(run_task)
-    try:
-        pending = [remote.remote(task, spec) for task in todo]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:

@@ -31,10 +31,12 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from regret_search_env.agents.base import Agent
 from regret_search_env.decision import ExpectedValueModel, RegretModel
-from regret_search_env.env.observation import INDEX
+from regret_search_env.env.config import ScenarioConfig
+from regret_search_env.env.observation import INDEX, ObservationLayout
 from regret_search_env.env.regret_search import RegretSearchEnv
 from regret_search_env.experiments.claims import Interval, difference_range, unique_runs
 
@@ -58,29 +60,57 @@ def play_recording(
     """
     observations, _ = env.reset(seed=seed)
     agent.reset(seed)
-    cfg = env.config
-    layout = env.layout
-    ev_model = ExpectedValueModel()
-    series: dict[str, list[Any]] = {name: [] for name in SERIES}
+    series = empty_series()
+    names = env.possible_agents
     while env.agents:
         fatigue = env.fatigue
         actions = agent.act(observations)
-        names = list(observations)
         obs = np.stack([observations[a] for a in names])
-        pending = obs[:, _PENDING] > 0.5
-        p = np.clip(obs[pending, _P].astype(np.float64), 0.0, 1.0)
-        c_h = layout.human_cost_at(obs[pending])
-        by_regret = regret.prefers_human(p, c_h, cfg.c_wrong, cfg.cost_range)
-        by_ev = ev_model.prefers_human(p, c_h, cfg.c_wrong, cfg.cost_range)
-        chosen = [actions[a] for a, is_pending in zip(names, pending, strict=True) if is_pending]
+        chosen = np.array([actions[a] for a in names])
         observations, *_ = env.step(actions)
-        series["decisions"].append(int(pending.sum()))
-        series["requests"].append(int(sum(chosen)))
-        series["line"].append(len(env.history[-1].line))
-        series["fatigue"].append(None if fatigue is None else float(fatigue))
-        series["averse"].append(int(np.count_nonzero(by_regret & ~by_ev)))
-        series["seeking"].append(int(np.count_nonzero(by_ev & ~by_regret)))
+        record_step(
+            series, obs, chosen, fatigue, len(env.history[-1].line), env.layout, env.config,
+            regret,
+        )  # fmt: skip
     return env.metrics(), series
+
+
+def empty_series() -> dict[str, list[Any]]:
+    """The :data:`SERIES` of a run before its first step."""
+    return {name: [] for name in SERIES}
+
+
+def record_step(
+    series: dict[str, list[Any]],
+    obs: NDArray[np.float32],
+    actions: NDArray[np.integer],
+    fatigue: float | None,
+    line_length: int,
+    layout: ObservationLayout,
+    cfg: ScenarioConfig,
+    regret: RegretModel,
+) -> None:
+    """Append one step to ``series``.
+
+    From the ``(R, D)`` observations the robots decided on, their ``(R,)`` actions, the
+    fatigue that priced the step and the line's length after the station's ordering. The
+    environment's runs (:func:`play_recording`) and the batched simulator's
+    (:mod:`regret_search_env.experiments.batch`) both record through this function.
+    """
+    pending = obs[:, _PENDING] > 0.5
+    p = np.clip(obs[pending, _P].astype(np.float64), 0.0, 1.0)
+    c_h = layout.human_cost_at(obs[pending])
+    by_regret = regret.prefers_human(p, c_h, cfg.c_wrong, cfg.cost_range)
+    by_ev = _EV.prefers_human(p, c_h, cfg.c_wrong, cfg.cost_range)
+    series["decisions"].append(int(pending.sum()))
+    series["requests"].append(int(np.asarray(actions)[pending].sum()))
+    series["line"].append(int(line_length))
+    series["fatigue"].append(None if fatigue is None else float(fatigue))
+    series["averse"].append(int(np.count_nonzero(by_regret & ~by_ev)))
+    series["seeking"].append(int(np.count_nonzero(by_ev & ~by_regret)))
+
+
+_EV = ExpectedValueModel()
 
 
 def _ratio(num: Sequence[float], den: Sequence[float]) -> float | None:
