@@ -22,6 +22,7 @@ def add_parser(sub: Any, lists: HelpLists) -> None:
         ("env", "robot-steps per second against the API floor", "short episodes"),
         ("planner", "DP kernel against the numpy reference", "short runs"),
         ("scaling", "step time against robots and region size", "small configurations"),
+        ("vector", "the batched simulator against the environment", "small batches"),
     )
     for name, about, quick in targets:
         target = perf_sub.add_parser(name, help=about, description=about, **fmt)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
@@ -36,18 +35,26 @@ def episode_extras(env: Any) -> dict[str, float]:
 def path_extras(
     cells: list[int], dist: RegionDistances, local_cost: NDArray[np.float64]
 ) -> dict[str, float]:
-    """The path measures of :func:`episode_extras` for one robot's visited ``cells``."""
-    moves = [dist[a, b] for a, b in itertools.pairwise(cells)]
+    """The path measures of :func:`episode_extras` for one robot's visited ``cells``.
+
+    Distances are read from the region's table by cell offset (the floats of ``dist[a, b]``),
+    and each mean is numpy's over the same values in the same order as the matrix gives them.
+    """
+    table, width = dist.table, dist.width
+    rows, cols = np.divmod(np.asarray(cells, dtype=np.int64), width)
+    moves = table[np.abs(np.diff(rows)), np.abs(np.diff(cols))]
+    all_rows, all_cols = np.divmod(np.arange(local_cost.shape[0]), width)
     unvisited = np.ones(local_cost.shape[0], dtype=bool)
     alternatives = []
-    for a in cells[:-1]:
+    for a, row, col in zip(cells[:-1], rows.tolist(), cols.tolist(), strict=False):
         unvisited[a] = False
         if unvisited.any():
-            alternatives.append(float(dist[a, unvisited].mean()))
+            to_all = table[np.abs(row - all_rows), np.abs(col - all_cols)]
+            alternatives.append(float(to_all[unvisited].mean()))
     cost = local_cost[cells]
     half = len(cells) // 2
     return {
-        "path_step_distance": float(np.mean(moves)) if moves else 0.0,
+        "path_step_distance": float(np.mean(moves)) if moves.size else 0.0,
         "path_random_distance": float(np.mean(alternatives)) if alternatives else 0.0,
         "path_early_cost_gain": float(cost[:half].mean() - cost[half:].mean()) if half else 0.0,
     }

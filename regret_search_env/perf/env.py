@@ -89,7 +89,8 @@ def timed_steps(env: Any, agent: Any, obs: Any, max_steps: int) -> tuple[float, 
     return stepping, steps, acting
 
 
-def _floor_step_seconds(env: Any, steps: int = 3000) -> float:
+def floor_step_seconds(env: Any, steps: int = 3000) -> float:
+    """Seconds per step of a do-nothing ParallelEnv with ``env``'s agents and spaces."""
     agent_names = env.possible_agents
     null = NullParallelEnv(
         agent_names, env.observation_space(agent_names[0]), env.action_space(agent_names[0])
@@ -144,7 +145,7 @@ def measure(
         floor = None
         for team in teams:
             env, agent = make_team(team, scenario)
-            floor = _floor_step_seconds(env) if floor is None else floor
+            floor = floor_step_seconds(env) if floor is None else floor
             # Warm-up: the first steps load (or compile) the numba kernels, once per process.
             t0 = time.perf_counter()
             _episode_time(env, agent, episodes, 20)

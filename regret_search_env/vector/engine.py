@@ -18,6 +18,7 @@ environment's speed. :func:`compiled_support` says which applies and why.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -140,6 +141,10 @@ class VectorSearch:
         self._has_fatigue = cfg.fatigue is not None
         self._rngs: list[np.random.Generator | None] = [None] * self.n_envs
         self._started = np.zeros(self.n_envs, dtype=bool)
+        #: Seconds of :meth:`step` spent in the compiled ``station`` phase (decide, order,
+        #: serve, tire), the ``planner`` (the DP kernel), the ``move`` phase (move, end,
+        #: observe), ``reset`` (ended episodes: metrics and new worlds) and in all (``total``).
+        self.timings = dict.fromkeys(("station", "planner", "move", "reset", "total"), 0.0)
         self._last_line = np.zeros(self.n_envs, dtype=np.int64)
         self.obs = np.zeros((self.n_envs, self.n_robots, self.layout.size), dtype=np.float32)
         if self.compiled:
@@ -342,6 +347,7 @@ class VectorSearch:
             import gymnasium
 
             raise gymnasium.error.ResetNeeded("call reset() before step()")
+        start = time.perf_counter()
         acts = self._check_actions(actions)
         if self.compiled:
             rewards, terminated, truncated = self._step_compiled(acts)
@@ -350,6 +356,7 @@ class VectorSearch:
         done = np.flatnonzero(terminated | truncated)
         infos: dict[str, Any] = {}
         if done.size:
+            t0 = time.perf_counter()
             infos["final_observation"] = self.obs.copy()
             infos["final_metrics"] = {int(b): self.metrics(int(b)) for b in done}
             infos["final_returns"] = {int(b): self.returns(int(b)) for b in done}
@@ -357,7 +364,9 @@ class VectorSearch:
                 self.reset_episodes(done.tolist(), [None] * done.size)
             else:
                 self.pause(done.tolist())
+            self.timings["reset"] += time.perf_counter() - t0
         infos["action_mask"] = self.action_masks()
+        self.timings["total"] += time.perf_counter() - start
         return self.obs.copy(), rewards, terminated, truncated, infos
 
     def _check_actions(self, actions: Any) -> NDArray[np.int64]:
@@ -378,6 +387,7 @@ class VectorSearch:
         fatigue = cfg.fatigue
         before = st.fatigue.copy() if fatigue is not None else None
         queued = st.queue_sum.copy()
+        t0 = time.perf_counter()
         n_movers = station_phase(
             st.active, acts, st.status, st.cell, st.p_correct, st.weights, st.observed,
             st.human, st.objects, st.final, st.declared, st.final_count, st.n_final,
@@ -391,6 +401,7 @@ class VectorSearch:
             0.0 if fatigue is None else float(fatigue.tired_slope), self._cand, self._order,
             self._is_request, self._mover_flat, self._mover_cell,
         )  # fmt: skip
+        t1 = time.perf_counter()
         if n_movers:
             b, r, n = self.n_envs, self.n_robots, self.n_cells
             memo = self.memo
@@ -401,6 +412,7 @@ class VectorSearch:
                 memo.links, memo.previous, memo.valid, True, True, self._next[:n_movers],
                 memo.counters,
             )  # fmt: skip
+        t2 = time.perf_counter()
         move_phase(
             st.active, st.status, st.cell, st.visited, st.final, st.objects, st.final_count,
             st.n_final, st.n_declared, st.line, st.line_len, st.human_costs, st.fatigue, st.t,
@@ -411,6 +423,10 @@ class VectorSearch:
             cfg.reward == "mission", self.obs, self._template, st.p_correct, st.observed,
             st.priors, self._line_pos, self.layout.c_scale, float(self.n_cells),
         )  # fmt: skip
+        timings = self.timings
+        timings["station"] += t1 - t0
+        timings["planner"] += t2 - t1
+        timings["move"] += time.perf_counter() - t2
         if before is not None:
             changed = np.flatnonzero(st.fatigue != before)
             if changed.size:
