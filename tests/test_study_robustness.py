@@ -11,6 +11,7 @@ from regret_search_env.cli import cli_entry, main
 from regret_search_env.decision import RegretModel
 from regret_search_env.experiments.calibrate import BOUNDS
 from regret_search_env.experiments.claims import PAPER_CLAIMS
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.studies.robustness import (
     claim_outcomes,
     outcome_shares,
@@ -139,9 +140,10 @@ def test_benches_run_side_by_side_resume_to_the_same_summary(study, capsys) -> N
 @pytest.mark.slow
 def test_ray_backend_gives_the_same_study(tmp_path) -> None:
     """--backend ray: every bench as Ray tasks in one local Ray session, the same summary."""
-    kw = {"n_seeds": 2, "n_sets": 2, "scenarios": (LOW,), "progress": False}
-    local = run_robustness(tmp_path / "local", jobs=2, **kw)
-    distributed = run_robustness(tmp_path / "ray", backend="ray", **kw)
+    kw = {"n_seeds": 2, "n_sets": 2, "scenarios": (LOW,)}
+    local = run_robustness(tmp_path / "local", options=RunOptions(jobs=2, progress=False), **kw)
+    ray = RunOptions(backend="ray", progress=False)
+    distributed = run_robustness(tmp_path / "ray", options=ray, **kw)
     assert (
         distributed["run"]["episodes"] == local["run"]["episodes"] == 5 * 2
     )  # ev, 2 presets, 2 sets

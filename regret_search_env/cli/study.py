@@ -16,6 +16,7 @@ from regret_search_env.cli.args import (
     csv_list,
     positive_int,
 )
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.tables import FitTable
 
 
@@ -274,7 +275,7 @@ def add_common(
     quick: int,
     preset: bool = True,
 ) -> None:
-    """The options every study takes: size, seeds, jobs, backend, preset, output.
+    """The options every study takes: size, seeds, jobs, backend, progress, preset, output.
 
     Args:
         parser: The study's parser.
@@ -298,6 +299,9 @@ def add_common(
     parser.set_defaults(default_seeds=seeds, quick_seeds=quick)
     add_first_seed(parser)
     add_workers(parser)
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bars (notices still printed)"
+    )
     if preset:
         parser.add_argument(
             "--regret-preset",
@@ -320,15 +324,26 @@ def n_seeds(args: argparse.Namespace) -> int:
     return int(args.quick_seeds if args.quick else args.default_seeds)
 
 
+def run_options(args: argparse.Namespace, console: Console) -> RunOptions:
+    """How the study's benches run: ``--jobs``, ``--backend``, ``--ray-address``, ``--no-progress``.
+
+    Progress and notices go to ``console`` (stderr with ``--json``).
+    """
+    return RunOptions(
+        jobs=args.jobs,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        console=console,
+        progress=not args.no_progress,
+    )
+
+
 def common_kwargs(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     """The keyword arguments every ``run_<study>`` takes from the common options."""
-    out = {
+    out: dict[str, Any] = {
         "n_seeds": n_seeds(args),
         "first_seed": args.first_seed,
-        "jobs": args.jobs,
-        "backend": args.backend,
-        "ray_address": args.ray_address,
-        "console": console,
+        "options": run_options(args, console),
     }
     if hasattr(args, "regret_preset"):
         out["regret_preset"] = args.regret_preset
@@ -455,16 +470,10 @@ def cmd_choices(args: argparse.Namespace, console: Console) -> int:
 
     summary = run_choices(
         args.out,
-        n_seeds=n_seeds(args),
-        first_seed=args.first_seed,
         scenarios=args.scenario,
         teams=args.teams,
         fields=args.choices,
-        regret_preset=args.regret_preset,
-        jobs=args.jobs,
-        backend=args.backend,
-        ray_address=args.ray_address,
-        console=console,
+        **common_kwargs(args, console),
     )
     if args.json:
         print(json.dumps({**summary, "out": str(args.out)}, indent=2))

@@ -25,9 +25,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_choice, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 if TYPE_CHECKING:
@@ -121,11 +120,7 @@ def run_choices(
     teams: Sequence[str] = CHOICES_TEAMS,
     fields: Sequence[str] | None = None,
     regret_preset: str | None = None,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -137,11 +132,8 @@ def run_choices(
         teams: The teams (default: ``ev`` and ``regret``).
         fields: The choices to switch, by field (default: all of :data:`CHOICES`).
         regret_preset: The regret parameters (``None``: the default preset).
-        jobs: Worker processes (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"`` (see :func:`~.bench.run_bench`).
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for an unknown field, scenario or team, a bad seed.
@@ -175,15 +167,7 @@ def run_choices(
 
     variants = {"default": spec({})}
     variants.update({c.variant: spec({c.field: c.alternative}) for c in chosen})
-    runs = run_variants(
-        out,
-        variants,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-    )
+    runs = run_variants(out, variants, options)
     effects: dict[str, Any] = {}
     for c in chosen:
         effects[c.variant] = {

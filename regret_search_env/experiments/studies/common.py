@@ -4,18 +4,16 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from regret_search_env._validation import check_int
 from regret_search_env.experiments.bench import BenchSpec, run_bench
 from regret_search_env.experiments.claims import (
     Interval,
@@ -23,6 +21,7 @@ from regret_search_env.experiments.claims import (
     metric_range,
     unique_runs,
 )
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.store import config_digest, jsonable, load_runs
 from regret_search_env.files import write_atomic
 
@@ -100,38 +99,39 @@ def _count(spec: BenchSpec, out: Path) -> int:
 def run_variants(
     out: str | Path,
     variants: Mapping[str, BenchSpec],
+    options: RunOptions | None = None,
     *,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
     stats: RunStats | None = None,
     per_variant: bool = False,
 ) -> dict[str, list[dict[str, Any]]]:
     """Run (or resume) one bench per variant into ``out/NAME``; the runs of each.
 
     Every spec is validated before the first bench starts (a bad one is refused before
-    anything is written); each bench is resumable on its own. ``stats``, when given, is
-    increased by the episodes run and the seconds taken.
+    anything is written); each bench is resumable on its own. ``options`` says how the
+    benches run (:class:`~regret_search_env.experiments.options.RunOptions`; ``None``: its
+    defaults). ``stats``, when given, is increased by the episodes run and the seconds taken.
 
     By default the benches run one after the other, each spreading its episodes over
-    ``jobs`` workers. With ``per_variant=True`` (and the process backend, ``jobs > 1``)
-    the benches themselves run ``jobs`` at a time, each in one worker process: for many
-    small benches (a grid of configurations) that saves starting a pool of workers per
+    ``options.jobs`` workers. With ``per_variant=True`` (and the process backend, more than
+    one job) the benches themselves run that many at a time, each in one worker process: for
+    many small benches (a grid of configurations) that saves starting a pool of workers per
     bench, which otherwise costs more than the bench's episodes. With ``backend="ray"`` one
     Ray session (local, or the cluster at ``ray_address``) serves every bench.
     """
     out = Path(out)
-    jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
+    options = RunOptions.of(options)
+    options = replace(options, jobs=options.workers)
     start = time.perf_counter()
     before = {name: _count(spec, out / name) for name, spec in variants.items()}
-    if per_variant and backend == "process" and jobs > 1 and len(variants) > 1:
-        _run_in_pool(out, variants, jobs, console, progress)
+    if per_variant and options.backend == "process" and options.workers > 1 and len(variants) > 1:
+        _run_in_pool(out, variants, options)
     else:
-        session = _ray_session(ray_address) if backend == "ray" else contextlib.nullcontext()
-        with session:
-            _run_in_turn(out, variants, jobs, backend, ray_address, console, progress)
+        use_ray = options.backend == "ray"
+        with _ray_session(options.ray_address) if use_ray else contextlib.nullcontext():
+            for name, spec in variants.items():
+                if options.console is not None:
+                    options.console.print(f"{name}: {out / name}/")
+                _bench(spec, out / name, options)
     runs = {name: bench_runs(spec, out / name) for name, spec in variants.items()}
     if stats is not None:
         stats.episodes += sum(len(runs[name]) - before[name] for name in variants)
@@ -157,51 +157,37 @@ def _ray_session(address: str | None) -> Iterator[None]:
             ray.shutdown()
 
 
-def _run_in_turn(
-    out: Path,
-    variants: Mapping[str, BenchSpec],
-    jobs: int,
-    backend: str,
-    ray_address: str | None,
-    console: Console | None,
-    progress: bool,
-) -> None:
-    """The benches of ``variants`` one after the other, each with ``jobs`` workers."""
-    for name, spec in variants.items():
-        if console is not None:
-            console.print(f"{name}: {out / name}/")
-        run_bench(
-            spec,
-            out / name,
-            jobs=jobs,
-            backend=backend,
-            ray_address=ray_address,
-            console=console,
-            progress=progress,
-        )
+def _bench(spec: BenchSpec, out: Path, options: RunOptions) -> None:
+    """One bench of ``spec`` into ``out``: the one place the run options reach ``run_bench``."""
+    run_bench(
+        spec,
+        out,
+        jobs=options.jobs,
+        backend=options.backend,
+        ray_address=options.ray_address,
+        console=options.console,
+        progress=options.progress,
+    )
 
 
-def _one_bench(args: tuple[BenchSpec, Path]) -> str:
+def _one_bench(args: tuple[BenchSpec, Path, RunOptions]) -> str:
     """A pool worker's bench (one worker, no progress bar); what it printed."""
-    spec, out = args
+    spec, out, options = args
     text = io.StringIO()
-    run_bench(spec, out, jobs=1, console=Console(file=text, width=150), progress=False)
+    console = Console(file=text, width=150)
+    _bench(spec, out, replace(options, jobs=1, console=console, progress=False))
     return text.getvalue()
 
 
-def _run_in_pool(
-    out: Path,
-    variants: Mapping[str, BenchSpec],
-    jobs: int,
-    console: Console | None,
-    progress: bool,
-) -> None:
-    """The benches of ``variants``, ``jobs`` at a time, one worker process each."""
-    console = console or Console(width=150)
-    pool = ProcessPoolExecutor(max_workers=jobs)
+def _run_in_pool(out: Path, variants: Mapping[str, BenchSpec], options: RunOptions) -> None:
+    """The benches of ``variants``, ``options.jobs`` at a time, one worker process each."""
+    console = options.console or Console(width=150)
+    worker = replace(options, console=None)  # a console stays in this process
+    pool = ProcessPoolExecutor(max_workers=options.workers)
     try:
         futures = {
-            pool.submit(_one_bench, (spec, out / name)): name for name, spec in variants.items()
+            pool.submit(_one_bench, (spec, out / name, worker)): name
+            for name, spec in variants.items()
         }
         with Progress(
             TextColumn("{task.description}"),
@@ -209,7 +195,7 @@ def _run_in_pool(
             MofNCompleteColumn(),
             TimeElapsedColumn(),
             console=console,
-            disable=not progress,
+            disable=not options.progress,
         ) as bar:
             task = bar.add_task("benches", total=len(futures))
             for fut in as_completed(futures):

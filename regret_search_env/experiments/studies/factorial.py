@@ -41,9 +41,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_choice, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -119,11 +118,7 @@ def run_factorial(
     first_seed: int = EVALUATION_SEEDS.start,
     scenarios: Sequence[str] = FACTORIAL_SCENARIOS,
     regret_preset: str | None = None,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -136,11 +131,8 @@ def run_factorial(
         first_seed: The first evaluation seed.
         scenarios: The scenarios (default: both paper scenarios).
         regret_preset: The regret parameters of the regret side (``None``: the default).
-        jobs: Worker processes (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"`` (see :func:`~.bench.run_bench`).
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for an unknown scenario or a bad seed.
@@ -175,16 +167,7 @@ def run_factorial(
         regret_preset=regret_preset,
     )
     stats = RunStats()
-    runs = run_variants(
-        out,
-        {"teams": spec},
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-    )["teams"]
+    runs = run_variants(out, {"teams": spec}, options, stats=stats)["teams"]
     metrics = [m for m, _ in STUDY_METRICS]
     effects = factorial_effects(runs, scenarios, metrics)
     claims = []

@@ -42,9 +42,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_choice, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -164,11 +163,7 @@ def run_front(
     scenarios: Sequence[str] = FRONT_SCENARIOS,
     presets: Sequence[str] = FRONT_PRESETS,
     alpha2: Sequence[float] = FRONT_ALPHA2,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -183,11 +178,8 @@ def run_front(
         alpha2: The values of ``alpha2`` of the ``calibrated`` preset's risk-attitude sweep,
             a second curve (default: :data:`FRONT_ALPHA2`; empty: none; each in
             ``(0, 1e100]``, distinct).
-        jobs: Worker processes (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"``.
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for an unknown preset or scenario, or a bad seed.
@@ -217,16 +209,7 @@ def run_front(
         {v: BenchSpec(teams=("regret",), regret_params=q, **kw) for v, q in sweep.items()}
     )
     stats = RunStats()
-    runs = run_variants(
-        out,
-        variants,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-    )
+    runs = run_variants(out, variants, options, stats=stats)
     rows = {(r["scenario"], r["team"]): r["metrics"] for r in summarise(runs["ev"])}
     points: dict[str, dict[str, Any]] = {}
     for s in scenarios:

@@ -66,6 +66,7 @@ from typing import Any
 from rich.console import Console
 
 from regret_search_env._validation import check_choice, check_int, check_real, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -347,11 +348,7 @@ def run_learned_front(
     train_seed: int = 0,
     n_envs: int = 4,
     ev_front: bool = True,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Train (or reuse) the policies, run (or resume) the benches; write and return the summary.
 
@@ -372,11 +369,9 @@ def run_learned_front(
         train_seed: The training seed of every policy.
         n_envs: Environment copies per training (1 to 64).
         ev_front: Whether EV's front (``ev`` deciding with ``F c_w``) runs in the benches.
-        jobs: Worker processes for the training and the benches (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"`` (the benches).
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the training and the benches run
+            (:class:`~regret_search_env.experiments.options.RunOptions`: its ``jobs`` also
+            trains that many policies at a time; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for an unknown scenario, a bad weight, seed or size.
@@ -399,10 +394,18 @@ def run_learned_front(
     check_int("timesteps", timesteps, low=1)
     check_int("n_envs", n_envs, low=1, high=64)
     check_int("seeds", n_seeds, low=1)
-    jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
+    options = RunOptions.of(options)
     start = time.perf_counter()
     trained = train_policies(
-        trainer, out, scenarios, weights, timesteps, train_seed, n_envs, jobs=jobs, console=console
+        trainer,
+        out,
+        scenarios,
+        weights,
+        timesteps,
+        train_seed,
+        n_envs,
+        jobs=options.workers,
+        console=options.console,
     )
     training_call = time.perf_counter() - start
     ev_curve = [(f, t) for f, t in curve_teams() if t != "ev"] if ev_front else []
@@ -424,16 +427,7 @@ def run_learned_front(
                 scenarios=(s,), teams=("regret",), regret_preset=p, **kw
             )
     stats = RunStats()
-    runs = run_variants(
-        out,
-        variants,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-    )
+    runs = run_variants(out, variants, options, stats=stats)
     scenario_summaries: dict[str, Any] = {}
     for s in scenarios:
         main = runs[f"bench/{s}/{learned_bench(learned[s])}"] + runs[f"bench/{s}/{analytic_bench}"]

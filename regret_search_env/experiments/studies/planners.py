@@ -37,9 +37,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_choice, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -89,11 +88,7 @@ def run_planners(
     teams: Sequence[str] = PLANNER_TEAMS,
     variants: Sequence[str] | None = None,
     regret_preset: str | None = None,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -108,11 +103,8 @@ def run_planners(
         variants: The planners compared with ``dp`` (default: all of
             :data:`PLANNER_VARIANTS`; ``dp`` is always run).
         regret_preset: The regret parameters (``None``: the default preset).
-        jobs: Worker processes (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"``.
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for an unknown planner, scenario or team.
@@ -144,16 +136,7 @@ def run_planners(
         for v in chosen
     }
     stats = RunStats()
-    runs = run_variants(
-        out,
-        specs,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-    )
+    runs = run_variants(out, specs, options, stats=stats)
     metrics = [m for m, _ in PLANNER_METRICS]
     effects = {
         v: {

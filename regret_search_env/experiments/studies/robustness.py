@@ -30,9 +30,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_int
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -137,11 +136,7 @@ def run_robustness(
     first_seed: int = EVALUATION_SEEDS.start,
     n_sets: int = 64,
     scenarios: Sequence[str] = ROBUSTNESS_SCENARIOS,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -153,11 +148,8 @@ def run_robustness(
         first_seed: The first evaluation seed.
         n_sets: Parameter sets of the Latin hypercube (>= 1; 64 by default).
         scenarios: The scenarios (default: both paper scenarios).
-        jobs: Worker processes (``None``: the CPU cores).
-        backend: ``"process"`` or ``"ray"``.
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults).
 
     Raises:
         ValueError: Naming the argument, for a bad number of sets or seeds, or a scenario.
@@ -176,17 +168,7 @@ def run_robustness(
     variants.update({f"preset-{p}": spec("regret", regret_preset=p) for p in ROBUSTNESS_PRESETS})
     variants.update({f"set-{i:03d}": spec("regret", regret_params=p) for i, p in enumerate(sets)})
     stats = RunStats()
-    runs = run_variants(
-        out,
-        variants,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-        per_variant=True,
-    )
+    runs = run_variants(out, variants, options, stats=stats, per_variant=True)
     per_set = [claim_outcomes(runs[f"set-{i:03d}"], runs["ev"], scenarios) for i in range(n_sets)]
     presets = {
         p: claim_outcomes(runs[f"preset-{p}"], runs["ev"], scenarios) for p in ROBUSTNESS_PRESETS

@@ -33,9 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env._validation import check_choice, check_real, fail
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
@@ -151,11 +150,7 @@ def run_sensitivity(
     rows: Sequence[float] | None = None,
     cols: Sequence[float] | None = None,
     regret_preset: str | None = None,
-    jobs: int | None = None,
-    backend: str = "process",
-    ray_address: str | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the study into ``out``; write and return its summary.
 
@@ -172,11 +167,9 @@ def run_sensitivity(
         cols: The values of its columns (accuracies in ``[0.5, 1]``, ``k`` integers in
             ``[1, 10]``).
         regret_preset: The regret parameters (``None``: the default preset).
-        jobs: Worker processes (``None``: the CPU cores); cells run side by side.
-        backend: ``"process"`` or ``"ray"``.
-        ray_address: An existing Ray cluster for ``backend="ray"``.
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (:class:`~regret_search_env.experiments.options.RunOptions`:
+            workers, backend, console, progress bars; ``None``: its defaults); with
+            several workers the cells run side by side.
 
     Raises:
         ValueError: Naming the argument, for a bad grid or seed.
@@ -211,17 +204,7 @@ def run_sensitivity(
         for c in col_values
     }
     stats = RunStats()
-    runs = run_variants(
-        out,
-        specs,
-        jobs=jobs,
-        backend=backend,
-        ray_address=ray_address,
-        console=console,
-        progress=progress,
-        stats=stats,
-        per_variant=True,
-    )
+    runs = run_variants(out, specs, options, stats=stats, per_variant=True)
     metrics = [m for m, _ in SENSITIVITY_METRICS]
     cells = []
     for r in row_values:
