@@ -11,7 +11,7 @@ from rich.console import Console
 
 from regret_search_env.cli import cli_entry, main
 from regret_search_env.cli.main import build_parser
-from regret_search_env.cli.study import run_options
+from regret_search_env.cli.study import run_options, scenarios
 from regret_search_env.experiments import bench
 from regret_search_env.experiments.bench import BenchSpec
 from regret_search_env.experiments.options import RunOptions
@@ -95,6 +95,32 @@ def test_the_cli_builds_the_options_it_was_given() -> None:
     )
     args = build_parser().parse_args(["study", "choices", "--out", "o"])
     assert run_options(args, console) == RunOptions(console=console)
+
+
+@pytest.mark.parametrize(
+    ("study", "default", "quick"),
+    [
+        ("factorial", "high_accuracy_low_cost,low_accuracy_high_cost", None),
+        (
+            "planners",
+            "path_planning,high_accuracy_low_cost,low_accuracy_high_cost",
+            "path_planning,low_accuracy_high_cost",
+        ),
+        (
+            "learned-front",
+            "high_accuracy_low_cost,low_accuracy_high_cost",
+            "high_accuracy_low_cost",
+        ),
+    ],
+)
+def test_the_cli_reads_the_scenarios(study: str, default: str, quick: str | None) -> None:
+    """``--scenario`` when given, else the study's ``--quick`` scenarios, else its default."""
+    parse = build_parser().parse_args
+    assert list(scenarios(parse(["study", study, "--out", "o"]))) == default.split(",")
+    quick_got = list(scenarios(parse(["study", study, "--quick", "--out", "o"])))
+    assert quick_got == (quick or default).split(",")
+    given = parse(["study", study, "--quick", "--scenario", LOW, "--out", "o"])
+    assert list(scenarios(given)) == [LOW]
 
 
 #: Every study, its module and its run function.

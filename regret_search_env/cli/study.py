@@ -63,19 +63,14 @@ def add_factorial(studies: Any, lists: HelpLists) -> None:
 
     about = "robots {regret, ev} x station {regret, ev}: which factor produces each claim"
     parser = studies.add_parser("factorial", help=about, description=about, **lists.fmt)
-    parser.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=",".join(FACTORIAL_SCENARIOS),
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios with a station: {lists.scenarios}",
-    )
+    add_scenarios(parser, lists, FACTORIAL_SCENARIOS, what="scenarios with a station")
     add_common(parser, lists, seeds=100, quick=3)
 
 
 def add_planners(studies: Any, lists: HelpLists) -> None:
     """``study planners``: the DP path planner against its alternatives."""
     from regret_search_env.experiments.studies.planners import (
+        PLANNER_QUICK_SCENARIOS,
         PLANNER_SCENARIOS,
         PLANNER_TEAMS,
         PLANNER_VARIANTS,
@@ -83,15 +78,7 @@ def add_planners(studies: Any, lists: HelpLists) -> None:
 
     about = "the DP path planner, without revisits, greedy and lawnmower: paired effects"
     parser = studies.add_parser("planners", help=about, description=about, **lists.fmt)
-    parser.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=None,
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios} (default: "
-        + ",".join(PLANNER_SCENARIOS)
-        + "; --quick: path_planning,low_accuracy_high_cost)",
-    )
+    add_scenarios(parser, lists, PLANNER_SCENARIOS, quick=PLANNER_QUICK_SCENARIOS)
     parser.add_argument(
         "--teams",
         type=csv_list,
@@ -176,15 +163,7 @@ def add_learned_front(studies: Any, lists: HelpLists) -> None:
 
     about = "PPO trained on found - lambda x services for each lambda: a front (resumable)"
     parser = studies.add_parser("learned-front", help=about, description=about, **lists.fmt)
-    parser.add_argument(
-        "--scenario",
-        type=csv_list,
-        default=None,
-        metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios} (default: "
-        + ",".join(LEARNED_FRONT_SCENARIOS)
-        + f"; --quick: {LEARNED_FRONT_SCENARIOS[0]})",
-    )
+    add_scenarios(parser, lists, LEARNED_FRONT_SCENARIOS, quick=LEARNED_FRONT_SCENARIOS[:1])
     parser.add_argument(
         "--weights",
         type=float_list,
@@ -255,16 +234,40 @@ def add_sensitivity(studies: Any, lists: HelpLists) -> None:
 
 
 def add_scenarios(
-    parser: argparse.ArgumentParser, lists: HelpLists, default: tuple[str, ...]
+    parser: argparse.ArgumentParser,
+    lists: HelpLists,
+    default: tuple[str, ...],
+    *,
+    quick: tuple[str, ...] | None = None,
+    what: str = "scenarios",
 ) -> None:
-    """``--scenario S[,S...]``: the scenarios a study runs (default: ``default``)."""
+    """``--scenario S[,S...]``: the scenarios a study runs (:func:`scenarios` reads them).
+
+    Args:
+        parser: The study's parser.
+        lists: The allowed values help texts list.
+        default: The scenarios by default.
+        quick: The scenarios of ``--quick``, where they differ from ``default``.
+        what: What the help calls the scenarios the study accepts.
+    """
+    text = f"comma-separated {what}: {lists.scenarios}"
+    if quick is not None:
+        text += f" (default: {','.join(default)}; --quick: {','.join(quick)})"
     parser.add_argument(
         "--scenario",
         type=csv_list,
-        default=",".join(default),
+        default=None if quick is not None else ",".join(default),
         metavar="S[,S...]",
-        help=f"comma-separated scenarios: {lists.scenarios}",
+        help=text,
     )
+    parser.set_defaults(default_scenarios=default, quick_scenarios=quick or default)
+
+
+def scenarios(args: argparse.Namespace) -> Any:
+    """The scenarios asked for: ``--scenario``, else the study's ``--quick`` or default ones."""
+    if args.scenario:
+        return args.scenario
+    return args.quick_scenarios if args.quick else args.default_scenarios
 
 
 def add_common(
@@ -373,20 +376,15 @@ def cmd_study(args: argparse.Namespace, console: Console) -> int:
 def _factorial(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     from regret_search_env.experiments.studies.factorial import run_factorial
 
-    return run_factorial(args.out, scenarios=args.scenario, **common_kwargs(args, console))
+    return run_factorial(args.out, scenarios=scenarios(args), **common_kwargs(args, console))
 
 
 def _planners(args: argparse.Namespace, console: Console) -> dict[str, Any]:
-    from regret_search_env.experiments.studies.planners import (
-        PLANNER_SCENARIOS,
-        PLANNER_TEAMS,
-        run_planners,
-    )
+    from regret_search_env.experiments.studies.planners import PLANNER_TEAMS, run_planners
 
-    quick = ("path_planning", "low_accuracy_high_cost")
     return run_planners(
         args.out,
-        scenarios=args.scenario or (quick if args.quick else PLANNER_SCENARIOS),
+        scenarios=scenarios(args),
         teams=args.teams or (("regret",) if args.quick else PLANNER_TEAMS),
         variants=args.planners,
         **common_kwargs(args, console),
@@ -398,7 +396,7 @@ def _robustness(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
     sets = args.sets if args.sets is not None else (4 if args.quick else 64)
     return run_robustness(
-        args.out, n_sets=sets, scenarios=args.scenario, **common_kwargs(args, console)
+        args.out, n_sets=sets, scenarios=scenarios(args), **common_kwargs(args, console)
     )
 
 
@@ -408,7 +406,7 @@ def _front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     alpha2 = args.alpha2 or ((1.0, 3.0) if args.quick else FRONT_ALPHA2)
     return run_front(
         args.out,
-        scenarios=args.scenario,
+        scenarios=scenarios(args),
         presets=args.presets,
         alpha2=alpha2,
         **common_kwargs(args, console),
@@ -430,7 +428,6 @@ def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
 def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     from regret_search_env.experiments.studies.learned_front import (
-        LEARNED_FRONT_SCENARIOS,
         LEARNED_FRONT_TIMESTEPS,
         LEARNED_FRONT_WEIGHTS,
         QUICK_TIMESTEPS,
@@ -440,11 +437,10 @@ def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]
     from regret_search_env.training.sb3 import train
 
     quick = args.quick
-    scenarios = args.scenario or (LEARNED_FRONT_SCENARIOS[:1] if quick else LEARNED_FRONT_SCENARIOS)
     return run_learned_front(
         train,
         args.out,
-        scenarios=scenarios,
+        scenarios=scenarios(args),
         weights=args.weights or (QUICK_WEIGHTS if quick else LEARNED_FRONT_WEIGHTS),
         timesteps=args.timesteps or (QUICK_TIMESTEPS if quick else LEARNED_FRONT_TIMESTEPS),
         n_envs=2 if quick else 4,
@@ -470,7 +466,7 @@ def cmd_choices(args: argparse.Namespace, console: Console) -> int:
 
     summary = run_choices(
         args.out,
-        scenarios=args.scenario,
+        scenarios=scenarios(args),
         teams=args.teams,
         fields=args.choices,
         **common_kwargs(args, console),

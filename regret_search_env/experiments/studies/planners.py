@@ -43,6 +43,7 @@ from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 
 __all__ = [
     "PLANNER_METRICS",
+    "PLANNER_QUICK_SCENARIOS",
     "PLANNER_SCENARIOS",
     "PLANNER_TEAMS",
     "PLANNER_VARIANTS",
@@ -68,6 +69,8 @@ PLANNER_METRICS: tuple[tuple[str, str], ...] = (
 )
 #: The one-robot path scenario and both paper scenarios.
 PLANNER_SCENARIOS = ("path_planning", "high_accuracy_low_cost", "low_accuracy_high_cost")
+#: The scenarios of ``--quick``: the path scenario and one paper scenario.
+PLANNER_QUICK_SCENARIOS = ("path_planning", "low_accuracy_high_cost")
 #: The teams by default.
 PLANNER_TEAMS = ("regret", "ev")
 
