@@ -123,23 +123,23 @@ def test_the_cli_reads_the_scenarios(study: str, default: str, quick: str | None
     assert list(scenarios(given)) == [LOW]
 
 
-#: Every study, its module and its run function.
-STUDIES = {
-    "choices": ("choices", "run_choices"),
-    "factorial": ("factorial", "run_factorial"),
-    "planners": ("planners", "run_planners"),
-    "robustness": ("robustness", "run_robustness"),
-    "front": ("front", "run_front"),
-    "sensitivity": ("sensitivity", "run_sensitivity"),
-    "learned-front": ("learned_front", "run_learned_front"),
-}
+#: Every study command: its module is the name with ``_`` for ``-``, its function ``run_<module>``.
+STUDIES = (
+    "choices",
+    "factorial",
+    "planners",
+    "robustness",
+    "front",
+    "sensitivity",
+    "learned-front",
+)
 
 
-@pytest.mark.parametrize("study", list(STUDIES))
+@pytest.mark.parametrize("study", STUDIES)
 def test_every_study_command_passes_the_options(study, tmp_path, monkeypatch, capsys) -> None:
     import importlib
 
-    module, name = STUDIES[study]
+    module = study.replace("-", "_")
     mod = importlib.import_module(f"regret_search_env.experiments.studies.{module}")
     got: dict[str, object] = {}
 
@@ -147,7 +147,7 @@ def test_every_study_command_passes_the_options(study, tmp_path, monkeypatch, ca
         got.update(kwargs)
         return {"study": study}
 
-    monkeypatch.setattr(mod, name, fake)
+    monkeypatch.setattr(mod, f"run_{module}", fake)
     argv = ["study", study, "--jobs", "3", "--no-progress", "--out", str(tmp_path), "--json"]
     assert main(argv) == 0
     assert '"study": "' + study + '"' in capsys.readouterr().out
