@@ -70,7 +70,7 @@ TOOL_EDGES: dict[str, set[str]] = {
     "experiments": {"figures"},  # the bench draws its figures
     "training": {"experiments"},  # the seed ranges (experiments.seeds)
     "elicitation": set(),
-    "perf": {"tables"},
+    "perf": {"tables", "experiments"},  # perf vector plays seeds as the bench does
     "cli": {"tables", "experiments", "figures", "training", "elicitation", "perf"},
 }
 for _tool in TOOLS:

@@ -68,13 +68,23 @@ def test_bench_writes_every_output(tmp_path):
         assert (tmp_path / png).stat().st_size > 5000
 
 
-def test_resume_after_a_killed_run(tmp_path):
+@pytest.mark.parametrize(
+    ("engine", "seeds", "overrides"),
+    [("env", 6, {"max_steps": 40}), ("vector", 24, {"region_shape": (8, 8), "n_objects": 64})],
+)
+def test_resume_after_a_killed_run(tmp_path, engine, seeds, overrides):
+    """kill -9 part way; the resumed bench keeps what was written and runs the rest once.
+
+    On the batched simulator the episodes of a (scenario, team) end at different steps
+    (no truncation here), so its records stream out one by one too.
+    """
     out = tmp_path / "bench"
+    total = 3 * seeds
     code = (
         "from regret_search_env.experiments.bench import BenchSpec, run_bench\n"
-        "spec = BenchSpec(('low_accuracy_high_cost',), ('regret', 'ev', 'never'), 6, "
-        "overrides={'max_steps': 40})\n"
-        f"run_bench(spec, {str(out)!r}, jobs=1, progress=False)\n"
+        f"spec = BenchSpec(('low_accuracy_high_cost',), ('regret', 'ev', 'never'), {seeds}, "
+        f"overrides={overrides!r})\n"
+        f"run_bench(spec, {str(out)!r}, jobs=1, progress=False, engine={engine!r})\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", code])
     runs_file = out / "runs.jsonl"
@@ -82,18 +92,17 @@ def test_resume_after_a_killed_run(tmp_path):
     while time.time() < deadline:
         if runs_file.exists() and len(runs_file.read_text().splitlines()) >= 3:
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     proc.kill()
     proc.wait()
     before = load_runs(runs_file)
-    assert 3 <= len(before) < 18, "the run must be killed part way"
-    spec = BenchSpec(
-        ("low_accuracy_high_cost",), ("regret", "ev", "never"), 6, overrides={"max_steps": 40}
-    )
-    run_bench(spec, out, jobs=1, progress=False)
+    assert 3 <= len(before) < total, "the run must be killed part way"
+    spec = BenchSpec(("low_accuracy_high_cost",), ("regret", "ev", "never"), seeds,
+                     overrides=overrides)  # fmt: skip
+    run_bench(spec, out, jobs=1, progress=False, engine=engine)
     after = load_runs(runs_file)
     keys = [(r["scenario"], r["team"], r["seed"]) for r in after]
-    assert len(keys) == len(set(keys)) == 18  # nothing lost, nothing run twice
+    assert len(keys) == len(set(keys)) == total  # nothing lost, nothing run twice
     assert after[: len(before)] == before  # finished runs kept as they were
 
 

@@ -483,7 +483,8 @@ def test_several_malformed_lines_are_all_named(bench_dir, capsys):
 def test_record_missing_a_metric_of_its_row_is_refused(bench_dir, capsys):
     runs = bench_dir / "runs.jsonl"
     records = [json.loads(line) for line in runs.read_text().splitlines()]
-    target = next(i for i, r in enumerate(records) if r["team"] == "ev" and r["seed"] == 10_001)
+    # The last record of the row in the file: the row's first record is the reference.
+    target = max(i for i, r in enumerate(records) if r["team"] == "ev")
     del records[target]["metrics"]["team_cost"]
     runs.write_text("".join(json.dumps(r) + "\n" for r in records))
     err = cli_error([*CLI_BENCH, "--out", str(bench_dir)], capsys)

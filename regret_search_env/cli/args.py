@@ -174,12 +174,19 @@ def add_seeds(parser: argparse.ArgumentParser) -> None:
 
 
 def add_workers(parser: argparse.ArgumentParser, *, backend: bool = True) -> None:
-    """``--jobs`` and, with ``backend``, ``--backend process|ray`` and ``--ray-address``."""
+    """``--jobs``, ``--engine`` and, with ``backend``, ``--backend`` and ``--ray-address``."""
     parser.add_argument(
         "--jobs",
         type=positive_int,
         default=None,
         help="worker processes, an integer >= 1 (default: the CPU cores)",
+    )
+    parser.add_argument(
+        "--engine",
+        choices=["vector", "env"],
+        default="vector",
+        help="what plays the episodes: the batched simulator (vector) or one PettingZoo "
+        "environment per episode (env); both give the same results, bit for bit",
     )
     if backend:
         parser.add_argument(

@@ -91,6 +91,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         backend=args.backend,
         ray_address=args.ray_address,
         console=console,
+        engine=args.engine,
     )
     if args.json:
         print(json.dumps({**summary, "out": str(args.out)}, indent=2))
@@ -101,6 +102,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
 
 def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
     """``regret-search reproduce``: the paper's comparison, every claim under both stop rules."""
+    from regret_search_env.experiments.options import RunOptions
     from regret_search_env.experiments.reproduce import run_reproduction
 
     start = time.perf_counter()
@@ -109,8 +111,7 @@ def cmd_reproduce(args: argparse.Namespace, console: Console) -> int:
         n_seeds=args.seeds,
         first_seed=args.first_seed,
         regret_preset=args.regret_preset,
-        jobs=args.jobs,
-        console=console,
+        options=RunOptions(jobs=args.jobs, console=console, engine=args.engine),
     )
     claims = summary["claims"]
     seconds = time.perf_counter() - start

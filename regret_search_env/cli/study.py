@@ -328,7 +328,7 @@ def n_seeds(args: argparse.Namespace) -> int:
 
 
 def run_options(args: argparse.Namespace, console: Console) -> RunOptions:
-    """How the study's benches run: ``--jobs``, ``--backend``, ``--ray-address``, ``--no-progress``.
+    """How the study's benches run: ``--jobs``, ``--engine``, ``--backend``, ``--no-progress``, ....
 
     Progress and notices go to ``console`` (stderr with ``--json``).
     """
@@ -338,6 +338,7 @@ def run_options(args: argparse.Namespace, console: Console) -> RunOptions:
         ray_address=args.ray_address,
         console=console,
         progress=not args.no_progress,
+        engine=args.engine,
     )
 
 

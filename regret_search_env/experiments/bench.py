@@ -286,13 +286,14 @@ def run_bench(
     ray_address: str | None = None,
     console: Console | None = None,
     progress: bool = True,
-    engine: str = "env",
+    engine: str = "vector",
 ) -> dict[str, Any]:
     """Run (or resume) a bench into ``out`` and write its summary, table and plots.
 
-    ``engine`` plays the episodes on the environment (``"env"``) or on the batched
-    simulator (``"vector"``, :mod:`regret_search_env.experiments.batch`); both write the
-    same records (the episodes are bit-identical), so a bench may be resumed on either.
+    ``engine`` plays the episodes on the batched simulator (``"vector"``,
+    :mod:`regret_search_env.experiments.batch`) or on one environment per episode
+    (``"env"``); both write the same records (the episodes are bit-identical), so a bench
+    may be resumed on either.
 
     The directory is locked for the whole bench (a second bench on it is refused with a
     ``ValueError``), a cut-off last line of ``runs.jsonl`` is set aside, and only records of

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 from rich.console import Console
 
 from regret_search_env._validation import check_choice, check_int, fail
+from regret_search_env.experiments.runner import ENGINES
 
-__all__ = ["BACKENDS", "RunOptions"]
+__all__ = ["BACKENDS", "ENGINES", "RunOptions"]
 
 #: Where episodes can run: worker processes on this machine, or Ray tasks.
 BACKENDS: tuple[str, ...] = ("process", "ray")
@@ -28,7 +29,7 @@ BACKENDS: tuple[str, ...] = ("process", "ray")
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How the benches of a study run: workers, backend, console and progress bars.
+    """How the benches of a study run: workers, backend, console, progress bars and engine.
 
     None of these change a study's results (the benches are paired by seed and resumable
     whatever runs them), so they are kept apart from the study's own arguments (seeds,
@@ -52,6 +53,9 @@ class RunOptions:
     console: Console | None = None
     #: Whether progress bars are shown.
     progress: bool = True
+    #: What plays the episodes: ``"vector"`` (the batched simulator) or ``"env"`` (one
+    #: environment per episode); the records are the same (:data:`ENGINES`).
+    engine: str = "vector"
 
     def __post_init__(self) -> None:
         """Refuse a bad option by name (see the class docstring)."""
@@ -64,6 +68,7 @@ class RunOptions:
             raise fail("console", self.console, "a rich.console.Console, or None")
         if not isinstance(self.progress, bool):
             raise fail("progress", self.progress, "True or False")
+        check_choice("engine", self.engine, ENGINES)
 
     @classmethod
     def of(cls, options: RunOptions | None) -> RunOptions:

@@ -24,8 +24,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-
 from regret_search_env.experiments.bench import (
     TABLE_COLUMNS,
     BenchSpec,
@@ -33,6 +31,7 @@ from regret_search_env.experiments.bench import (
     run_bench,
 )
 from regret_search_env.experiments.claims import Interval
+from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 from regret_search_env.experiments.studies.common import bench_runs
 from regret_search_env.files import write_atomic
@@ -68,9 +67,7 @@ def run_reproduction(
     n_seeds: int = 30,
     first_seed: int = EVALUATION_SEEDS.start,
     regret_preset: str | None = None,
-    jobs: int | None = None,
-    console: Console | None = None,
-    progress: bool = True,
+    options: RunOptions | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the reproduction into ``out``; write and return its summary.
 
@@ -79,14 +76,15 @@ def run_reproduction(
         n_seeds: Paired seeds per team and scenario (>= 1).
         first_seed: The first evaluation seed (the seeds must all be evaluation seeds).
         regret_preset: The regret parameters (``None``: the default preset).
-        jobs: Worker processes (``None``: the CPU cores).
-        console: Where progress and notices go.
-        progress: Whether to show progress bars.
+        options: How the benches run (workers, console, progress, engine; ``None``: the
+            defaults). The backend is always local processes.
 
     Raises:
         ValueError: For a bad count or seed (naming it), or a problem with ``out``.
     """
     out = Path(out)
+    options = RunOptions.of(options)
+    console = options.console
     specs = {
         rule: BenchSpec(
             scenarios=REPRODUCE_SCENARIOS,
@@ -103,7 +101,14 @@ def run_reproduction(
     for rule, spec in specs.items():
         if console is not None:
             console.print(f"stop rule {rule!r}: {out / rule}/")
-        benches[rule] = run_bench(spec, out / rule, jobs=jobs, console=console, progress=progress)
+        benches[rule] = run_bench(
+            spec,
+            out / rule,
+            jobs=options.jobs,
+            console=console,
+            progress=options.progress,
+            engine=options.engine,
+        )
         runs = bench_runs(spec, out / rule)
         rankings[rule] = {s: rank_teams(runs, s) for s in spec.scenarios}
     summary = {

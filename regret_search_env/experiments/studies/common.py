@@ -49,11 +49,20 @@ STUDY_METRICS: tuple[tuple[str, str], ...] = (
 
 
 def bench_runs(spec: BenchSpec, out: str | Path) -> list[dict[str, Any]]:
-    """The records of ``spec``'s configuration and seeds in the bench directory ``out``."""
+    """The records of ``spec``'s configuration and seeds in the bench ``out``, in spec order."""
     digest = config_digest(jsonable(spec.fingerprint()))
     seeds = set(spec.seeds())
     records = load_runs(Path(out) / "runs.jsonl")
-    return unique_runs([r for r in records if r.get("config") == digest and r["seed"] in seeds])
+    found = unique_runs([r for r in records if r.get("config") == digest and r["seed"] in seeds])
+    # In the spec's order (scenario, team, seed), whatever order the runs finished in, so
+    # that every mean over them is summed in one order.
+    place = {
+        (s, t, i): n
+        for n, (s, t, i) in enumerate(
+            (s, t, i) for s in spec.scenarios for t in spec.teams for i in spec.seeds()
+        )
+    }
+    return sorted(found, key=lambda r: place.get((r["scenario"], r["team"], r["seed"]), -1))
 
 
 @dataclass
@@ -167,6 +176,7 @@ def _bench(spec: BenchSpec, out: Path, options: RunOptions) -> None:
         ray_address=options.ray_address,
         console=options.console,
         progress=options.progress,
+        engine=options.engine,
     )
 
 
