@@ -93,6 +93,14 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     )
     tr.add_argument("--no-progress", action="store_true", help="sb3: no progress bar")
     tr.add_argument(
+        "--engine",
+        choices=["vector", "supersuit"],
+        default="vector",
+        help="sb3: what steps the copies: the batched simulator (in this process) or "
+        "SuperSuit's copies of the PettingZoo env (in --num-cpus processes); the same "
+        "experience either way",
+    )
+    tr.add_argument(
         "--ray-address",
         default=None,
         help="rllib: an existing Ray cluster (default: a local one)",
@@ -127,7 +135,7 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
 
 #: The ``train`` flags only one backend reads.
 BACKEND_FLAGS = {
-    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress"),
+    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress", "engine"),
     "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
 }
 #: Options the recorded command line always writes out, defaults or not, by backend.
@@ -255,6 +263,7 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
             command=train_command_line(args, COMMAND_OPTIONS["sb3"]),
             overwrite=args.overwrite,
             log=log,
+            engine=args.engine,
         )
         what, resume = args.algo, "SB3's model.zip"
     meta = json.loads((out / "metadata.json").read_text())

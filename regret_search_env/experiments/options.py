@@ -19,10 +19,12 @@ from dataclasses import dataclass
 from rich.console import Console
 
 from regret_search_env._validation import check_choice, check_int, fail
-from regret_search_env.experiments.runner import ENGINES
 
 __all__ = ["BACKENDS", "ENGINES", "RunOptions"]
 
+#: What plays a bench's episodes: the batched simulator (:mod:`regret_search_env.vector`)
+#: or one PettingZoo environment per episode; both give the same records, bit for bit.
+ENGINES: tuple[str, ...] = ("vector", "env")
 #: Where episodes can run: worker processes on this machine, or Ray tasks.
 BACKENDS: tuple[str, ...] = ("process", "ray")
 

@@ -22,14 +22,12 @@ from regret_search_env.agents import make_team, run_episode
 from regret_search_env.decision import DEFAULT_PRESET, RegretModel
 from regret_search_env.experiments import batch, fatigue
 from regret_search_env.experiments.extras import episode_extras
+from regret_search_env.experiments.options import ENGINES
 
 if TYPE_CHECKING:  # pragma: no cover
     from regret_search_env.experiments.bench import BenchSpec
 
 __all__ = ["ENGINES", "execute", "run_task", "work_units"]
-
-#: The engines a bench plays its episodes on: the environment, or the batched simulator.
-ENGINES = ("env", "vector")
 
 
 def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:

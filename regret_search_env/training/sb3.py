@@ -2,10 +2,13 @@
 
 Read it top to bottom like a CleanRL script; :func:`train` is the whole recipe:
 
-1. the environment is the library's PettingZoo ``ParallelEnv``; SuperSuit turns each robot
-   into one slot of a vector env (``pettingzoo_env_to_vec_env_v1``) and stacks ``n_envs``
-   copies (``concat_vec_envs_v1``, in ``num_cpus`` processes), so every robot's experience
-   trains the one shared policy;
+1. the environment: each robot is one slot of a vector env of ``n_envs`` copies, so every
+   robot's experience trains the one shared policy. By default the copies are the
+   episodes of the batched simulator (:class:`~regret_search_env.training.slots.
+   RobotSlots`, one compiled step per vector step); with ``engine="supersuit"`` SuperSuit
+   turns the library's PettingZoo ``ParallelEnv`` into slots
+   (``pettingzoo_env_to_vec_env_v1``) and stacks copies of it (``concat_vec_envs_v1``,
+   in ``num_cpus`` processes). Both give the same experience, bit for bit;
 2. the learning signal, two separate choices written once in
    :mod:`regret_search_env.training.common`. What a robot's reward is: by default the
    environment's own, each robot's cost, which sums to the mission cost, scaled by
@@ -82,7 +85,11 @@ from regret_search_env.agents.learned import (  # noqa: E402
     sb3_layers,
     write_policy,
 )
+from regret_search_env.training.slots import RobotSlots  # noqa: E402
+from regret_search_env.vector import VectorSearch  # noqa: E402
 
+#: What steps the environment copies (``engine`` of :func:`train`).
+ENGINES = ("vector", "supersuit")
 #: Hyper-parameters used unless overridden (``hyper`` of :func:`train`).
 #: The team's saving from a declaration arrives when the episode ends, tens of steps later:
 #: hence ``gamma`` and ``gae_lambda`` near 1 (with ``gae_lambda = 0.9`` PPO first learned to
@@ -218,6 +225,7 @@ def train(
     overwrite: bool = False,
     log: Callable[[str], Any] | None = None,
     reward: str | None = None,
+    engine: str = "vector",
 ) -> Any:
     """Train one shared policy for every robot of ``scenario``; return the SB3 model.
 
@@ -255,6 +263,10 @@ def train(
         log: Where a note on the rounding of ``timesteps`` goes (``None``: nowhere).
         reward: Deprecated, the old name of ``credit`` (a ``FutureWarning``; removed in the
             next release).
+        engine: What steps the ``n_envs`` copies: ``"vector"`` (the batched simulator,
+            :class:`~regret_search_env.training.slots.RobotSlots`, in this process) or
+            ``"supersuit"`` (SuperSuit's copies of the PettingZoo env, in ``num_cpus``
+            processes). Both give the same experience, so the same policy.
     """
     credit = resolve_credit(credit, reward)
     params = check_options(
@@ -276,6 +288,9 @@ def train(
         hyper=hyper,
         overwrite=overwrite,
     )
+    check_choice(opt("engine"), engine, ENGINES)
+    if engine == "vector" and num_cpus:
+        raise fail(opt("num_cpus"), num_cpus, "0 with --engine vector (the batch steps here)")
     if tensorboard is not None:
         require(("tensorboard",), "--tensorboard", "pip install tensorboard")
     out = check_out(out, overwrite)
@@ -302,10 +317,20 @@ def train(
     torch.set_num_threads(torch_threads)
     set_random_seed(seed)
 
-    # 1. The environment: every robot is one slot of an SB3 vector env.
-    venv = ss.pettingzoo_env_to_vec_env_v1(env)
-    venv = ss.concat_vec_envs_v1(venv, n_envs, num_cpus=num_cpus, base_class="stable_baselines3")
-    venv.venv.reset(seed=TRAIN_SEED_OFFSET + seed)  # copy i draws its worlds from seed + i
+    # 1. The environment: every robot is one slot of an SB3 vector env, copy i drawing its
+    #    worlds from seed + i: the batched simulator's episodes in one compiled step, or
+    #    SuperSuit's copies of the PettingZoo env (the same experience, bit for bit).
+    if engine == "vector":
+        base = getattr(env, "unwrapped", env)
+        venv = RobotSlots(VectorSearch(base, n_envs), workload_weight=workload_weight)
+        venv.seed(TRAIN_SEED_OFFSET + seed)
+        venv.reset()
+    else:
+        venv = ss.pettingzoo_env_to_vec_env_v1(env)
+        venv = ss.concat_vec_envs_v1(
+            venv, n_envs, num_cpus=num_cpus, base_class="stable_baselines3"
+        )
+        venv.venv.reset(seed=TRAIN_SEED_OFFSET + seed)
     with warnings.catch_warnings():
         # SuperSuit's SB3 wrapper cannot report render_mode to SB3, which warns and uses None.
         warnings.filterwarnings("ignore", "The `render_mode` attribute", UserWarning)
@@ -325,6 +350,9 @@ def train(
         device="cpu",
         verbose=0,
     )
+    # DQN explores with action_space.sample(): seeded here, so that its training is
+    # reproducible too (set_random_seed does not reach the space's own generator).
+    model.action_space.seed(seed)
     callbacks = []
     if checkpoint_freq > 0:
         callbacks.append(
@@ -357,7 +385,7 @@ def train(
         timesteps=int(model.num_timesteps),
         seed=seed,
         seconds=seconds,
-        hyper={**params, "n_envs": n_envs, "num_cpus": num_cpus},
+        hyper={**params, "n_envs": n_envs, "num_cpus": num_cpus, "engine": engine},
         command=command,
     )
     meta["timesteps_requested"] = timesteps

@@ -95,7 +95,8 @@ class VectorSearch:
     ``(B, R, 2)`` int8. An episode that ends is reset in the same call from its own
     generator (as ``env.reset()`` continues it) when ``autoreset`` is on:
     ``infos["final_observation"]`` then holds the observations it ended with and
-    ``infos["final_metrics"]`` maps each such episode to its :meth:`metrics`. Episodes can
+    ``infos["final_metrics"]`` maps each such episode to its :meth:`metrics` (and
+    ``"final_returns"``, ``"final_counts"`` to its :meth:`returns` and :meth:`counts`). Episodes can
     be reset on their own (:meth:`reset_episodes`, e.g. with the next seed of a list) and
     paused (:meth:`pause`); paused episodes are not stepped and their actions are ignored.
 
@@ -295,7 +296,8 @@ class VectorSearch:
         st.declared[b] = False
         st.cell[b] = start
         st.status[b] = int(RobotStatus.PENDING)
-        for name in ("final_count", "admitted_cost", "returns", "rewards", "end_charges", "moving"):
+        for name in ("final_count", "admitted_cost", "returns", "rewards", "end_charges", "moving",
+                     "found", "served"):  # fmt: skip
             getattr(st, name)[b] = 0
         st.line_len[b] = 0
         st.human_costs[b] = self._start_costs
@@ -360,6 +362,8 @@ class VectorSearch:
             infos["final_observation"] = self.obs.copy()
             infos["final_metrics"] = {int(b): self.metrics(int(b)) for b in done}
             infos["final_returns"] = {int(b): self.returns(int(b)) for b in done}
+            found, served = self.counts()
+            infos["final_counts"] = {int(b): (found[b], served[b]) for b in done}
             if self.autoreset:
                 self.reset_episodes(done.tolist(), [None] * done.size)
             else:
@@ -399,7 +403,7 @@ class VectorSearch:
             fatigue is not None, 0.0 if fatigue is None else float(fatigue.rate),
             0.0 if fatigue is None else float(fatigue.fresh_slope),
             0.0 if fatigue is None else float(fatigue.tired_slope), self._cand, self._order,
-            self._is_request, self._mover_flat, self._mover_cell,
+            self._is_request, self._mover_flat, self._mover_cell, st.found, st.served,
         )  # fmt: skip
         t1 = time.perf_counter()
         if n_movers:
@@ -473,6 +477,26 @@ class VectorSearch:
         (0 for episodes that were not stepped.)
         """
         return self._last_line.copy()
+
+    def counts(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """``(B, R)`` each robot's objects found and services received in its episode so far.
+
+        The ``found`` and ``-services`` entries of the multi-objective reward vector
+        (:mod:`regret_search_env.env.multi_objective`), summed over the episode's steps.
+        """
+        if self.compiled:
+            return self.state.found.copy(), self.state.served.copy()
+        found = np.zeros((self.n_envs, self.n_robots), dtype=np.int64)
+        served = np.zeros_like(found)
+        for b, env in enumerate(self._envs):
+            if env.search is None:
+                continue
+            for ev in env.history:
+                for f in ev.finalised:
+                    found[b, f.robot] += f.correct and f.declared_present
+                for r in ev.services:
+                    served[b, r] += 1
+        return found, served
 
     def fatigues(self) -> NDArray[np.float64] | None:
         """``(B,)`` the human's fatigue in each episode now, ``None`` without a fatigue model."""

@@ -81,8 +81,11 @@ def numpy_sum_row(values, n):
 
 
 def _finalise(b, r, c, by_human, observed, human, objects, final, declared, final_count,
-              n_final, n_declared, cost_wrong, c_wrong):  # fmt: skip
-    """:meth:`Mechanics.finalise` for robot ``r`` of episode ``b`` at cell ``c``; its cost."""
+              n_final, n_declared, cost_wrong, c_wrong, found):  # fmt: skip
+    """:meth:`Mechanics.finalise` for robot ``r`` of episode ``b`` at cell ``c``; its cost.
+
+    ``found[b, r]`` counts the robot's cells rightly declared "present".
+    """
     if by_human:
         said = human[b, r, c]
     else:
@@ -94,6 +97,8 @@ def _finalise(b, r, c, by_human, observed, human, objects, final, declared, fina
         declared[b, r, c] = True
         n_declared[b] += 1
     if said == objects[b, r, c]:
+        if said:
+            found[b, r] += 1
         return 0.0
     cost_wrong[b] += c_wrong
     return c_wrong
@@ -105,7 +110,7 @@ def station_phase(
     line_x, line_y, monotone, fatigue, fatigue_sum, t, requests, rejections, services,
     queue_sum, overtakes, cost_wrong, cost_human, rewards, moving, rule, method,
     service_rate, c_wrong, at_service, same_step, tires, fatigue_rate, fresh_slope,
-    tired_slope, cand, order_out, is_request, mover_flat, mover_cell,
+    tired_slope, cand, order_out, is_request, mover_flat, mover_cell, found, served,
 ):  # fmt: skip
     """Phases 1-4 of every active episode: decide, order, serve, tire.
 
@@ -116,7 +121,8 @@ def station_phase(
     fatigue model (``tires``) the fatigue moves and ``human_costs`` is recomputed where it
     changed: the caller recomputes those episodes' line terms (``changed`` is ``fatigue``
     differing from before, which it can see from ``human_costs``). ``cand``, ``order_out``
-    and ``is_request`` are work space of ``R`` entries.
+    and ``is_request`` are work space of ``R`` entries. ``found[b, r]`` and ``served[b, r]``
+    count each robot's objects found and services received in the episode.
     """
     n_batch, n_robots = status.shape
     n_movers = 0
@@ -140,7 +146,7 @@ def station_phase(
                 else:
                     rewards[b, r] += _finalise(
                         b, r, cell[b, r], False, observed, human, objects, final, declared,
-                        final_count, n_final, n_declared, cost_wrong, c_wrong,
+                        final_count, n_final, n_declared, cost_wrong, c_wrong, found,
                     )  # fmt: skip
                     moving[b, r] = True
             elif x == _EXCHANGE:
@@ -161,7 +167,7 @@ def station_phase(
                 r = cand[order_out[q]]
                 rewards[b, r] += _finalise(
                     b, r, cell[b, r], False, observed, human, objects, final, declared,
-                    final_count, n_final, n_declared, cost_wrong, c_wrong,
+                    final_count, n_final, n_declared, cost_wrong, c_wrong, found,
                 )  # fmt: skip
                 status[b, r] = _EXCHANGE
                 if same_step:
@@ -189,12 +195,13 @@ def station_phase(
             r = line[b, q]
             rewards[b, r] += _finalise(
                 b, r, cell[b, r], True, observed, human, objects, final, declared,
-                final_count, n_final, n_declared, cost_wrong, c_wrong,
+                final_count, n_final, n_declared, cost_wrong, c_wrong, found,
             )  # fmt: skip
             if at_service:
                 cost = admitted[b, r]
                 rewards[b, r] += cost
                 cost_human[b] += cost
+            served[b, r] += 1
             status[b, r] = _EXCHANGE
             if same_step:
                 moving[b, r] = True

@@ -55,6 +55,8 @@ class BatchState:
     moving: NDArray[np.bool_]
     end_charges: NDArray[np.float64]
     path_len: NDArray[np.int64]
+    found: NDArray[np.int64]  # cells rightly declared "present" (the reward vector's found)
+    served: NDArray[np.int64]  # services received
     path: NDArray[np.int32]  # (B, R, H W)
     # Per episode, (B,).
     active: NDArray[np.bool_]
