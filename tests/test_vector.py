@@ -236,3 +236,74 @@ def test_memory_per_episode_is_stated():
     batch = VectorSearch(env, 16)
     per_episode = batch.memory_bytes() / 16
     assert 100 * 2**10 < per_episode < 300 * 2**10
+
+
+def test_gymnasium_vector_env_over_robots():
+    """RobotVectorEnv: B x R slots, same-step autoreset; slot returns are the env's rewards."""
+    from regret_search_env.vector.gym import RobotVectorEnv
+
+    env, _ = make_team("always", "high_accuracy_low_cost", **SMALL)
+    venv = RobotVectorEnv(env, 3)
+    assert venv.num_envs == 12 and venv.metadata["autoreset_mode"].value == "SameStep"
+    obs, infos = venv.reset(seed=SEED)
+    assert obs.shape == (12, env.layout.size) and obs in venv.observation_space
+    assert infos["action_mask"].shape == (12, 2)
+    returns = np.zeros(12)
+    while True:
+        obs, rewards, terminated, truncated, infos = venv.step(np.ones(12, dtype=np.int64))
+        returns += rewards
+        ended = terminated | truncated
+        if ended.any():
+            break
+    assert obs in venv.observation_space
+    episodes = np.flatnonzero(ended.reshape(3, 4).all(axis=1))
+    assert ended.reshape(3, 4).any(axis=1).tolist() == ended.reshape(3, 4).all(axis=1).tolist()
+    assert np.array_equal(infos["_final_obs"], ended)
+    for b in episodes.tolist():
+        e, a = make_team("always", "high_accuracy_low_cost", **SMALL)
+        run_episode(e, a, seed=SEED + b)
+        assert returns.reshape(3, 4)[b].tolist() == e.returns().tolist()
+        assert np.array_equal(
+            infos["final_obs"].reshape(3, 4, -1)[b], infos["final_obs"][4 * b : 4 * b + 4]
+        )
+
+
+def test_counts_are_the_reward_vector_sums():
+    """found and services per robot equal the multi-objective env's summed vectors."""
+    from regret_search_env.env.multi_objective import OBJECTIVE_INDEX
+    from regret_search_env.regret_search_v0 import mo_parallel_env
+
+    for engine in ("auto", "reference"):
+        env, agent = make_team("random", "low_accuracy_high_cost", **SMALL)
+        batch = VectorSearch(env, 1, engine=engine, autoreset=False)
+        team = BatchTeam(agent, 1, env.possible_agents)
+        batch.reset(seed=[SEED])
+        team.reset([0], [SEED])
+        mo = mo_parallel_env("low_accuracy_high_cost", station="ev", **SMALL)
+        mo.reset(seed=SEED)
+        sums = np.zeros((4, 2))
+        while batch.active.any():
+            actions = team.act(batch.obs, batch.active)
+            *_, infos = batch.step(actions)
+            _, vec, *_ = mo.step(
+                {a: int(x) for a, x in zip(mo.possible_agents, actions[0], strict=True)}
+            )
+            for r, a in enumerate(mo.possible_agents):
+                sums[r] += vec[a][[OBJECTIVE_INDEX["found"], OBJECTIVE_INDEX["services"]]]
+        found, served = infos["final_counts"][0]
+        assert found.tolist() == sums[:, 0].tolist() and served.tolist() == (-sums[:, 1]).tolist()
+
+
+def test_compiled_row_sum_is_numpy_sum():
+    """The batch's team-cost sum is core.metrics.numpy_sum's and numpy's, bit for bit."""
+    from regret_search_env.core.metrics import numpy_sum
+    from regret_search_env.vector.kernels import numpy_sum_row
+
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        n = int(rng.integers(0, 129))
+        values = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 14, n)  # cancellations
+        padded = np.concatenate([values, rng.standard_normal(3)])  # only values[:n] is read
+        want = float(values.sum()) if n else 0.0
+        assert numpy_sum_row(padded, n) == want == numpy_sum(values.tolist())
+    assert str(numpy_sum_row(np.array([-0.0]), 1)) == str(numpy_sum([-0.0])) == "0.0"

@@ -37,6 +37,7 @@ from regret_search_env.planning import (
     check_distinct_memory,
 )
 from regret_search_env.planning import PLANNER_NAMES as PLANNERS
+from regret_search_env.world import World
 
 #: The accounting and mechanics options (docs/model.md sections 3 and 6): field -> allowed
 #: values, the first being the default.
@@ -271,6 +272,22 @@ class ScenarioConfig:
     def cost_range(self) -> float:
         """``c_range`` with its default ``|c_wrong|`` applied."""
         return abs(self.c_wrong) if self.c_range is None else float(self.c_range)
+
+    def draw_world(self, rng: np.random.Generator) -> World:
+        """A random world of this configuration from ``rng`` (docs/model.md section 1).
+
+        The environment's reset and the batched simulator's both draw through this, so a
+        seed gives both the same world.
+        """
+        return World.generate(
+            rng,
+            n_robots=self.n_robots,
+            region_shape=self.region_shape,
+            n_objects=self.n_objects,
+            prior_range=self.prior_range,
+            sensors=self.sensors,
+            human_accuracy=self.human_accuracy,
+        )
 
     @property
     def cells_per_region(self) -> int:

@@ -325,15 +325,7 @@ class RegretSearchEnv(ParallelEnv):
             # fresh unseeded generator at every reset made them irreproducible.
             if seed is not None or self._np_random is None:
                 self._np_random = np.random.default_rng(seed)
-            world = World.generate(
-                self._np_random,
-                n_robots=cfg.n_robots,
-                region_shape=cfg.region_shape,
-                n_objects=cfg.n_objects,
-                prior_range=cfg.prior_range,
-                sensors=cfg.sensors,
-                human_accuracy=cfg.human_accuracy,
-            )
+            world = cfg.draw_world(self._np_random)
         self.world = world
         fatigue = None if cfg.fatigue is None else cfg.fatigue.start()  # a fresh human
         costs = (

@@ -69,10 +69,12 @@ class DPMemo:
     :meth:`~regret_search_env.planning.dp.DPPlanner.next_cells` takes one as ``memo``.
 
     Attributes:
-        values: ``(R, h, H*W)`` float64, ``V_0 .. V_(h-1)`` of each robot's last call.
+        values: ``(R, H*W, h)`` float64, ``V_0 .. V_(h-1)`` of each robot's last call (the
+            levels of a cell side by side: a row's scan and its updates, level after
+            level, touch the same few cache lines).
         bound: ``(R, h)`` float64, ``max_j (l_j + V_k(j))`` over ``A`` (the pruning bound).
         bound_cell: ``(R, h)`` int64, a cell attaining it.
-        links: ``(R, 4, h, H*W)`` int16 (int32 above 32767 cells): for each level, a
+        links: ``(R, H*W, 4, h)`` int16 (int32 above 32767 cells): for each level, a
             maximiser of each row and, for each cell ``j``, the rows whose recorded
             maximiser is ``j`` (a linked list: head, next, previous).
         previous: ``(R, H*W)`` bool, the ``A`` of each robot's last call.
@@ -84,10 +86,10 @@ class DPMemo:
 
     def __init__(self, n_robots: int, horizon: int, n_cells: int) -> None:
         """Allocate empty tables for ``n_robots`` robots."""
-        self.values = np.zeros((n_robots, horizon, n_cells))
+        self.values = np.zeros((n_robots, n_cells, horizon))
         self.bound = np.zeros((n_robots, horizon))
         self.bound_cell = np.full((n_robots, horizon), -1, dtype=np.int64)
-        self.links = np.full((n_robots, 4, horizon, n_cells), -1, dtype=index_dtype(n_cells))
+        self.links = np.full((n_robots, n_cells, 4, horizon), -1, dtype=index_dtype(n_cells))
         self.previous = np.zeros((n_robots, n_cells), dtype=np.bool_)
         self.valid = np.zeros(n_robots, dtype=np.bool_)
         self.counters = np.zeros(N_COUNTERS, dtype=np.int64)
@@ -129,9 +131,9 @@ def dp_batch(
     Robot ``r`` plans on ``A = ~visited[r]`` from ``cells[r]`` with the costs
     ``local_cost[r]``; ``out[q]`` receives the next cell of ``robots[q]`` (or -1), and with
     ``move`` the robot goes there (``cells``, ``visited``). ``out`` may be ``robots``
-    itself: entry ``q`` is read before it is written. ``values`` (``(R, h, n)``),
+    itself: entry ``q`` is read before it is written. ``values`` (``(R, n, h)``),
     ``bound`` and ``bound_cell`` (``(R, h)``: ``max_j (l_j + V_k(j))`` over ``A`` and a
-    cell attaining it), ``links`` (``(R, 4, h, n)``), ``previous`` (``(R, n)``) and
+    cell attaining it), ``links`` (``(R, n, 4, h)``), ``previous`` (``(R, n)``) and
     ``valid`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with ``reuse``, a robot's
     tables from its previous call are updated instead of rebuilt when its ``A`` only
     shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
@@ -146,7 +148,7 @@ def dp_batch(
     """
     n = visited.shape[1]
     n_off = delta.shape[0]
-    horizon = values.shape[1]
+    horizon = values.shape[2]
     mask = np.empty(n, dtype=np.bool_)
     queued = np.zeros(n, dtype=np.bool_)
     work = np.empty(n, dtype=np.int64)
@@ -185,20 +187,21 @@ def dp_batch(
             for k in range(horizon):
                 bound[r, k] = gmax  # V = 0 at every level when fewer than two cells are left
                 bound_cell[r, k] = gcell
-                for j in range(n):
-                    values[r, k, j] = 0.0
-                    links[r, _HEAD, k, j] = -1
-                    links[r, _ARG, k, j] = -1
+            for j in range(n):
+                for k in range(horizon):
+                    values[r, j, k] = 0.0
+                    links[r, j, _HEAD, k] = -1
+                    links[r, j, _ARG, k] = -1
         else:
             _refresh_bound(r, 0, mask, local_cost, values, bound, bound_cell)
             # Rows of removed cells are not states of A: off their maximisers' lists.
             for d in range(n_removed):
                 i = dirty[d]
                 for k in range(1, horizon):
-                    a = links[r, _ARG, k, i]
+                    a = links[r, i, _ARG, k]
                     if a >= 0:
                         _unlink(links, r, k, i, a)
-                        links[r, _ARG, k, i] = -1
+                        links[r, i, _ARG, k] = -1
         n_dirty = n_removed  # dirty[:n_dirty]: removed cells, then cells whose V changed
         for k in range(1, horizon if m >= 2 else 1):
             n_work = 0
@@ -209,13 +212,13 @@ def dp_batch(
                         n_work += 1
             else:  # the rows whose maximiser is dirty (removed cells stay dirty)
                 for d in range(n_dirty):
-                    i = links[r, _HEAD, k, dirty[d]]
+                    i = links[r, dirty[d], _HEAD, k]
                     while i >= 0:
                         if not queued[i]:
                             queued[i] = True
                             work[n_work] = i
                             n_work += 1
-                        i = links[r, _NEXT, k, i]
+                        i = links[r, i, _NEXT, k]
             limit = bound[r, k - 1] + margin
             gmax = -np.inf
             gcell = -1
@@ -247,7 +250,7 @@ def dp_batch(
                             continue
                     if mask[j]:
                         evaluated += 1
-                        x = (c + local_cost[r, j]) + values[r, k - 1, j]
+                        x = (c + local_cost[r, j]) + values[r, j, k - 1]
                         if x > best:
                             best = x
                             arg = j
@@ -256,19 +259,19 @@ def dp_batch(
                 counters[2] += 1
                 counters[3] += evaluated
                 counters[4] += scanned
-                old = values[r, k, i]
-                values[r, k, i] = best
-                a = links[r, _ARG, k, i]
+                old = values[r, i, k]
+                values[r, i, k] = best
+                a = links[r, i, _ARG, k]
                 if arg != a:  # move row i to the list of its new maximiser
                     if a >= 0:
                         _unlink(links, r, k, i, a)
-                    links[r, _ARG, k, i] = arg
-                    head = links[r, _HEAD, k, arg]
-                    links[r, _NEXT, k, i] = head
-                    links[r, _PREV, k, i] = -1
+                    links[r, i, _ARG, k] = arg
+                    head = links[r, arg, _HEAD, k]
+                    links[r, i, _NEXT, k] = head
+                    links[r, i, _PREV, k] = -1
                     if head >= 0:
-                        links[r, _PREV, k, head] = i
-                    links[r, _HEAD, k, arg] = i
+                        links[r, head, _PREV, k] = i
+                    links[r, arg, _HEAD, k] = i
                 if fresh:
                     if local_cost[r, i] + best > gmax:
                         gmax = local_cost[r, i] + best
@@ -307,7 +310,7 @@ def dp_batch(
                     t += 1
                     continue
             if mask[j]:
-                x = (c + local_cost[r, j]) + values[r, last, j]
+                x = (c + local_cost[r, j]) + values[r, j, last]
                 if x >= threshold:
                     work[n_seen] = t  # a candidate for the tie: kept by its scan position
                     n_seen += 1
@@ -321,7 +324,7 @@ def dp_batch(
             for w in range(n_seen):
                 t = work[w]
                 j = real[slot + delta[t]]
-                x = (sorted_cost[base + t] + local_cost[r, j]) + values[r, last, j]
+                x = (sorted_cost[base + t] + local_cost[r, j]) + values[r, j, last]
                 if j < choice and x >= threshold:
                     choice = j
         out[q] = choice
@@ -332,14 +335,14 @@ def dp_batch(
 
 def _unlink(links, r, k, i, a):
     """Take row ``i`` off the doubly linked list of its maximiser ``a`` (level ``k``)."""
-    before = links[r, _PREV, k, i]
-    after = links[r, _NEXT, k, i]
+    before = links[r, i, _PREV, k]
+    after = links[r, i, _NEXT, k]
     if before >= 0:
-        links[r, _NEXT, k, before] = after
+        links[r, before, _NEXT, k] = after
     else:
-        links[r, _HEAD, k, a] = after
+        links[r, a, _HEAD, k] = after
     if after >= 0:
-        links[r, _PREV, k, after] = before
+        links[r, after, _PREV, k] = before
 
 
 def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
@@ -349,13 +352,13 @@ def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
     attained it is in ``A`` with the same value. Otherwise it is recomputed (``O(n)``).
     """
     j = bound_cell[r, k]
-    if j >= 0 and mask[j] and local_cost[r, j] + values[r, k, j] == bound[r, k]:
+    if j >= 0 and mask[j] and local_cost[r, j] + values[r, j, k] == bound[r, k]:
         return
     gmax = -np.inf
     gcell = -1
     for j in range(mask.shape[0]):
-        if mask[j] and local_cost[r, j] + values[r, k, j] > gmax:
-            gmax = local_cost[r, j] + values[r, k, j]
+        if mask[j] and local_cost[r, j] + values[r, j, k] > gmax:
+            gmax = local_cost[r, j] + values[r, j, k]
             gcell = j
     bound[r, k] = gmax
     bound_cell[r, k] = gcell

@@ -255,18 +255,9 @@ class VectorSearch:
         )  # fmt: skip
 
     def _draw_world(self, b: int) -> World:
-        cfg = self.config
         rng = self._rngs[b]
         assert rng is not None
-        return World.generate(
-            rng,
-            n_robots=cfg.n_robots,
-            region_shape=cfg.region_shape,
-            n_objects=cfg.n_objects,
-            prior_range=cfg.prior_range,
-            sensors=cfg.sensors,
-            human_accuracy=cfg.human_accuracy,
-        )
+        return self.config.draw_world(rng)
 
     def _start_episode(self, b: int, world: World) -> None:
         """Fill slot ``b`` with the start of an episode on ``world`` (SearchState.start)."""
