@@ -72,6 +72,7 @@ PAGES: dict[str, Page] = {
     "docs/guide/decisions.md": Page(),
     "docs/guide/human.md": Page(),
     "docs/guide/learned.md": Page(RL),
+    "docs/guide/batched.md": Page(),
     "docs/guide/performance.md": Page(),
     "docs/results.md": Page(),
     "docs/cli.md": Page(),
@@ -128,7 +129,7 @@ PROMISED: dict[str, tuple[str, ...]] = {
 SUBSTITUTIONS: tuple[tuple[str, str], ...] = (
     (r"--seeds 30\b", "--seeds 2"),
     (r"--timesteps \d+", "--timesteps 256"),
-    (r"(regret-search perf (?:station|env|planner|scaling))\b(?! --quick)", r"\1 --quick"),
+    (r"(regret-search perf (?:station|env|planner|scaling|vector))\b(?! --quick)", r"\1 --quick"),
     (r"source \.venv/bin/activate", f"source {VENV_BIN}/activate"),
 )
 _BLOCK = re.compile(

@@ -71,11 +71,12 @@ def line_terms(
     x = np.ascontiguousarray(np.broadcast_to(x, costs.shape), dtype=np.float64)
     y = np.ascontiguousarray(np.broadcast_to(y, costs.shape), dtype=np.float64)
     finite = np.isfinite(x).all(axis=-1) & np.isfinite(y).all(axis=-1)
-    monotone = (
-        finite
-        & (np.diff(x, axis=-1) <= 0.0).all(axis=-1)
-        & (np.diff(y, axis=-1) <= 0.0).all(axis=-1)
-    )
+    with np.errstate(invalid="ignore"):  # inf - inf in a non-finite schedule: not monotone
+        monotone = (
+            finite
+            & (np.diff(x, axis=-1) <= 0.0).all(axis=-1)
+            & (np.diff(y, axis=-1) <= 0.0).all(axis=-1)
+        )
     return x, y, finite, monotone
 
 

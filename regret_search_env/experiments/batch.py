@@ -1,7 +1,8 @@
 """Bench episodes on the batched simulator: ``regret-search bench --engine vector``.
 
-:func:`play_seeds` plays one episode per seed with a :class:`~regret_search_env.vector.
-VectorSearch` of ``B`` slots, handing each slot the next seed as its episode ends, and
+:func:`play_seeds` plays one episode per seed with a batch of ``B`` slots
+(:class:`~regret_search_env.vector.VectorSearch`), handing each slot the next seed as its
+episode ends, and
 :func:`run_tasks` turns a bench's tasks into the very records
 :func:`~regret_search_env.experiments.runner.run_task` writes: the same metrics (every
 episode is bit-identical to the environment's), the same extras and, for a tiring human,

@@ -41,7 +41,8 @@ go to ``DIR``:
 
 Work runs in a process pool (``--jobs``, default: the machine's cores) or as Ray tasks on a
 local or existing Ray cluster (``--backend ray``, ``--ray-address``). Pool workers end when
-the bench's process does, even when it is killed (SIGKILL): see :func:`_worker_init`.
+the bench's process does, even when it is killed (SIGKILL): see
+:mod:`regret_search_env.experiments.runner`.
 """
 
 from __future__ import annotations

@@ -9,15 +9,17 @@ In ``high_accuracy_low_cost`` with the DP planner and the regret team deciding, 
 * the batch (:class:`~regret_search_env.vector.VectorSearch`) in its steady state: every
   slot restarts when its episode ends (``autoreset``), the team acting on the whole batch
   (:class:`~regret_search_env.agents.batch.BatchTeam`) between steps;
-* ``identical``: the batch plays the environment's seeds (:func:`~regret_search_env.
-  experiments.batch.play_seeds`) and every episode's metrics must equal the environment's.
+* ``identical``: the batch plays the environment's seeds
+  (:func:`~regret_search_env.experiments.batch.play_seeds`) and every episode's metrics
+  must equal the environment's.
 
 ``robot_steps_per_s`` counts robots x steps of the episodes running, agent included (the
 environment's figure too); ``step_robot_steps_per_s`` counts the simulator's step alone.
 ``speedup_vs_parallel_env`` is the ratio of the first to the environment's. The batch's
-time is split between its phases (:attr:`VectorSearch.timings`) and the DP kernel's work
-counters give the max-plus operations per robot-step and the time each takes, the compute
-the planner needs (as ``perf planner`` counts it). ``--json`` prints one object.
+time is split between its phases
+(``VectorSearch.timings``) and the DP kernel's work counters
+give the max-plus operations per robot-step and the time each takes, the compute the
+planner needs (as ``perf planner`` counts it). ``--json`` prints one object.
 """
 
 from __future__ import annotations

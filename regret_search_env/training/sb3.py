@@ -4,8 +4,9 @@ Read it top to bottom like a CleanRL script; :func:`train` is the whole recipe:
 
 1. the environment: each robot is one slot of a vector env of ``n_envs`` copies, so every
    robot's experience trains the one shared policy. By default the copies are the
-   episodes of the batched simulator (:class:`~regret_search_env.training.slots.
-   RobotSlots`, one compiled step per vector step); with ``engine="supersuit"`` SuperSuit
+   episodes of the batched simulator
+   (:class:`~regret_search_env.training.slots.RobotSlots`, one compiled step per vector
+   step); with ``engine="supersuit"`` SuperSuit
    turns the library's PettingZoo ``ParallelEnv`` into slots
    (``pettingzoo_env_to_vec_env_v1``) and stacks copies of it (``concat_vec_envs_v1``,
    in ``num_cpus`` processes). Both give the same experience, bit for bit;

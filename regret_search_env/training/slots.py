@@ -7,8 +7,8 @@
 so a policy trained through it sees the very experience it would see through SuperSuit,
 in one compiled step per vector step instead of ``B`` Python steps:
 
-* episode ``b`` is first reset from seed ``S + b`` (:meth:`seed` then :meth:`reset`), and
-  every later reset continues its generator;
+* episode ``b`` is first reset from seed ``S + b`` (:meth:`RobotSlots.seed`, then
+  :meth:`RobotSlots.reset`), and every later reset continues its generator;
 * rewards are the environment's (the mission cost) as ``float32``, or with a workload
   weight ``lambda`` the trade-off ``found - lambda * services`` of the step
   (:func:`~regret_search_env.training.common.tradeoff_rewards` on the multi-objective

@@ -197,7 +197,7 @@ class VectorSearch:
     def reset(
         self, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Start every episode: from ``seed[b]`` (a sequence of ``B`` seeds or ``None``s).
+        """Start every episode: from ``seed[b]`` (a sequence of ``B`` seeds, or ``None``).
 
         An integer ``s`` seeds episode ``b`` with ``s + b``; ``None`` continues each
         episode's generator (a fresh one the first time), as ``env.reset()`` does.
@@ -223,7 +223,7 @@ class VectorSearch:
     def reset_episodes(self, episodes: Sequence[int], seeds: Sequence[int | None]) -> None:
         """Start episodes ``episodes`` anew from ``seeds`` (``None``: continue their generator).
 
-        The episodes become active; their observations are in :attr:`obs`.
+        The episodes become active; their observations are in ``obs``.
         """
         episodes = [check_int("episode", b, low=0, high=self.n_envs - 1) for b in episodes]
         if len(seeds) != len(episodes):

@@ -13,8 +13,9 @@ compiled function the environment calls (:func:`~regret_search_env.station.line_
 and the observations are written by the environment's own compiled filling
 (:func:`~regret_search_env.env.observation.fill_observations`).
 
-Arrays have the episode on their leading axis (:class:`~regret_search_env.vector.state.
-BatchState`); per-robot arrays are ``(B, R)`` and per-cell arrays ``(B, R, H W)``. Only
+Arrays have the episode on their leading axis
+(:class:`~regret_search_env.vector.state.BatchState`); per-robot arrays are ``(B, R)`` and
+per-cell arrays ``(B, R, H W)``. Only
 episodes with ``active[b]`` are stepped.
 """
 
