@@ -307,3 +307,16 @@ def test_compiled_row_sum_is_numpy_sum():
         want = float(values.sum()) if n else 0.0
         assert numpy_sum_row(padded, n) == want == numpy_sum(values.tolist())
     assert str(numpy_sum_row(np.array([-0.0]), 1)) == str(numpy_sum([-0.0])) == "0.0"
+
+
+def test_a_batch_too_large_for_memory_is_refused_before_allocating():
+    """n_envs beyond the memory limit: one message naming n_envs, its cap and the bytes."""
+    from regret_search_env.vector.engine import batch_memory_limit, episode_bytes
+
+    env = parallel_env("high_accuracy_low_cost")
+    per_episode = episode_bytes(env.config)
+    batch = VectorSearch(env, 16)
+    assert abs(batch.memory_bytes() / 16 - per_episode) < 0.01 * per_episode
+    too_many = batch_memory_limit() // per_episode + 1
+    with pytest.raises(ValueError, match=rf"n_envs = {too_many} .*at most .* episodes: each holds"):
+        VectorSearch(env, too_many)
