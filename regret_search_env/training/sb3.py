@@ -106,6 +106,12 @@ PPO_DEFAULTS: dict[str, Any] = {
     "ent_coef": 0.01,
     "clip_range": 0.2,
 }
+#: Measured at 2,000,000 robot-steps, station ``ev``, 30 paired evaluation seeds (the table in
+#: docs/guide/learned.md, "DQN"): within reach of the shipped PPO in both paper scenarios
+#: (mission cost DQN - PPO +1029 [+950, +1109] in ``high_accuracy_low_cost``, 0 [0, 0] in
+#: ``low_accuracy_high_cost``, training seed 0). Each single change tried there
+#: (``target_update_interval=20000``, ``learning_rate=3e-4``, ``gradient_steps=4``,
+#: ``exploration_fraction=0.1`` with ``exploration_final_eps=0.01``) cost 350-700 more.
 DQN_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1e-3,
     "buffer_size": 100_000,
