@@ -311,7 +311,7 @@ def test_compiled_row_sum_is_numpy_sum():
 
 def test_a_batch_too_large_for_memory_is_refused_before_allocating():
     """n_envs beyond the memory limit: one message naming n_envs, its cap and the bytes."""
-    from regret_search_env.vector.engine import batch_memory_limit, episode_bytes
+    from regret_search_env.vector.state import batch_memory_limit, episode_bytes
 
     env = parallel_env("high_accuracy_low_cost")
     per_episode = episode_bytes(env.config)

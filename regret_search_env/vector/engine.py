@@ -18,7 +18,6 @@ environment's speed. :func:`compiled_support` says which applies and why.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -31,22 +30,14 @@ from regret_search_env.core.mechanics import line_terms
 from regret_search_env.core.metrics import episode_metrics
 from regret_search_env.core.state import RobotStatus, episode_tables
 from regret_search_env.decision.models import SeparableModel
-from regret_search_env.env.observation import OBSERVATION_FIELDS, line_positions
+from regret_search_env.env.observation import line_positions
 from regret_search_env.env.regret_search import MAX_SEED, RegretSearchEnv
 from regret_search_env.planning import HAVE_KERNEL, DPPlanner
 from regret_search_env.vector.kernels import HAVE_BATCH_KERNEL, move_phase, observe, station_phase
-from regret_search_env.vector.state import BatchState, EpisodeView
+from regret_search_env.vector.state import BatchState, EpisodeView, check_batch_memory
 from regret_search_env.world import World
 
-__all__ = [
-    "ENGINES",
-    "MAX_ROBOTS",
-    "VectorSearch",
-    "batch_memory_limit",
-    "check_batch_memory",
-    "compiled_support",
-    "episode_bytes",
-]
+__all__ = ["ENGINES", "MAX_ROBOTS", "VectorSearch", "compiled_support"]
 
 #: The engines of :class:`VectorSearch`: ``"auto"`` (compiled where supported), ``"compiled"``
 #: (refuse a configuration it does not cover) and ``"reference"`` (one environment per episode).
@@ -55,43 +46,6 @@ ENGINES = ("auto", "compiled", "reference")
 MAX_ROBOTS = 128
 #: The action mask by status (as the environment's infos give it).
 _MASKS = np.array([[1, int(s == RobotStatus.PENDING)] for s in sorted(RobotStatus)], dtype=np.int8)
-
-
-def episode_bytes(config: Any) -> int:
-    """The bytes one episode of a batch holds (state, planner tables, observations).
-
-    Per robot and cell: four float64 tables, six flags and the path (the state), the DP
-    planner's ``h`` values (float64) and ``4 h`` links (int16, int32 above 32,767 cells);
-    per robot: the planner's bounds and about twenty numbers of the state.
-    """
-    r, n, h = config.n_robots, config.cells_per_region, config.horizon
-    link = 2 if n < 2**15 else 4
-    per_cell = 4 * 8 + 6 + 4 + 8 * h + 4 * h * link + 1
-    per_robot = 2 * 8 * h + 22 * 8 + 4 * (len(OBSERVATION_FIELDS) + 1)
-    return r * (n * per_cell + per_robot)
-
-
-def batch_memory_limit() -> int:
-    """The most bytes a batch may hold: three quarters of the memory (16 GiB if unknown)."""
-    try:
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
-        return 16 * 2**30
-    return int(0.75 * total)
-
-
-def check_batch_memory(config: Any, n_envs: int) -> None:
-    """Refuse, naming ``n_envs``, a batch that would not fit in memory (before allocating it)."""
-    per_episode = episode_bytes(config)
-    limit = batch_memory_limit()
-    if per_episode * n_envs > limit:
-        raise fail(
-            "n_envs",
-            n_envs,
-            f"at most {limit // per_episode:,} episodes: each holds "
-            f"{per_episode / 2**10:,.0f} KiB and a batch may use {limit / 2**30:.1f} GiB "
-            "(three quarters of this machine's memory)",
-        )
 
 
 def compiled_support(env: RegretSearchEnv) -> list[str]:

@@ -13,13 +13,23 @@ belief map, the per-step records) is not kept.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BatchState", "EpisodeView"]
+from regret_search_env._validation import fail
+from regret_search_env.env.observation import OBSERVATION_FIELDS
+
+__all__ = [
+    "BatchState",
+    "EpisodeView",
+    "batch_memory_limit",
+    "check_batch_memory",
+    "episode_bytes",
+]
 
 
 @dataclass(eq=False)
@@ -152,3 +162,40 @@ class EpisodeView:
                      "fatigue_sum"):  # fmt: skip
             setattr(self, name, float(getattr(state, name)[b]))
         self.fatigue = float(state.fatigue[b]) if has_fatigue else None
+
+
+def episode_bytes(config: Any) -> int:
+    """The bytes one episode of a batch holds (state, planner tables, observations).
+
+    Per robot and cell: four float64 tables, six flags and the path (the state), the DP
+    planner's ``h`` values (float64) and ``4 h`` links (int16, int32 above 32,767 cells);
+    per robot: the planner's bounds and about twenty numbers of the state.
+    """
+    r, n, h = config.n_robots, config.cells_per_region, config.horizon
+    link = 2 if n < 2**15 else 4
+    per_cell = 4 * 8 + 6 + 4 + 8 * h + 4 * h * link + 1
+    per_robot = 2 * 8 * h + 22 * 8 + 4 * (len(OBSERVATION_FIELDS) + 1)
+    return r * (n * per_cell + per_robot)
+
+
+def batch_memory_limit() -> int:
+    """The most bytes a batch may hold: three quarters of the memory (16 GiB if unknown)."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
+        return 16 * 2**30
+    return int(0.75 * total)
+
+
+def check_batch_memory(config: Any, n_envs: int) -> None:
+    """Refuse, naming ``n_envs``, a batch that would not fit in memory (before allocating it)."""
+    per_episode = episode_bytes(config)
+    limit = batch_memory_limit()
+    if per_episode * n_envs > limit:
+        raise fail(
+            "n_envs",
+            n_envs,
+            f"at most {limit // per_episode:,} episodes: each holds "
+            f"{per_episode / 2**10:,.0f} KiB and a batch may use {limit / 2**30:.1f} GiB "
+            "(three quarters of this machine's memory)",
+        )
