@@ -51,7 +51,12 @@ def _table_rows(stdout: str) -> dict[str, list[float]]:
 def test_scripts_are_not_a_package():
     """``baselines/`` holds scripts, not an importable package (the wheel leaves it out)."""
     assert not (SCRIPTS / "__init__.py").exists()
-    assert {p.name for p in SCRIPTS.glob("*.py")} == {"benchmark.py", "ppo_sb3.py", "ppo_rllib.py"}
+    assert {p.name for p in SCRIPTS.glob("*.py")} == {
+        "benchmark.py",
+        "ppo_cleanrl.py",
+        "ppo_sb3.py",
+        "ppo_rllib.py",
+    }
     for path in SCRIPTS.glob("*.py"):
         text = path.read_text()
         assert text.startswith('"""') and f"python baselines/{path.name}" in text, path.name
@@ -105,6 +110,28 @@ def test_ppo_sb3_trains_saves_and_evaluates(tmp_path):
     assert agent is not None and read_metadata(out)["backend"] == "sb3"
     assert read_metadata(out)["reward"] == "team"
     assert read_metadata(out)["command"].startswith("python baselines/ppo_sb3.py --timesteps 256")
+
+
+@pytest.mark.slow
+def test_ppo_cleanrl_trains_on_the_batched_simulator_saves_and_evaluates(tmp_path):
+    """The CleanRL-style script: torch PPO on RobotVectorEnv, a safe policy, a paired table."""
+    pytest.importorskip("torch")
+    out = tmp_path / "policy"
+    proc = _run(
+        "ppo_cleanrl.py",
+        *("--timesteps", "4096", "--n-envs", "2", "--eval-seeds", "2", "--out", str(out)),
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    assert "PPO on 20 robot slots (2 episodes x 10 robots): 2 updates of 2,560" in proc.stdout
+    assert re.search(r"update 2/2: mission cost -[\d,]+ over \d+ episodes", proc.stdout)
+    assert set(_table_rows(proc.stdout)) == {"ppo (this run)", "ev", "regret"}
+    meta = read_metadata(out)
+    assert meta["backend"] == "torch" and meta["timesteps"] == 5_120
+    assert meta["command"].startswith("python baselines/ppo_cleanrl.py --timesteps 4096")
+    agent = LearnedAgent.load(out)
+    assert agent.metadata["network"]["output"] == "logits"
 
 
 @pytest.mark.slow

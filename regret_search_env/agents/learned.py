@@ -131,8 +131,13 @@ _PENDING = INDEX["pending"]
 Policy = Callable[[NDArray[np.float32]], NDArray[np.float64]]
 
 
-def _torch_layers(modules: Sequence[Any], what: str) -> Layers:
-    """``(weight, bias, activation)`` of a chain of torch ``Linear`` and activation modules."""
+def torch_layers(modules: Sequence[Any], what: str = "the network") -> Layers:
+    """``(weight, bias, activation)`` of a chain of torch ``Linear`` and activation modules.
+
+    For :func:`write_policy`: an MLP of ``Linear`` layers with ``Tanh`` or ``ReLU``
+    activations (``Sequential`` chains are flattened); anything else is refused, naming
+    ``what``.
+    """
     import torch
 
     names = {torch.nn.Tanh: "tanh", torch.nn.ReLU: "relu"}
@@ -181,7 +186,7 @@ def sb3_layers(model: Any, algo: str) -> tuple[Layers, str, str]:
         raise fail("algo", algo, "'ppo' or 'dqn' for a Stable-Baselines3 model")
     if not isinstance(extractor, FlattenExtractor):
         raise ValueError(f"a {algo} model with a {type(extractor).__name__}: expected an MlpPolicy")
-    return _torch_layers(modules, f"the {algo} model's policy"), output, source
+    return torch_layers(modules, f"the {algo} model's policy"), output, source
 
 
 def rllib_layers(module: Any) -> tuple[Layers, str, str]:
@@ -196,7 +201,7 @@ def rllib_layers(module: Any) -> tuple[Layers, str, str]:
             "module with an MLP encoder"
         ) from exc
     source = "rllib PPO RLModule: encoder.actor_encoder, pi"
-    return _torch_layers(modules, "the RLlib module"), "logits", source
+    return torch_layers(modules, "the RLlib module"), "logits", source
 
 
 def export_policy(

@@ -177,7 +177,7 @@ def library_versions(backend: str) -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
 
     names = ["regret-search-env", "numpy", "gymnasium", "pettingzoo", "torch"]
-    names += ["stable-baselines3", "supersuit"] if backend == "sb3" else ["ray"]
+    names += {"sb3": ["stable-baselines3", "supersuit"], "rllib": ["ray"]}.get(backend, [])
     found = {"python": platform.python_version()}
     for name in names:
         try:
@@ -309,7 +309,7 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
         ("action_space", dict, "an object"),
         ("station", str, "'regret' or 'ev'"),
         ("regret_preset", (str, type(None)), "a preset name or null"),
-        ("backend", str, "'sb3' or 'rllib'"),
+        ("backend", str, "'sb3', 'rllib' or 'torch'"),
         ("algo", str, "'ppo' or 'dqn'"),
     ):
         if key in data and not isinstance(data[key], types):

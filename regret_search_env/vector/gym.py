@@ -5,7 +5,8 @@ slots (slot ``b R + r`` is robot ``r`` of episode ``b``), one shared ``Box`` obs
 space and ``Discrete(2)`` action space, and Gymnasium's same-step autoreset: when an episode
 ends, its ``R`` slots report ``terminated`` or ``truncated``, the returned observations are
 already the next episode's, and ``infos["final_obs"]`` (with the mask ``"_final_obs"``)
-holds the observations it ended with. ``infos["action_mask"]`` is the ``(B R, 2)`` mask of
+holds the observations it ended with, ``infos["episode_metrics"]`` maps each ended episode
+``b`` to its metrics (``env.metrics()``). ``infos["action_mask"]`` is the ``(B R, 2)`` mask of
 the environment's infos. One call steps the whole batch with the compiled step
 (:class:`~regret_search_env.vector.VectorSearch`).
 """
@@ -66,6 +67,7 @@ class RobotVectorEnv(VectorEnv):
             ended = np.repeat(terminated | truncated, r)
             out["final_obs"] = infos["final_observation"].reshape(self.num_envs, -1)
             out["_final_obs"] = ended
+            out["episode_metrics"] = infos["final_metrics"]
         return (
             obs.reshape(self.num_envs, -1),
             rewards.reshape(self.num_envs),
