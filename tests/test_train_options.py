@@ -80,6 +80,10 @@ INT = "an integer in"
             ["--backend", "rllib", "--workload-weight", "inf"],
             "workload_weight (--workload-weight) = inf is out of range",
         ),
+        (["--hyper", "nonsense=1"], _range("hyper", "['nonsense']", "keyword arguments of PPO")),
+        (["--hyper", "gamma"], "argument --hyper: 'gamma': expected KEY=VALUE"),
+        (["--hyper", "gamma=0.9", "--hyper", "gamma=0.99"], _range("--hyper", "'gamma'", "each")),
+        (["--backend", "rllib", "--hyper", "gamma=0.9"], "not given with --backend rllib"),
     ],
 )
 def test_bad_train_options_are_refused_before_any_work(capsys, tmp_path, flags, message):
@@ -307,3 +311,37 @@ def test_train_on_the_tradeoff_writes_a_loadable_policy(tmp_path):
     while env.agents:
         obs, *_ = env.step(team.act(obs))
     assert env.metrics()["duration_steps"] > 0 and agent.metadata["timesteps"] == 2_560
+
+
+def test_hyper_values_are_read_as_json_else_text():
+    """``--hyper KEY=VALUE``: numbers, lists, booleans and null as JSON; other text as text."""
+    from regret_search_env.cli.train import hyper_dict, hyper_item
+
+    assert hyper_item("learning_rate=3e-4") == ("learning_rate", 3e-4)
+    assert hyper_item("n_steps=32") == ("n_steps", 32)
+    assert hyper_item('policy_kwargs={"net_arch": [32, 32]}') == (
+        "policy_kwargs",
+        {"net_arch": [32, 32]},
+    )
+    assert hyper_item("normalize_advantage=false") == ("normalize_advantage", False)
+    assert hyper_item("target_kl=null") == ("target_kl", None)
+    assert hyper_item("activation=tanh") == ("activation", "tanh")
+    assert hyper_dict(None) is None
+    assert hyper_dict([("gamma", 0.9), ("n_steps", 8)]) == {"gamma": 0.9, "n_steps": 8}
+
+
+@pytest.mark.slow
+def test_hyper_reaches_the_model_and_the_recorded_command(tmp_path):
+    """The hyper-parameters train the model, and the recorded command gives them back."""
+    out = tmp_path / "p"
+    argv = ["train", "--timesteps", "320", "--n-envs", "1", "--checkpoint-freq", "0"]
+    argv += ["--no-progress", "--hyper", "n_steps=32", "--hyper", "learning_rate=3e-4"]
+    argv += ["--hyper", "batch_size=64", "--out", str(out)]
+    proc = _cli(argv)
+    assert proc.returncode == 0, proc.stderr
+    meta = read_metadata(out)
+    hyper = meta["hyperparameters"]
+    assert (hyper["n_steps"], hyper["learning_rate"], hyper["batch_size"]) == (32, 3e-4, 64)
+    assert (
+        "--hyper n_steps=32 --hyper learning_rate=0.0003 --hyper batch_size=64" in (meta["command"])
+    )

@@ -93,6 +93,16 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     )
     tr.add_argument("--no-progress", action="store_true", help="sb3: no progress bar")
     tr.add_argument(
+        "--hyper",
+        type=hyper_item,
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="sb3: a hyper-parameter of PPO or DQN (VALUE read as JSON, else as text), "
+        "repeated for several, e.g. --hyper learning_rate=3e-4 --hyper gamma=0.99 "
+        "(default: the library's PPO_DEFAULTS / DQN_DEFAULTS)",
+    )
+    tr.add_argument(
         "--engine",
         choices=["vector", "supersuit"],
         default="vector",
@@ -135,7 +145,15 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
 
 #: The ``train`` flags only one backend reads.
 BACKEND_FLAGS = {
-    "sb3": ("n_envs", "num_cpus", "checkpoint_freq", "tensorboard", "no_progress", "engine"),
+    "sb3": (
+        "n_envs",
+        "num_cpus",
+        "checkpoint_freq",
+        "tensorboard",
+        "no_progress",
+        "engine",
+        "hyper",
+    ),
     "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
 }
 #: Options the recorded command line always writes out, defaults or not, by backend.
@@ -143,6 +161,33 @@ COMMAND_OPTIONS = {
     "sb3": ("algo", "scenario", "station", "timesteps", "seed"),
     "rllib": ("backend", "scenario", "station", "timesteps", "seed"),
 }
+
+
+def hyper_item(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` of ``--hyper``: the key and the value read as JSON (else the text)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected KEY=VALUE, KEY a hyper-parameter (e.g. learning_rate=3e-4)"
+        )
+    try:
+        return key, json.loads(value)
+    except ValueError:
+        return key, value
+
+
+def hyper_dict(items: list[tuple[str, Any]] | None) -> dict[str, Any] | None:
+    """The ``--hyper`` items as a dict (``None`` for none); a key given twice is refused."""
+    from regret_search_env._validation import fail
+
+    if not items:
+        return None
+    out: dict[str, Any] = {}
+    for key, value in items:
+        if key in out:
+            raise fail("--hyper", key, "each hyper-parameter once")
+        out[key] = value
+    return out
 
 
 def train_defaults(out: Path) -> dict[str, Any]:
@@ -178,7 +223,10 @@ def train_command_line(args: argparse.Namespace, always: tuple[str, ...]) -> str
     for key, value in vars(args).items():
         if key in always or (key != "out" and value != defaults.get(key)):
             flag = "--" + key.replace("_", "-")
-            parts += [flag] if value is True else [flag, str(value)]
+            if key == "hyper":
+                parts += [x for k, v in value for x in (flag, f"{k}={json.dumps(v)}")]
+            else:
+                parts += [flag] if value is True else [flag, str(value)]
     return shlex.join([*parts, "--out", str(args.out)])
 
 
@@ -264,6 +312,7 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
             overwrite=args.overwrite,
             log=log,
             engine=args.engine,
+            hyper=hyper_dict(args.hyper),
         )
         what, resume = args.algo, "SB3's model.zip"
     meta = json.loads((out / "metadata.json").read_text())
