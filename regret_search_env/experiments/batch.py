@@ -62,9 +62,9 @@ def play_seeds(
         active = batch.active
         if not active.any():
             return
-        obs = batch.obs.copy()
+        obs = batch.obs.copy() if series is not None else batch.obs  # step() overwrites it
         actions = team.act(obs, active)
-        before = batch.fatigues()
+        before = batch.fatigues() if series is not None else None
         _, _, terminated, truncated, infos = batch.step(actions)
         if series is not None:
             assert regret is not None and before is not None

@@ -71,7 +71,7 @@ class RobotSlots(VecEnv):
         """Start every episode (from the seeds of :meth:`seed`, else continuing)."""
         obs, _ = self.batch.reset(seed=self._next_seed)
         self._next_seed = None
-        self._counts = self.batch.counts()
+        self._counts = self.batch.counts() if self.workload_weight is not None else None
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs.reshape(self.num_envs, -1)
 
@@ -91,7 +91,7 @@ class RobotSlots(VecEnv):
             found, served = self._counts_after(infos, done)
             signal = (found - before[0]) - self.workload_weight * (served - before[1])
             rewards = signal.astype(np.float64)
-        self._counts = self.batch.counts()
+            self._counts = self.batch.counts()  # only the trade-off signal reads them
         n = self.num_envs
         slot_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         if done.any():
