@@ -89,18 +89,28 @@ def timed_steps(env: Any, agent: Any, obs: Any, max_steps: int) -> tuple[float, 
     return stepping, steps, acting
 
 
-def floor_step_seconds(env: Any, steps: int = 3000) -> float:
-    """Seconds per step of a do-nothing ParallelEnv with ``env``'s agents and spaces."""
+def floor_step_seconds(env: Any, steps: int = 1000, repeats: int = 5) -> float:
+    """Seconds per step of a do-nothing ParallelEnv with ``env``'s agents and spaces.
+
+    The loop is warmed up first and timed ``repeats`` times; the fastest run counts (the
+    ``timeit`` convention: slower runs measure interruptions, not the API). Timed cold, the
+    first floor of a process read up to a third slower, which flattered the env's ratio.
+    """
     agent_names = env.possible_agents
     null = NullParallelEnv(
         agent_names, env.observation_space(agent_names[0]), env.action_space(agent_names[0])
     )
     null.reset()
     actions = {a: 0 for a in agent_names}
-    t0 = time.perf_counter()
-    for _ in range(steps):
+    for _ in range(steps):  # warm-up
         null.step(actions)
-    return (time.perf_counter() - t0) / steps
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            null.step(actions)
+        best = min(best, time.perf_counter() - t0)
+    return best / steps
 
 
 def floor_with_agent(
