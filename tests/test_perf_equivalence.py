@@ -137,6 +137,34 @@ def test_reused_tables_make_the_moves_of_the_numpy_dp(seed):
         assert memo.work()["calls"] > 0
 
 
+@pytest.mark.parametrize(("shape", "dtype"), [((1, 127), np.int8), ((8, 16), np.int16)])
+def test_reused_tables_either_side_of_the_one_byte_links(shape, dtype):
+    """Links of one byte up to 127 cells, two from 128: the memo's walks agree either way."""
+    rng = np.random.default_rng(sum(shape))
+    planner = DPPlanner(shape, 6, -2.0)
+    n = planner.n_cells
+    memo = planner.memo(3)
+    assert memo.links.dtype == dtype
+    visited = rng.random((3, n)) < 0.3
+    cells = rng.integers(0, n, 3)
+    visited[np.arange(3), cells] = True
+    cost = -30.0 * rng.random((3, n))
+    cost[:, : n // 2] = -9.0  # ties in half the region
+    steps = 0
+    while True:
+        out = planner.next_cells(cells, visited, cost, [0, 1, 2], memo)
+        for r in range(3):
+            if out[r] >= 0:
+                want = planner.reference_next_cell(int(cells[r]), ~visited[r], cost[r])
+                assert int(out[r]) == want
+                cells[r] = out[r]
+                visited[r, out[r]] = True
+        steps += 1
+        if (out < 0).all() or steps == 60:
+            break
+    assert memo.work()["calls"] == 3 * steps
+
+
 def test_next_cells_moves_and_counts():
     """move=True updates cells and visited; the counters count the dense and done work."""
     planner = DPPlanner((5, 5), 4, -2.0)

@@ -205,7 +205,7 @@ class Mechanics:
                     (*planner.scan_tables(), state.visited, state.local_cost, state.cell),
                     (
                         memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous,
-                        memo.valid, True, True,
+                        memo.valid, memo.scale, True, True,
                     ),
                     memo.counters,
                 )  # fmt: skip

@@ -74,11 +74,13 @@ class DPMemo:
             level, touch the same few cache lines).
         bound: ``(R, h)`` float64, ``max_j (l_j + V_k(j))`` over ``A`` (the pruning bound).
         bound_cell: ``(R, h)`` int64, a cell attaining it.
-        links: ``(R, H*W, 4, h)`` int16 (int32 above 32767 cells): for each level, a
+        links: ``(R, H*W, 4, h)`` int8 (int16 from 128 cells, int32 above 32767): for each level, a
             maximiser of each row and, for each cell ``j``, the rows whose recorded
             maximiser is ``j`` (a linked list: head, next, previous).
         previous: ``(R, H*W)`` bool, the ``A`` of each robot's last call.
         valid: ``(R,)`` bool, whether a robot's tables are there to reuse.
+        scale: ``(R,)`` float64, ``max_j |l_j|`` of each robot's costs, computed by its
+            first call after :meth:`clear` (the costs do not change between calls).
         counters: int64 work counters summed over calls (see :data:`COUNTER_NAMES`).
         safe: Whether the kernel may run on the episode's costs (checked at the first call
             after :meth:`clear`).
@@ -92,6 +94,7 @@ class DPMemo:
         self.links = np.full((n_robots, n_cells, 4, horizon), -1, dtype=index_dtype(n_cells))
         self.previous = np.zeros((n_robots, n_cells), dtype=np.bool_)
         self.valid = np.zeros(n_robots, dtype=np.bool_)
+        self.scale = np.zeros(n_robots)
         self.counters = np.zeros(N_COUNTERS, dtype=np.int64)
         self.safe: bool | None = None
 
@@ -118,13 +121,15 @@ _ARG, _HEAD, _NEXT, _PREV = 0, 1, 2, 3
 
 def index_dtype(n_cells: int) -> type:
     """The smallest signed integer type for cell indices (and -1): less memory to touch."""
+    if n_cells < 2**7:
+        return np.int8
     return np.int16 if n_cells < 2**15 else np.int32
 
 
 def dp_batch(
     delta, sorted_cost, cmax, real, pad, cbase, visited, local_cost, cells, robots, values,
     bound,
-    bound_cell, links, previous, valid, reuse, move, out, counters,
+    bound_cell, links, previous, valid, scale, reuse, move, out, counters,
 ):  # fmt: skip
     """The kernel of the module docstring for every robot of ``robots``; maybe move them.
 
@@ -133,8 +138,8 @@ def dp_batch(
     ``move`` the robot goes there (``cells``, ``visited``). ``out`` may be ``robots``
     itself: entry ``q`` is read before it is written. ``values`` (``(R, n, h)``),
     ``bound`` and ``bound_cell`` (``(R, h)``: ``max_j (l_j + V_k(j))`` over ``A`` and a
-    cell attaining it), ``links`` (``(R, n, 4, h)``), ``previous`` (``(R, n)``) and
-    ``valid`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with ``reuse``, a robot's
+    cell attaining it), ``links`` (``(R, n, 4, h)``), ``previous`` (``(R, n)``), ``valid``
+    and ``scale`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with ``reuse``, a robot's
     tables from its previous call are updated instead of rebuilt when its ``A`` only
     shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
     again. Everything is written out in one function, without calls or array views in the
@@ -159,9 +164,7 @@ def dp_batch(
         m = 0
         n_removed = 0
         subset = reuse and valid[r]
-        lmax = 0.0
         for j in range(n):
-            lmax = max(lmax, abs(local_cost[r, j]))
             inside = not visited[r, j]
             mask[j] = inside
             if inside:
@@ -174,9 +177,16 @@ def dp_batch(
         counters[0] += 1
         if m >= 2:
             counters[1] += (horizon - 1) * m * m
+        fresh = m < 2 or not subset
+        if fresh:  # the tables are rebuilt: so is the scale of the costs
+            lmax = 0.0
+            for j in range(n):
+                lmax = max(lmax, abs(local_cost[r, j]))
+            scale[r] = lmax
+        else:  # the costs are those the tables were built with
+            lmax = scale[r]
         # |l_j| + |V_k(j)| <= lmax + h (cmax + lmax): the margin covers rounding many times.
         margin = 1e-10 * (1.0 + cmax + lmax + horizon * (cmax + lmax))
-        fresh = m < 2 or not subset
         if fresh:
             gmax = -np.inf
             gcell = -1

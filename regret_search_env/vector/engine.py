@@ -405,7 +405,8 @@ class VectorSearch:
             self._dp(
                 *self._scan, st.visited.reshape(b * r, n), st.local_cost.reshape(b * r, n),
                 st.cell.reshape(b * r), robots, memo.values, memo.bound, memo.bound_cell,
-                memo.links, memo.previous, memo.valid, True, True, self._next[:n_movers],
+                memo.links, memo.previous, memo.valid, memo.scale, True, True,
+                self._next[:n_movers],
                 memo.counters,
             )  # fmt: skip
         t2 = time.perf_counter()
@@ -565,7 +566,7 @@ class VectorSearch:
         memo = self.memo
         tables = sum(
             a.nbytes for a in (memo.values, memo.bound, memo.bound_cell, memo.links,
-                               memo.previous, memo.valid)
+                               memo.previous, memo.valid, memo.scale)
         )  # fmt: skip
         return self.state.nbytes() + tables + self.obs.nbytes + 3 * self._next.nbytes
 
