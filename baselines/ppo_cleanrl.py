@@ -4,12 +4,18 @@ Run from the repository root (needs torch, from the ``rl`` extra: ``pip install 
 
     python baselines/ppo_cleanrl.py --timesteps 500000 --out runs/ppo_cleanrl
     python baselines/ppo_cleanrl.py --timesteps 4096 --n-envs 2 --eval-seeds 2   # a smoke run
+    python baselines/ppo_cleanrl.py --engine supersuit --out runs/ppo_cleanrl_ss  # SuperSuit
 
 CleanRL's ``ppo.py`` recipe, with no RL library: the environment is a Gymnasium
 ``VectorEnv`` (:class:`regret_search_env.vector.RobotVectorEnv`) whose sub-environments are
 the robots of ``--n-envs`` episodes, stepped together by the batched simulator's compiled
-step (each episode bit-identical to the PettingZoo environment on its seed). It prints the
-mean mission cost of the episodes that ended during each update, then a table over paired
+step (each episode bit-identical to the PettingZoo environment on its seed). With
+``--engine supersuit`` the same slots come from SuperSuit's copies of the PettingZoo
+environment instead (``pettingzoo_env_to_vec_env_v1``, ``concat_vec_envs_v1``): the same
+observations, rewards and ends, so the same seed trains the same weights, and the two runs
+show what the batched simulator saves. It prints each update's mean reward per robot-step
+and the episodes that ended (with their mean mission cost on the batched simulator), the
+robot-steps per second, then a table over paired
 evaluation seeds: the trained policy next to the ``ev`` and ``regret`` teams (mean and 95%
 interval) and its paired difference to ``ev``. The policy is saved in the project's safe
 format (``OUT/policy.npz`` + ``OUT/metadata.json``), so ``--team learned:OUT`` plays it.
@@ -53,6 +59,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--station", default="ev", choices=["ev", "regret"], help="the station")
     parser.add_argument("--timesteps", type=int, default=500_000, help="robot-steps to train")
     parser.add_argument("--n-envs", type=int, default=16, help="episodes stepped together")
+    parser.add_argument(
+        "--engine", default="vector", choices=["vector", "supersuit"], help="what steps them"
+    )
     parser.add_argument("--n-steps", type=int, default=128, help="steps per rollout")
     parser.add_argument("--learning-rate", type=float, default=1e-3)
     parser.add_argument("--gamma", type=float, default=0.999)
@@ -92,9 +101,16 @@ def main(argv: list[str] | None = None) -> int:
 
     # 1. The vector env: slot b R + r is robot r of episode b.
     env = regret_search_v0.parallel_env(args.scenario, station=args.station)
-    envs = RobotVectorEnv(env, args.n_envs)
-    n_slots, n_robots = envs.num_envs, envs.n_robots
-    n_obs = envs.single_observation_space.shape[0]
+    n_robots = env.config.n_robots
+    if args.engine == "vector":
+        envs = RobotVectorEnv(env, args.n_envs)
+    else:  # SuperSuit: the same slots, the same seeds (copy b from seed + b)
+        import supersuit as ss
+
+        envs = ss.pettingzoo_env_to_vec_env_v1(env)
+        envs = ss.concat_vec_envs_v1(envs, args.n_envs, num_cpus=0, base_class="gymnasium")
+    n_slots = envs.num_envs
+    n_obs = env.observation_space(env.possible_agents[0]).shape[0]
     scale = reward_scale(env.config)
     obs_np, _ = envs.reset(seed=TRAIN_SEED_OFFSET + args.seed)
     batch_size = args.n_steps * n_slots
@@ -117,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     for update in range(1, updates + 1):
         # 4a. A rollout of every slot; the team's reward (2.), scaled.
-        ended = []
+        ended, n_ended = [], 0
         for step in range(args.n_steps):
             obs[step], dones[step] = next_obs, next_done
             with torch.no_grad():
@@ -130,8 +146,10 @@ def main(argv: list[str] | None = None) -> int:
             rewards[step] = torch.as_tensor(team)
             next_obs = torch.as_tensor(obs_np)
             next_done = torch.as_tensor((terminated | truncated).astype(np.float32))
-            for metrics in infos.get("episode_metrics", {}).values():
-                ended.append(metrics["mission_cost"])
+            n_ended += int(next_done.sum()) // n_robots
+            if isinstance(infos, dict):  # the batched simulator's metrics of ended episodes
+                for metrics in infos.get("episode_metrics", {}).values():
+                    ended.append(metrics["mission_cost"])
         # 4b. GAE, bootstrapped from the critic; an ended episode's slots are not.
         with torch.no_grad():
             advantages = torch.zeros_like(rewards)
@@ -162,8 +180,11 @@ def main(argv: list[str] | None = None) -> int:
                 loss.backward()
                 nn.utils.clip_grad_norm_(params, args.max_grad_norm)
                 optimizer.step()
-        done_text = f"{np.mean(ended):,.0f} over {len(ended)} episodes" if ended else "none ended"
-        print(f"update {update}/{updates}: mission cost {done_text}")
+        cost = f", mission cost {np.mean(ended):,.0f}" if ended else ""
+        print(
+            f"update {update}/{updates}: reward per robot-step {rewards.mean():.5f}, "
+            f"{n_ended} episodes ended{cost}"
+        )
     seconds = time.perf_counter() - start
 
     # 5. The actor in the safe format, then the paired evaluation.

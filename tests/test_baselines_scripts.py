@@ -6,6 +6,7 @@ with the checkout on ``PYTHONPATH``, as a reader of the repository runs them.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -53,6 +54,7 @@ def test_scripts_are_not_a_package():
     assert not (SCRIPTS / "__init__.py").exists()
     assert {p.name for p in SCRIPTS.glob("*.py")} == {
         "benchmark.py",
+        "observation_check.py",
         "ppo_cleanrl.py",
         "ppo_sb3.py",
         "ppo_rllib.py",
@@ -114,24 +116,30 @@ def test_ppo_sb3_trains_saves_and_evaluates(tmp_path):
 
 @pytest.mark.slow
 def test_ppo_cleanrl_trains_on_the_batched_simulator_saves_and_evaluates(tmp_path):
-    """The CleanRL-style script: torch PPO on RobotVectorEnv, a safe policy, a paired table."""
+    """The CleanRL-style script: torch PPO on RobotVectorEnv, a safe policy, a paired table.
+
+    Through SuperSuit's copies (``--engine supersuit``) it sees the same experience, so it
+    writes the very same weights.
+    """
     pytest.importorskip("torch")
+    pytest.importorskip("supersuit")
     out = tmp_path / "policy"
-    proc = _run(
-        "ppo_cleanrl.py",
-        *("--timesteps", "4096", "--n-envs", "2", "--eval-seeds", "2", "--out", str(out)),
-        cwd=tmp_path,
-    )
+    args = ("--timesteps", "4096", "--n-envs", "2", "--eval-seeds", "2")
+    proc = _run("ppo_cleanrl.py", *args, "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
     assert "PPO on 20 robot slots (2 episodes x 10 robots): 2 updates of 2,560" in proc.stdout
-    assert re.search(r"update 2/2: mission cost -[\d,]+ over \d+ episodes", proc.stdout)
+    assert re.search(r"update 2/2: reward per robot-step -?[\d.]+, \d+ episodes", proc.stdout)
     assert set(_table_rows(proc.stdout)) == {"ppo (this run)", "ev", "regret"}
     meta = read_metadata(out)
     assert meta["backend"] == "torch" and meta["timesteps"] == 5_120
     assert meta["command"].startswith("python baselines/ppo_cleanrl.py --timesteps 4096")
     agent = LearnedAgent.load(out)
     assert agent.metadata["network"]["output"] == "logits"
+    other = tmp_path / "supersuit"
+    proc = _run("ppo_cleanrl.py", *args, "--engine", "supersuit", "--out", str(other), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (other / "policy.npz").read_bytes() == (out / "policy.npz").read_bytes()
 
 
 @pytest.mark.slow
@@ -151,3 +159,28 @@ def test_ppo_rllib_trains_saves_and_evaluates(tmp_path):
     assert set(_table_rows(proc.stdout)) >= {"ppo (this run)", "ev", "regret"}
     assert read_metadata(out)["backend"] == "rllib"
     LearnedAgent.load(out)
+
+
+@pytest.mark.slow
+def test_observation_check_trains_each_variant_pairs_them_and_resumes(tmp_path):
+    """The richer-observation check: a table paired to ``base``; a rerun trains nothing."""
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "check.json"
+    args = (
+        *("--timesteps", "2560", "--train-seeds", "1", "--eval-seeds", "2"),
+        *("--scenario", "high_accuracy_low_cost", "--variants", "base,both", "--out", str(out)),
+    )
+    proc = _run("observation_check.py", *args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    assert proc.stdout.count("robot-steps in") == 2
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("| `high")]
+    assert [row.split("|")[2].strip() for row in rows] == ["base", "both"]
+    assert rows[0].split("|")[6].strip() == "-" and "[" in rows[1].split("|")[6]
+    saved = json.loads(out.read_text())["high_accuracy_low_cost"]
+    assert set(saved) == {"base", "both"} and len(saved["both"]["0"]["episodes"]) == 2
+    again = _run("observation_check.py", *args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert "robot-steps in" not in again.stdout and again.stdout.count("| `high") == 2
+    bad = _run("observation_check.py", "--variants", "base,nope", cwd=tmp_path)
+    assert bad.returncode == 2 and "--variants: 'nope'" in bad.stderr
