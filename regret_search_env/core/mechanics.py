@@ -204,9 +204,8 @@ class Mechanics:
                     planner.batch_kernel(),
                     (*planner.scan_tables(), state.visited, state.local_cost, state.cell),
                     (
-                        memo.values, memo.bound, memo.bound_cell, memo.top_cell,
-                        memo.top_value, memo.links, memo.previous, memo.valid, memo.scale,
-                        True, True,
+                        memo.values, memo.bound, memo.bound_cell, memo.links, memo.previous,
+                        memo.valid, memo.scale, True, True,
                     ),
                     memo.counters,
                 )  # fmt: skip

@@ -314,8 +314,9 @@ class DPPlanner(Planner):
         delta, ts, cmax, real, pad, cbase = self._tables or self.scan_tables()
         self._kernel(
             delta, ts, cmax, real, pad, cbase, visited, local_cost, cells, robots, memo.values,
-            memo.bound, memo.bound_cell, memo.top_cell, memo.top_value, memo.links,
-            memo.previous, memo.valid, memo.scale, reuse, move, out, memo.counters,
+            memo.bound, memo.bound_cell, memo.links, memo.previous, memo.valid, memo.scale, reuse,
+            move,
+            out, memo.counters,
         )  # fmt: skip
 
     def memo(self, n_robots: int) -> DPMemo:

@@ -74,12 +74,6 @@ class DPMemo:
             level, touch the same few cache lines).
         bound: ``(R, h)`` float64, ``max_j (l_j + V_k(j))`` over ``A`` (the pruning bound).
         bound_cell: ``(R, h)`` int64, a cell attaining it.
-        top_cell, top_value: ``(R, h, K)`` int64 and float64, the ``K`` (:data:`TOP_K`)
-            best cells of ``l_j + V_k(j)`` over ``A`` and their values when level ``k`` was
-            last scanned whole, best first: when ``bound_cell`` leaves ``A`` or loses value,
-            the bound is the best of them still in ``A`` if that is at least the ``K``-th
-            value (every other cell's value was at most that and can only have fallen), and
-            only otherwise is the whole level scanned again.
         links: ``(R, H*W, 4, h)`` int8 (int16 from 128 cells, int32 above 32767): for each level, a
             maximiser of each row and, for each cell ``j``, the rows whose recorded
             maximiser is ``j`` (a linked list: head, next, previous).
@@ -97,8 +91,6 @@ class DPMemo:
         self.values = np.zeros((n_robots, n_cells, horizon))
         self.bound = np.zeros((n_robots, horizon))
         self.bound_cell = np.full((n_robots, horizon), -1, dtype=np.int64)
-        self.top_cell = np.full((n_robots, horizon, TOP_K), -1, dtype=np.int64)
-        self.top_value = np.full((n_robots, horizon, TOP_K), -np.inf)
         self.links = np.full((n_robots, n_cells, 4, horizon), -1, dtype=index_dtype(n_cells))
         self.previous = np.zeros((n_robots, n_cells), dtype=np.bool_)
         self.valid = np.zeros(n_robots, dtype=np.bool_)
@@ -123,9 +115,6 @@ class DPMemo:
 COUNTER_NAMES: tuple[str, ...] = ("calls", "dense_ops", "rows", "ops", "scanned")
 N_COUNTERS = len(COUNTER_NAMES)
 
-#: Cells of each level kept by :class:`DPMemo` to refresh the pruning bound without a scan.
-TOP_K = 4
-
 # Rows of DPMemo.links.
 _ARG, _HEAD, _NEXT, _PREV = 0, 1, 2, 3
 
@@ -139,31 +128,27 @@ def index_dtype(n_cells: int) -> type:
 
 def dp_batch(
     delta, sorted_cost, cmax, real, pad, cbase, visited, local_cost, cells, robots, values,
-    bound, bound_cell, top_cell, top_value, links, previous, valid, scale, reuse, move, out,
-    counters,
+    bound,
+    bound_cell, links, previous, valid, scale, reuse, move, out, counters,
 ):  # fmt: skip
     """The kernel of the module docstring for every robot of ``robots``; maybe move them.
 
     Robot ``r`` plans on ``A = ~visited[r]`` from ``cells[r]`` with the costs
     ``local_cost[r]``; ``out[q]`` receives the next cell of ``robots[q]`` (or -1), and with
     ``move`` the robot goes there (``cells``, ``visited``). ``out`` may be ``robots``
-    itself: entry ``q`` is read before it is written.
-
-    ``values`` (``(R, n, h)``), ``bound`` and ``bound_cell`` (``(R, h)``:
-    ``max_j (l_j + V_k(j))`` over ``A`` and a cell attaining it), ``top_cell`` and
-    ``top_value`` (``(R, h, K)``), ``links`` (``(R, n, 4, h)``), ``previous`` (``(R, n)``),
-    ``valid`` and ``scale`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with
-    ``reuse``, a robot's tables from its previous call are updated instead of rebuilt when
-    its ``A`` only shrank: only rows whose recorded maximiser left ``A`` or changed value
-    are scanned again.
-
-    Everything is written out in one function, without calls or array views in the loops
-    (numba would reference-count every array passed). The cells are scanned by distance:
-    the ``t``-th cell from ``i`` is ``real[pad[i] + delta[t]]`` at the cost
-    ``sorted_cost[cbase[i] + t]`` (see :func:`scan_tables`); ``-1`` marks an offset that
-    leaves the region, skipped and not counted as scanned. The module-level constant
-    ``_PER_ROW`` (frozen when numba compiles it) selects the layout: this function is
-    compiled twice, as ``dp_batch`` (per-row tables, ``delta`` unread, no skips) and
+    itself: entry ``q`` is read before it is written. ``values`` (``(R, n, h)``),
+    ``bound`` and ``bound_cell`` (``(R, h)``: ``max_j (l_j + V_k(j))`` over ``A`` and a
+    cell attaining it), ``links`` (``(R, n, 4, h)``), ``previous`` (``(R, n)``), ``valid``
+    and ``scale`` (``(R,)``) are the robots' tables (:class:`DPMemo`); with ``reuse``, a robot's
+    tables from its previous call are updated instead of rebuilt when its ``A`` only
+    shrank: only rows whose recorded maximiser left ``A`` or changed value are scanned
+    again. Everything is written out in one function, without calls or array views in the
+    loops (numba would reference-count every array passed). The cells are scanned by
+    distance: the ``t``-th cell from ``i`` is ``real[pad[i] + delta[t]]`` at the cost
+    ``sorted_cost[cbase[i] + t]`` (see :func:`scan_tables`); ``-1`` marks an
+    offset that leaves the region, skipped and not counted as scanned. The module-level
+    constant ``_PER_ROW`` (frozen when numba compiles it) selects the layout: this function
+    is compiled twice, as ``dp_batch`` (per-row tables, ``delta`` unread, no skips) and
     ``dp_batch_offsets`` (shared offsets).
     """
     n = visited.shape[1]
@@ -205,27 +190,20 @@ def dp_batch(
         if fresh:
             gmax = -np.inf
             gcell = -1
-            _top_clear(top_cell, top_value, r, 0)
             for j in range(n):
-                if mask[j]:
-                    x = local_cost[r, j] + 0.0
-                    _top_insert(top_cell, top_value, r, 0, j, x)
-                    if x > gmax:
-                        gmax = x
-                        gcell = j
+                if mask[j] and local_cost[r, j] + 0.0 > gmax:
+                    gmax = local_cost[r, j] + 0.0
+                    gcell = j
             for k in range(horizon):
                 bound[r, k] = gmax  # V = 0 at every level when fewer than two cells are left
                 bound_cell[r, k] = gcell
-                for e in range(top_cell.shape[2]):  # q is the robot's index
-                    top_cell[r, k, e] = top_cell[r, 0, e]
-                    top_value[r, k, e] = top_value[r, 0, e]
             for j in range(n):
                 for k in range(horizon):
                     values[r, j, k] = 0.0
                     links[r, j, _HEAD, k] = -1
                     links[r, j, _ARG, k] = -1
         else:
-            _refresh_bound(r, 0, mask, local_cost, values, bound, bound_cell, top_cell, top_value)
+            _refresh_bound(r, 0, mask, local_cost, values, bound, bound_cell)
             # Rows of removed cells are not states of A: off their maximisers' lists.
             for d in range(n_removed):
                 i = dirty[d]
@@ -254,8 +232,6 @@ def dp_batch(
             limit = bound[r, k - 1] + margin
             gmax = -np.inf
             gcell = -1
-            if fresh:
-                _top_clear(top_cell, top_value, r, k)
             n_dirty = n_removed
             for w in range(n_work):
                 i = work[w]
@@ -307,10 +283,8 @@ def dp_batch(
                         links[r, head, _PREV, k] = i
                     links[r, arg, _HEAD, k] = i
                 if fresh:
-                    x = local_cost[r, i] + best
-                    _top_insert(top_cell, top_value, r, k, i, x)
-                    if x > gmax:
-                        gmax = x
+                    if local_cost[r, i] + best > gmax:
+                        gmax = local_cost[r, i] + best
                         gcell = i
                 elif best != old:
                     dirty[n_dirty] = i
@@ -319,9 +293,7 @@ def dp_batch(
                 bound[r, k] = gmax
                 bound_cell[r, k] = gcell
             else:
-                _refresh_bound(
-                    r, k, mask, local_cost, values, bound, bound_cell, top_cell, top_value
-                )
+                _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell)
         for j in range(n):
             previous[r, j] = mask[j]
         valid[r] = True
@@ -383,58 +355,21 @@ def _unlink(links, r, k, i, a):
         links[r, after, _PREV, k] = before
 
 
-def _top_clear(top_cell, top_value, r, k):
-    """Empty the list of level ``k``'s best cells."""
-    for q in range(top_cell.shape[2]):
-        top_cell[r, k, q] = -1
-        top_value[r, k, q] = -np.inf
-
-
-def _top_insert(top_cell, top_value, r, k, j, x):
-    """Enter cell ``j`` of value ``x`` in level ``k``'s best cells (best first, ties by entry)."""
-    q = top_cell.shape[2] - 1
-    if not x > top_value[r, k, q]:
-        return
-    while q > 0 and top_value[r, k, q - 1] < x:
-        top_value[r, k, q] = top_value[r, k, q - 1]
-        top_cell[r, k, q] = top_cell[r, k, q - 1]
-        q -= 1
-    top_value[r, k, q] = x
-    top_cell[r, k, q] = j
-
-
-def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell, top_cell, top_value):
+def _refresh_bound(r, k, mask, local_cost, values, bound, bound_cell):
     """Keep ``bound[r, k]`` exact after an update of level ``k``.
 
     Values only decrease, so the bound stays valid; it is still exact if the cell that
-    attained it is in ``A`` with the same value. Otherwise it is the best of the level's
-    kept cells still in ``A``, if that reaches the last kept value (no other cell can
-    exceed it); failing that the level is scanned whole (``O(n)``) and its cells kept anew.
+    attained it is in ``A`` with the same value. Otherwise it is recomputed (``O(n)``).
     """
     j = bound_cell[r, k]
     if j >= 0 and mask[j] and local_cost[r, j] + values[r, j, k] == bound[r, k]:
         return
     gmax = -np.inf
     gcell = -1
-    for q in range(top_cell.shape[2]):
-        j = top_cell[r, k, q]
-        if j >= 0 and mask[j] and local_cost[r, j] + values[r, j, k] > gmax:
+    for j in range(mask.shape[0]):
+        if mask[j] and local_cost[r, j] + values[r, j, k] > gmax:
             gmax = local_cost[r, j] + values[r, j, k]
             gcell = j
-    if gcell >= 0 and gmax >= top_value[r, k, top_cell.shape[2] - 1]:
-        bound[r, k] = gmax
-        bound_cell[r, k] = gcell
-        return
-    _top_clear(top_cell, top_value, r, k)
-    gmax = -np.inf
-    gcell = -1
-    for j in range(mask.shape[0]):
-        if mask[j]:
-            x = local_cost[r, j] + values[r, j, k]
-            _top_insert(top_cell, top_value, r, k, j, x)
-            if x > gmax:
-                gmax = x
-                gcell = j
     bound[r, k] = gmax
     bound_cell[r, k] = gcell
 
@@ -456,8 +391,6 @@ def _layout_variant(per_row: bool) -> Any:
 
 if _numba is not None:
     _unlink = _numba.njit(cache=True, nogil=True, inline="always")(_unlink)
-    _top_clear = _numba.njit(cache=True, nogil=True, inline="always")(_top_clear)
-    _top_insert = _numba.njit(cache=True, nogil=True, inline="always")(_top_insert)
     _refresh_bound = _numba.njit(cache=True, nogil=True, inline="always")(_refresh_bound)
     dp_batch_offsets = _numba.njit(cache=True, nogil=True)(_layout_variant(False))
     dp_batch = _numba.njit(cache=True, nogil=True)(_layout_variant(True))

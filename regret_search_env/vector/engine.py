@@ -405,8 +405,9 @@ class VectorSearch:
             self._dp(
                 *self._scan, st.visited.reshape(b * r, n), st.local_cost.reshape(b * r, n),
                 st.cell.reshape(b * r), robots, memo.values, memo.bound, memo.bound_cell,
-                memo.top_cell, memo.top_value, memo.links, memo.previous, memo.valid,
-                memo.scale, True, True, self._next[:n_movers], memo.counters,
+                memo.links, memo.previous, memo.valid, memo.scale, True, True,
+                self._next[:n_movers],
+                memo.counters,
             )  # fmt: skip
         t2 = time.perf_counter()
         move_phase(
@@ -564,9 +565,8 @@ class VectorSearch:
             return 0
         memo = self.memo
         tables = sum(
-            a.nbytes for a in (memo.values, memo.bound, memo.bound_cell, memo.top_cell,
-                               memo.top_value, memo.links, memo.previous, memo.valid,
-                               memo.scale)
+            a.nbytes for a in (memo.values, memo.bound, memo.bound_cell, memo.links,
+                               memo.previous, memo.valid, memo.scale)
         )  # fmt: skip
         return self.state.nbytes() + tables + self.obs.nbytes + 3 * self._next.nbytes
 

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from regret_search_env._validation import fail
 from regret_search_env.env.observation import OBSERVATION_FIELDS
-from regret_search_env.planning.kernels import TOP_K, index_dtype
+from regret_search_env.planning.kernels import index_dtype
 
 __all__ = [
     "BatchState",
@@ -171,12 +171,12 @@ def episode_bytes(config: Any) -> int:
     Per robot and cell: four float64 tables, six flags and the path (the state), the DP
     planner's ``h`` values (float64) and ``4 h`` links (of
     :func:`~regret_search_env.planning.kernels.index_dtype`: one byte below 128 cells);
-    per robot: the planner's bounds and kept cells and about twenty numbers of the state.
+    per robot: the planner's bounds and about twenty numbers of the state.
     """
     r, n, h = config.n_robots, config.cells_per_region, config.horizon
     link = np.dtype(index_dtype(n)).itemsize
     per_cell = 4 * 8 + 6 + 4 + 8 * h + 4 * h * link + 1
-    per_robot = 2 * 8 * h + 2 * 8 * h * TOP_K + 22 * 8 + 4 * (len(OBSERVATION_FIELDS) + 1)
+    per_robot = 2 * 8 * h + 22 * 8 + 4 * (len(OBSERVATION_FIELDS) + 1)
     return r * (n * per_cell + per_robot)
 
 
