@@ -98,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)
+    torch.distributions.Distribution.set_default_validate_args(False)  # checks cost per step
 
     # 1. The vector env: slot b R + r is robot r of episode b.
     env = regret_search_v0.parallel_env(args.scenario, station=args.station)
@@ -131,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     values = torch.zeros((args.n_steps, n_slots))
     next_obs, next_done = torch.as_tensor(obs_np), torch.zeros(n_slots)
     start = time.perf_counter()
+    stepping = updating = 0.0  # seconds in envs.step() and in the gradient updates
     for update in range(1, updates + 1):
         # 4a. A rollout of every slot; the team's reward (2.), scaled.
         ended, n_ended = [], 0
@@ -141,7 +143,9 @@ def main(argv: list[str] | None = None) -> int:
                 action = dist.sample()
                 logprobs[step], values[step] = dist.log_prob(action), critic(next_obs).flatten()
             actions[step] = action
+            t0 = time.perf_counter()
             obs_np, reward, terminated, truncated, infos = envs.step(action.numpy())
+            stepping += time.perf_counter() - t0
             team = shape_rewards(reward.astype(np.float32), n_robots, team=True, scale=scale)
             rewards[step] = torch.as_tensor(team)
             next_obs = torch.as_tensor(obs_np)
@@ -164,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
                 advantages[t] = last
             returns = advantages + values
         # 4c. Clipped-objective updates over shuffled minibatches.
+        t0 = time.perf_counter()
         b_obs, b_actions = obs.reshape(-1, n_obs), actions.reshape(-1)
         b_logprobs, b_adv, b_ret = logprobs.reshape(-1), advantages.reshape(-1), returns.reshape(-1)
         size = batch_size // args.n_minibatches
@@ -180,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
                 loss.backward()
                 nn.utils.clip_grad_norm_(params, args.max_grad_norm)
                 optimizer.step()
+        updating += time.perf_counter() - t0
         cost = f", mission cost {np.mean(ended):,.0f}" if ended else ""
         print(
             f"update {update}/{updates}: reward per robot-step {rewards.mean():.5f}, "
@@ -196,7 +202,11 @@ def main(argv: list[str] | None = None) -> int:
         command=shlex.join(["python", "baselines/ppo_cleanrl.py", *sys.argv[1:]]),
     )  # fmt: skip
     write_policy(args.out, torch_layers([actor]), "logits", meta, source="baselines/ppo_cleanrl.py")
-    print(f"trained {steps:,} robot-steps in {seconds:.0f} s ({steps / seconds:,.0f}/s)")
+    print(
+        f"trained {steps:,} robot-steps in {seconds:.1f} s ({steps / seconds:,.0f}/s): "
+        f"stepping the environments {stepping:.1f} s, updates {updating:.1f} s, "
+        f"the rest (acting, advantages) {seconds - stepping - updating:.1f} s"
+    )
     print(f"policy written to {args.out} (play it with --team learned:{args.out})")
     teams = {"ppo (this run)": f"learned:{args.out}", "ev": "ev", "regret": "regret"}
     print(paired_cost_table(args.scenario, teams, args.eval_seeds))
