@@ -267,12 +267,34 @@ def test_reward_flag_is_a_deprecated_alias_of_credit(capsys, tmp_path):
     resolve_credit_flag(ns)
     assert (ns.credit, ns.reward) == ("own", None)
     assert capsys.readouterr().err.strip().splitlines() == [
-        "regret-search: warning: --reward is deprecated and removed in the next release: "
-        "use --credit own (whose reward each robot learns from)"
+        "regret-search: warning: --reward team|own is deprecated and removed in the next "
+        "release: use --credit own (whose reward each robot learns from)"
     ]
     ns = argparse.Namespace(**train_defaults(out))
     resolve_credit_flag(ns)
     assert (ns.credit, ns.reward) == ("team", None) and capsys.readouterr().err == ""
+
+
+def test_reward_flag_says_what_is_learned(capsys, tmp_path):
+    """``--reward mission|tradeoff`` against ``--workload-weight``: each mismatch refused."""
+    out = tmp_path / "out"
+    message = _error(capsys, ["train", "--reward", "tradeoff", "--out", str(out)])
+    assert message == (
+        "--workload-weight = 'missing' is out of range: expected a real number >= 0 with "
+        "--reward tradeoff (LAMBDA)"
+    )
+    argv = ["train", "--reward", "mission", "--workload-weight", "0.5", "--out", str(out)]
+    assert _error(capsys, argv).startswith("--workload-weight = 0.5 is out of range: expected none")
+    from regret_search_env.cli.train import resolve_credit_flag, train_defaults
+
+    for reward, weight in (("tradeoff", 0.5), ("mission", None), (None, 0.5)):
+        args = train_defaults(out)
+        args.update(reward=reward, workload_weight=weight)
+        ns = argparse.Namespace(**args)
+        resolve_credit_flag(ns)
+        assert (ns.credit, ns.reward, ns.workload_weight) == ("team", None, weight)
+    assert capsys.readouterr().err == ""
+    assert not out.exists()
 
 
 @pytest.mark.slow

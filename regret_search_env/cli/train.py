@@ -55,18 +55,20 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
         help="whose reward each robot learns from: the team's mean or its own (default: team)",
     )
     tr.add_argument(
+        "--reward",
+        choices=["mission", "tradeoff", "team", "own"],
+        default=None,
+        help="what each robot learns from: the mission cost, or the trade-off found - LAMBDA * "
+        "services (LAMBDA from --workload-weight); team and own are the deprecated old values "
+        "of --credit (default: mission, tradeoff when --workload-weight is given)",
+    )
+    tr.add_argument(
         "--workload-weight",
         type=float,
         default=None,
         metavar="LAMBDA",
-        help="train on found - LAMBDA * workload (the human's services), a real number >= 0 "
-        "(default: none, train on the mission cost)",
-    )
-    tr.add_argument(
-        "--reward",
-        choices=["team", "own"],
-        default=None,
-        help="deprecated: the old name of --credit (removed in the next release)",
+        help="the trade-off's LAMBDA (--reward tradeoff): found - LAMBDA * workload (the "
+        "human's services), a real number >= 0 (default: none, train on the mission cost)",
     )
     add_decision_options(tr, lists, profile=False)
     tr.add_argument(
@@ -231,23 +233,36 @@ def train_command_line(args: argparse.Namespace, always: tuple[str, ...]) -> str
 
 
 def resolve_credit_flag(args: argparse.Namespace) -> None:
-    """``--credit`` (default ``team``), or the deprecated ``--reward`` (a warning line on stderr).
+    """``--reward`` (what is learned) against ``--workload-weight``, and ``--credit`` (whose).
 
-    ``--reward`` is refused (one error line) when it contradicts a ``--credit`` given too.
-    The recorded command line then says ``--credit``.
+    ``--reward tradeoff`` needs ``--workload-weight``, ``--reward mission`` refuses it, and
+    a weight alone means the trade-off. ``--reward team|own`` is the deprecated old name of
+    ``--credit`` (a warning line on stderr), refused (one error line) against a different
+    ``--credit``. Afterwards ``args.credit`` is set (default ``team``) and ``args.reward`` is
+    ``None``: the recorded command line says ``--credit`` and ``--workload-weight``.
     """
     import sys
 
     from regret_search_env._validation import fail
 
-    if args.reward is not None:
+    if args.reward == "tradeoff" and args.workload_weight is None:
+        raise fail(
+            "--workload-weight", "missing", "a real number >= 0 with --reward tradeoff (LAMBDA)"
+        )
+    if args.reward == "mission" and args.workload_weight is not None:
+        raise fail(
+            "--workload-weight",
+            args.workload_weight,
+            "none with --reward mission (a weight trains on the trade-off: --reward tradeoff)",
+        )
+    if args.reward in ("team", "own"):
         if args.credit is not None and args.credit != args.reward:
             raise fail(
                 "--reward", args.reward, f"the same as --credit {args.credit} (its old name)"
             )
         print(
-            "regret-search: warning: --reward is deprecated and removed in the next release: "
-            f"use --credit {args.reward} (whose reward each robot learns from)",
+            "regret-search: warning: --reward team|own is deprecated and removed in the next "
+            f"release: use --credit {args.reward} (whose reward each robot learns from)",
             file=sys.stderr,
         )
         args.credit = args.reward
