@@ -29,15 +29,18 @@ in mission cost to ``base``. The extra entries are computed by a PettingZoo wrap
 the environment's state, not by the library's observation layout: they are a check, and
 become part of the layout only if they help.
 
-Results are written to ``--out`` (JSON) after every trained policy, and a rerun with the
-same ``--out`` skips the policies already there, so an interrupted check resumes.
+Results are written to ``--out`` (JSON, replaced whole) after every trained policy, and a
+rerun with the same ``--out`` skips the policies already there, so an interrupted check
+resumes; a second check on the same ``--out`` is refused while the first runs
+(``OUT.lock``), and a file that is not this check's results is refused, never overwritten.
 """
 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
-import os
+import math
 import time
 import warnings
 from pathlib import Path
@@ -53,6 +56,7 @@ from stable_baselines3.common.utils import set_random_seed
 from regret_search_env import regret_search_v0
 from regret_search_env.experiments.claims import UNBOUNDED, Interval
 from regret_search_env.experiments.seeds import evaluation_seeds
+from regret_search_env.files import write_atomic
 from regret_search_env.training.common import TRAIN_SEED_OFFSET, reward_scale
 from regret_search_env.training.sb3 import PPO_DEFAULTS, TeamReward
 
@@ -63,6 +67,7 @@ VARIANTS = {
     "both": ("line_p", "prior_mass"),
 }
 SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost")
+METRICS = ("mission_cost", "objects_found_pct", "human_services")
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -177,7 +182,7 @@ def evaluate(model: Any, scenario: str, variant: str, seeds: range) -> list[dict
             }
             obs, _, _, _, infos = env.step(acts)
         m = env.unwrapped.metrics()
-        out.append({k: m[k] for k in ("mission_cost", "objects_found_pct", "human_services")})
+        out.append({k: m[k] for k in METRICS})
     return out
 
 
@@ -210,12 +215,62 @@ def table(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def load_results(path: Path) -> dict[str, Any]:
+    """The results saved in ``path`` (empty if it does not exist); anything else is refused.
+
+    Raises:
+        SystemExit: If ``path`` is not a results file of this check (named, and left alone).
+    """
+    if not path.exists():
+        return {}
+
+    def refuse(why: str) -> SystemExit:
+        return SystemExit(
+            f"observation_check.py: error: --out {path} is not this check's results ({why}): "
+            "move it away or give another --out"
+        )
+
+    try:
+        results = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise refuse(f"{type(err).__name__}: {err}") from None
+    if not isinstance(results, dict):
+        raise refuse("not a JSON object")
+    for scenario, by_variant in results.items():
+        if scenario not in SCENARIOS or not isinstance(by_variant, dict):
+            raise refuse(f"unknown scenario entry {scenario!r}")
+        for variant, by_seed in by_variant.items():
+            if variant not in VARIANTS or not isinstance(by_seed, dict):
+                raise refuse(f"unknown observation {variant!r} under {scenario}")
+            for seed, run in by_seed.items():
+                where = f"{scenario}/{variant}/{seed}"
+                ok = seed.isdigit() and isinstance(run, dict)
+                ok = ok and isinstance(run.get("timesteps"), int)
+                episodes = run.get("episodes") if ok else None
+                ok = ok and isinstance(episodes, list) and bool(episodes)
+                for e in episodes if ok else ():
+                    ok = ok and isinstance(e, dict) and set(e) == set(METRICS)
+                    ok = ok and all(
+                        isinstance(e[k], float | int) and math.isfinite(e[k]) for k in METRICS
+                    )
+                if not ok:
+                    raise refuse(f"a malformed run at {where}")
+    return results
+
+
 def main(argv: list[str] | None = None) -> int:
     """Train and evaluate every missing policy, saving after each; print the table."""
     args = parse_args(argv)
-    results: dict[str, Any] = {}
-    if args.out.exists():
-        results = json.loads(args.out.read_text())
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    lock = open(args.out.with_name(args.out.name + ".lock"), "a")  # held until the end
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise SystemExit(
+            f"observation_check.py: error: --out {args.out}: another check is writing it "
+            "(wait for it to finish, or give another --out)"
+        ) from None
+    results = load_results(args.out)
     seeds = evaluation_seeds(args.eval_seeds)
     for scenario in args.scenario:
         for variant in args.variants:
@@ -242,11 +297,9 @@ def main(argv: list[str] | None = None) -> int:
                     f"in {seconds:.0f} s, mission cost {mean:.0f}",
                     flush=True,
                 )
-                args.out.parent.mkdir(parents=True, exist_ok=True)
-                tmp = args.out.with_suffix(f".tmp{os.getpid()}")
-                tmp.write_text(json.dumps(results, indent=1))
-                tmp.replace(args.out)  # never a half-written file
+                write_atomic(args.out, json.dumps(results, indent=1))  # never half a file
     print(table({s: results[s] for s in args.scenario if s in results}))
+    lock.close()
     return 0
 
 

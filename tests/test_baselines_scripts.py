@@ -6,6 +6,7 @@ with the checkout on ``PYTHONPATH``, as a reader of the repository runs them.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -162,7 +163,7 @@ def test_ppo_rllib_trains_saves_and_evaluates(tmp_path):
 
 
 @pytest.mark.slow
-def test_observation_check_trains_each_variant_pairs_them_and_resumes(tmp_path):
+def test_observation_check_trains_each_variant_pairs_them_and_resumes(tmp_path, capsys):
     """The richer-observation check: a table paired to ``base``; a rerun trains nothing."""
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "check.json"
@@ -179,8 +180,22 @@ def test_observation_check_trains_each_variant_pairs_them_and_resumes(tmp_path):
     assert rows[0].split("|")[6].strip() == "-" and "[" in rows[1].split("|")[6]
     saved = json.loads(out.read_text())["high_accuracy_low_cost"]
     assert set(saved) == {"base", "both"} and len(saved["both"]["0"]["episodes"]) == 2
-    again = _run("observation_check.py", *args, cwd=tmp_path)
-    assert again.returncode == 0, again.stderr
-    assert "robot-steps in" not in again.stdout and again.stdout.count("| `high") == 2
-    bad = _run("observation_check.py", "--variants", "base,nope", cwd=tmp_path)
-    assert bad.returncode == 2 and "--variants: 'nope'" in bad.stderr
+    # In this process: the rerun trains nothing; a bad option; files not its results.
+    spec = importlib.util.spec_from_file_location(
+        "observation_check", SCRIPTS / "observation_check.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    capsys.readouterr()
+    assert module.main(list(args)) == 0
+    again = capsys.readouterr().out
+    assert "robot-steps in" not in again and again.count("| `high") == 2
+    with pytest.raises(SystemExit) as exc:
+        module.parse_args(["--variants", "base,nope"])
+    assert exc.value.code == 2
+    text = out.read_text()
+    for broken in (text[: len(text) // 2], "[]", text.replace('"episodes"', '"runs"', 1)):
+        out.write_text(broken)
+        with pytest.raises(SystemExit, match=f"--out {re.escape(str(out))} is not this check"):
+            module.load_results(out)
+        assert out.read_text() == broken  # left as it was
