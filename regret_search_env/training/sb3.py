@@ -95,7 +95,11 @@ ENGINES = ("vector", "supersuit")
 #: The team's saving from a declaration arrives when the episode ends, tens of steps later:
 #: hence ``gamma`` and ``gae_lambda`` near 1 (with ``gae_lambda = 0.9`` PPO first learned to
 #: ask the human on most "present" readings, the immediate-cost choice, and a worse incurred cost
-#: than "never").
+#: than "never"). The shipped policies override three of them (``gamma=0.999``,
+#: ``gae_lambda=1.0``, ``n_steps=1024``, 4,000,000 robot-steps: the best analytic team in both
+#: paper scenarios; these defaults reached -5140 in ``high_accuracy_low_cost``, 1402 behind
+#: ``always``; regret_search_env/policies/README.md). The defaults stay small so that short
+#: trainings (tests, ``--quick``) run whole rollouts of 256 steps.
 PPO_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1e-3,
     "n_steps": 256,
@@ -107,9 +111,9 @@ PPO_DEFAULTS: dict[str, Any] = {
     "clip_range": 0.2,
 }
 #: Measured at 2,000,000 robot-steps, station ``ev``, 30 paired evaluation seeds (the table in
-#: docs/guide/learned.md, "DQN"): within reach of the shipped PPO in both paper scenarios
-#: (mission cost DQN - PPO +1029 [+950, +1109] in ``high_accuracy_low_cost``, 0 [0, 0] in
-#: ``low_accuracy_high_cost``, training seed 0). Each single change tried there
+#: docs/guide/learned.md, "DQN"): against the shipped PPO, mission cost DQN - PPO -373
+#: [-416, -329] (training seed 0) and -1 [-2, +1] (seed 1) in ``high_accuracy_low_cost``,
+#: -29 [-59, +2] and -136 [-184, -88] in ``low_accuracy_high_cost``. Each single change tried
 #: (``target_update_interval=20000``, ``learning_rate=3e-4``, ``gradient_steps=4``,
 #: ``exploration_fraction=0.1`` with ``exploration_final_eps=0.01``) cost 350-700 more.
 DQN_DEFAULTS: dict[str, Any] = {
