@@ -10,9 +10,12 @@ where it stands in it, but not *who* waits: whether the robots ahead hold likely
 detections, which is what the station orders them by. Nor does it say how much of its
 region's prior mass is still unsearched, which is what a declaration's value to the team
 depends on near the end. This script asks whether either would change what PPO learns.
-For each scenario it trains the same PPO recipe as ``regret-search train`` (the mission
-cost, the team's mean as every robot's reward, scaled by ``1 / |c_w|``, the default
-hyper-parameters, SuperSuit's slots) on four observations:
+For each scenario it trains one PPO recipe (the mission cost, the team's mean as every
+robot's reward, scaled by ``1 / |c_w|``, SuperSuit's slots) on four observations. The
+recipe is ``--recipe shipped`` (the default: the hyper-parameters, copies and robot-steps
+the scenario's shipped policy records in its ``metadata.json``) or ``--recipe defaults``
+(``PPO_DEFAULTS``, 8 copies, 1,000,000 robot-steps); ``--timesteps`` overrides its length.
+The observations:
 
 * ``base``: the environment's 16 entries;
 * ``line_p``: plus the ``p_r`` of the robots in the line, in line order (``R`` entries, 0
@@ -54,6 +57,7 @@ from pettingzoo.utils.wrappers import BaseParallelWrapper
 from stable_baselines3.common.utils import set_random_seed
 
 from regret_search_env import regret_search_v0
+from regret_search_env.agents.learned import POLICIES_DIR, read_metadata
 from regret_search_env.experiments.claims import UNBOUNDED, Interval
 from regret_search_env.experiments.seeds import evaluation_seeds
 from regret_search_env.files import write_atomic
@@ -79,8 +83,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--variants", default=",".join(VARIANTS), help=f"observations: {', '.join(VARIANTS)}"
     )
-    parser.add_argument("--timesteps", type=int, default=1_000_000, help="robot-steps per policy")
-    parser.add_argument("--n-envs", type=int, default=8, help="environment copies")
+    parser.add_argument(
+        "--recipe",
+        default="shipped",
+        choices=["shipped", "defaults"],
+        help="the shipped policy's PPO settings, or PPO_DEFAULTS",
+    )
+    parser.add_argument(
+        "--timesteps", type=int, default=None, help="robot-steps per policy (the recipe's)"
+    )
     parser.add_argument("--train-seeds", type=int, default=2, help="training seeds per variant")
     parser.add_argument("--eval-seeds", type=int, default=30, help="paired evaluation seeds")
     parser.add_argument("--out", type=Path, default=Path("runs/observation_check.json"))
@@ -93,8 +104,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     for name in args.scenario:
         if name not in SCENARIOS:
             parser.error(f"--scenario: {name!r} is not one of {', '.join(SCENARIOS)}")
-    for flag in ("timesteps", "n_envs", "train_seeds", "eval_seeds"):
-        if getattr(args, flag) < 1:
+    for flag in ("timesteps", "train_seeds", "eval_seeds"):
+        if getattr(args, flag) is not None and getattr(args, flag) < 1:
             parser.error(f"--{flag.replace('_', '-')}: {getattr(args, flag)} is not >= 1")
     return args
 
@@ -148,21 +159,33 @@ def make_env(scenario: str, variant: str) -> Any:
     return RicherObservations(env, extras) if extras else env
 
 
-def train(scenario: str, variant: str, seed: int, args: argparse.Namespace) -> Any:
-    """One PPO policy, the recipe of ``regret-search train`` on the variant's observations."""
+def recipe(scenario: str, name: str, timesteps: int | None) -> dict[str, Any]:
+    """The PPO keywords, copies and robot-steps of ``name`` (see the module docstring)."""
+    hyper, n_envs, steps = dict(PPO_DEFAULTS), 8, 1_000_000
+    if name == "shipped":
+        meta = read_metadata(POLICIES_DIR / f"ppo_{scenario}")
+        recorded = meta["hyperparameters"]
+        hyper = {k: recorded[k] for k in recorded if k in PPO_DEFAULTS or k == "n_steps"}
+        n_envs, steps = int(recorded["n_envs"]), int(meta["timesteps_requested"])
+    return {"hyper": hyper, "n_envs": n_envs, "timesteps": timesteps or steps}
+
+
+def train(scenario: str, variant: str, seed: int, plan: dict[str, Any]) -> Any:
+    """One PPO policy of the recipe ``plan`` (:func:`recipe`) on the variant's observations."""
     env = make_env(scenario, variant)
+    n_envs = plan["n_envs"]
     venv = ss.pettingzoo_env_to_vec_env_v1(env)
-    venv = ss.concat_vec_envs_v1(venv, args.n_envs, num_cpus=0, base_class="stable_baselines3")
+    venv = ss.concat_vec_envs_v1(venv, n_envs, num_cpus=0, base_class="stable_baselines3")
     venv.venv.reset(seed=TRAIN_SEED_OFFSET + seed)  # copy i draws worlds from seed + i
     base = env.unwrapped
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "The `render_mode` attribute", UserWarning)
         venv = TeamReward(venv, base.config.n_robots, team=True, scale=reward_scale(base.config))
-    hyper = dict(PPO_DEFAULTS)
-    hyper["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * args.n_envs * 10)
+    hyper = dict(plan["hyper"])
+    hyper["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * n_envs * 10)
     set_random_seed(seed)
     model = sb3.PPO("MlpPolicy", venv, **hyper, device="cpu", verbose=0)
-    model.learn(total_timesteps=args.timesteps)
+    model.learn(total_timesteps=plan["timesteps"])
     venv.close()
     return model
 
@@ -273,21 +296,24 @@ def main(argv: list[str] | None = None) -> int:
     results = load_results(args.out)
     seeds = evaluation_seeds(args.eval_seeds)
     for scenario in args.scenario:
+        plan = recipe(scenario, args.recipe, args.timesteps)
         for variant in args.variants:
             for seed in range(args.train_seeds):
                 done = results.get(scenario, {}).get(variant, {}).get(str(seed))
                 if (
                     done
-                    and done["timesteps"] == args.timesteps
+                    and done["timesteps"] == plan["timesteps"]
+                    and done.get("recipe") == {**plan, "name": args.recipe}
                     and len(done["episodes"]) == len(seeds)
                 ):
                     continue
                 start = time.perf_counter()
-                model = train(scenario, variant, seed, args)
+                model = train(scenario, variant, seed, plan)
                 seconds = time.perf_counter() - start
                 episodes = evaluate(model, scenario, variant, seeds)
                 results.setdefault(scenario, {}).setdefault(variant, {})[str(seed)] = {
-                    "timesteps": args.timesteps,
+                    "timesteps": plan["timesteps"],
+                    "recipe": {**plan, "name": args.recipe},
                     "train_seconds": seconds,
                     "episodes": episodes,
                 }

@@ -168,7 +168,7 @@ def test_observation_check_trains_each_variant_pairs_them_and_resumes(tmp_path, 
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "check.json"
     args = (
-        *("--timesteps", "2560", "--train-seeds", "1", "--eval-seeds", "2"),
+        *("--recipe", "defaults", "--timesteps", "2560", "--train-seeds", "1", "--eval-seeds", "2"),
         *("--scenario", "high_accuracy_low_cost", "--variants", "base,both", "--out", str(out)),
     )
     proc = _run("observation_check.py", *args, cwd=tmp_path)
