@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from regret_search_env.cli import main
 from regret_search_env.experiments.studies.learned_front import (
+    LEARNED_FRONT_HYPER,
     best_analytic,
     front_comparisons,
+    learned_front,
     policy_dir,
     run_learned_front,
     train_policies,
@@ -61,9 +64,11 @@ EV_RUNS = runs("ev_a", [50] * 4, [40, 41, 39, 40])
 def test_the_front_dominates_the_baselines_below_it_and_not_those_on_it() -> None:
     got = front_comparisons(FRONT + ANALYTIC + EV_RUNS, {}, S, LEARNED, EV_CURVE)
     never, always, random = (got["points"][b] for b in ("never", "always", "random"))
+    # The front in the order of the services: l5, l1, l0 (all on the concave envelope).
+    assert got["front"] == [(0.5, "l5"), (0.1, "l1"), (0.0, "l0")]
     # never: the learned front at 0 services is l5 (found 30, paired per seed: +10 each).
-    assert never["verdict"] == "dominated" and never["between"] == ["l1", "l5"]
-    assert never["lam"] == pytest.approx(1.0) and never["difference"]["mean"] == pytest.approx(10)
+    assert never["verdict"] == "dominated" and never["between"] == ["l5", "l1"]
+    assert never["lam"] == pytest.approx(0.0) and never["difference"]["mean"] == pytest.approx(10)
     # always: half-way between l0 and l1 (at 200 services the front finds 70).
     assert always["verdict"] == "dominated" and always["lam"] == pytest.approx(0.5)
     assert always["curve_found"] == pytest.approx(70.0)
@@ -76,6 +81,37 @@ def test_the_front_dominates_the_baselines_below_it_and_not_those_on_it() -> Non
     assert got["points"]["ev F=0.5"]["verdict"] == "dominated"  # 40 where the front has 45
     assert got["policies"]["l1"]["verdict"] == "beyond the curve"  # 60 at 100: EV has 50
     assert got["policies"]["l0"]["verdict"] == "outside the curve"
+
+
+def test_the_front_is_the_upper_concave_envelope_of_the_policies() -> None:
+    # In lambda order: 300 services (80 %), 100 (40 %: under the segment from 0 to 300, which
+    # is at 46.7 there), 0 (30 %), a policy on a's point again and one at 300 finding less.
+    policies = (
+        runs("a", [300] * 4, [80] * 4)
+        + runs("b", [100] * 4, [40] * 4)
+        + runs("c", [0] * 4, [30] * 4)
+        + runs("d", [300] * 4, [80] * 4)
+        + runs("e", [300] * 4, [70] * 4)
+    )
+    learned = [(0.0, "a"), (0.05, "b"), (0.5, "c"), (0.01, "d"), (0.02, "e")]
+    assert learned_front(policies, S, learned) == [(0.5, "c"), (0.0, "a")]
+    # random at 100 services finding 44 %: above policy b, under the envelope (46.7).
+    others = runs("random", [100] * 4, [43, 45, 44, 44]) + runs("never", [0] * 4, [30] * 4)
+    others += runs("always", [200] * 4, [70] * 4) + runs("regret", [400] * 4, [90] * 4)
+    got = front_comparisons(policies + others + runs("ev", [150] * 4, [60] * 4), {}, S, learned, [])
+    assert got["front"] == [(0.5, "c"), (0.0, "a")]
+    assert got["points"]["random"]["verdict"] == "dominated"
+    assert got["points"]["random"]["difference"]["mean"] == pytest.approx(80 / 3 - 24)
+    # A policy that is the never team exactly: on the curve, with a difference of exactly 0.
+    assert got["points"]["never"]["verdict"] == "on the curve"
+    assert got["points"]["never"]["difference"]["ci95"] == pytest.approx([0.0, 0.0])
+    # Points on a line: the middle one is on the segment, not a vertex.
+    line = (
+        runs("a", [0, 0], [10, 10]) + runs("b", [10, 10], [20, 20]) + runs("c", [20, 20], [30, 30])
+    )
+    assert learned_front(line, S, [(0.0, "c"), (0.1, "b"), (0.2, "a")]) == [(0.2, "a"), (0.0, "c")]
+    with pytest.raises(ValueError, match="common seeds"):
+        learned_front(policies, S, [(0.0, "nobody")])
 
 
 def test_mission_cost_is_compared_with_the_best_analytic_team_paired() -> None:
@@ -94,7 +130,8 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
     path = policy_dir(tmp_path, S, 0.05)
     path.mkdir(parents=True)
     options = training_options(S, 0.05, 1000, 3, 2)
-    meta = {**options, "hyperparameters": {"n_envs": options.pop("n_envs")}}
+    recorded = {"n_envs": options.pop("n_envs"), **options.pop("hyper"), "clip_range": 0.2}
+    meta = {**options, "hyperparameters": recorded}
     (path / "metadata.json").write_text(json.dumps(meta), encoding="utf-8")
     record = {
         "robot_steps": 5120,
@@ -107,6 +144,40 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
     assert got[S][0.05] == {**record, "path": str(path), "trained": False}
 
 
+def test_a_policy_trained_with_other_hyper_parameters_is_retrained(tmp_path: Path) -> None:
+    calls = []
+
+    def trainer(algo, scenario, *, timesteps, seed, out, n_envs, hyper, **kw):
+        """Writes the metadata train() would (the options and hyperparameters)."""
+        calls.append(dict(hyper))
+        Path(out).mkdir(parents=True)
+        meta = {
+            "algo": algo,
+            "scenario": scenario,
+            "workload_weight": kw["workload_weight"],
+            "credit": kw["credit"],
+            "timesteps_requested": timesteps,
+            "seed": seed,
+            "hyperparameters": {"learning_rate": 1e-3, **hyper, "n_envs": n_envs},
+        }
+        (Path(out) / "metadata.json").write_text(json.dumps(meta), encoding="utf-8")
+        return SimpleNamespace(num_timesteps=timesteps)
+
+    first = {"gamma": 0.999, "gae_lambda": 1.0}
+    got = train_policies(trainer, tmp_path, [S], [0.1], 500, hyper=first)
+    assert calls == [first] and got[S][0.1]["trained"]
+    train_policies(trainer, tmp_path, [S], [0.1], 500, hyper=dict(first))
+    assert len(calls) == 1  # the same options: reused
+    other = {"gamma": 0.99, "gae_lambda": 1.0}
+    got = train_policies(trainer, tmp_path, [S], [0.1], 500, hyper=other)
+    assert calls == [first, other] and got[S][0.1]["trained"]
+    meta = json.loads((policy_dir(tmp_path, S, 0.1) / "metadata.json").read_text())
+    assert meta["hyperparameters"]["gamma"] == 0.99
+    # By default the study's own hyper-parameters are used and recorded.
+    train_policies(trainer, tmp_path, [S], [0.2], 500)
+    assert calls[-1] == LEARNED_FRONT_HYPER
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -115,6 +186,8 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
         ({"weights": (0.0, -1.0)}, "weights"),
         ({"scenarios": ("nowhere",)}, "scenario"),
         ({"timesteps": 0}, "timesteps"),
+        ({"hyper": [("gamma", 0.99)]}, "hyper"),
+        ({"hyper": {1: 0.99}}, "hyper"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:

@@ -30,9 +30,10 @@ def _errorbar(ax: Any, m: dict[str, Any], **style: Any) -> None:
 def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
     """One panel per scenario: objects found (%) against human services.
 
-    The learned front joins its policies in the order of ``lambda`` (labelled with
-    ``lambda``, one label for policies that land on the same point; bars: 95% intervals
-    over the seeds); EV's front (``ev`` deciding with
+    The learned front joins the policies on it (the summary's ``front``, the upper concave
+    envelope, in the order of the services); every policy is a point labelled with its
+    ``lambda`` (one label for policies that land on the same point; bars: 95% intervals
+    over the seeds), hollow when it lies under the front; EV's front (``ev`` deciding with
     ``F c_w``, when the study ran it) is the dashed blue curve; the analytic teams and the
     regret presets are points with their 95% intervals, each baseline's legend entry saying
     whether the learned front dominates it.
@@ -67,14 +68,22 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
         pols = r["policies"]
         xs = [p["human_services"]["mean"] for p in pols]
         ys = [p["objects_found_pct"]["mean"] for p in pols]
+        by_weight = {p["workload_weight"]: p for p in pols}
+        front = [by_weight[w] for w in r.get("front", [p["workload_weight"] for p in pols])]
         ax.plot(
-            xs, ys, color="#ff7f0e", lw=1.8, label="learned front (PPO, found - lambda x services)"
+            [p["human_services"]["mean"] for p in front],
+            [p["objects_found_pct"]["mean"] for p in front],
+            color="#ff7f0e",
+            lw=1.8,
+            label="learned front (PPO, found - lambda x services)",
         )
+        on_front = {id(p) for p in front}
         span_x = (max(xs) - min(xs)) or 1.0
         span_y = (max(ys) - min(ys)) or 1.0
         groups: list[tuple[float, float, list[str]]] = []  # labels of points that coincide
         for p, x, y in zip(pols, xs, ys, strict=True):
-            _errorbar(ax, p, color="#ff7f0e", marker="o", ms=5)
+            face = "#ff7f0e" if id(p) in on_front else "white"
+            _errorbar(ax, p, color="#ff7f0e", marker="o", ms=5, mfc=face)
             for gx, gy, names in groups:
                 if abs(x - gx) / span_x < 0.04 and abs(y - gy) / span_y < 0.04:
                     names.append(f"{p['workload_weight']:g}")

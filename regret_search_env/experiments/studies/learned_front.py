@@ -3,16 +3,21 @@
 For each paper scenario and each workload weight ``lambda`` (:data:`LEARNED_FRONT_WEIGHTS`)
 one SB3 PPO policy, shared by the ten robots, is trained on ``found - lambda * services``
 (:func:`regret_search_env.training.sb3.train` with ``workload_weight=lambda``, the team's
-mean reward as every robot's signal). ``lambda`` is the objects a team should give up to
-spare the human one service. In ``high_accuracy_low_cost`` the ``never`` team finds about a
-fifth of the objects without asking and the ``always`` team about three quarters with some
-360 services: the average service is worth about ``0.14`` objects, the first ones (a
-"present" reading of a likely cell) more, those beyond ``always`` (the regret team's 670
-services for 91 %) about ``0.06``. So at ``0`` a policy gains by asking on most readings
-and from a weight near ``0.1 .. 0.2`` by never asking (the policies trained with the
-defaults switch between ``0.1`` and ``0.13``); the weights (:data:`LEARNED_FRONT_WEIGHTS`)
-are spaced most densely in ``0.05 .. 0.2`` and reach ``1`` so that the never-asking end is
-on the front in both scenarios.
+mean reward as every robot's signal, the hyper-parameters :data:`LEARNED_FRONT_HYPER`,
+:data:`LEARNED_FRONT_TIMESTEPS` robot-steps each). ``lambda`` is the objects a team should
+give up to spare the human one service. In ``high_accuracy_low_cost`` the ``never`` team
+finds about a fifth of the objects without asking and the ``always`` team about three
+quarters with some 360 services: the average service is worth about ``0.14`` objects, those
+beyond ``always`` (the regret team's 670 services for 91 %) about ``0.06``; in
+``low_accuracy_high_cost`` ``always``'s 62 services find 6 points more than ``never``,
+about ``0.1`` objects each. The policies are trained with the trainer's default station
+(``regret``, the calibrated preset), which becomes their team's station. Trained with these
+settings the ``high_accuracy_low_cost`` policies go from asking on most readings (673
+services at ``lambda <= 0.02``) through 491, 340 and 111 services (``0.07``; ``0.05 ..
+0.1``; ``0.12``) to never asking from ``0.14`` (27 services at ``0.15``); in
+``low_accuracy_high_cost`` they ask at most 50 times (``0.05``) and never from ``0.085``.
+So the weights (:data:`LEARNED_FRONT_WEIGHTS`) are dense in ``0.05 .. 0.17``, where the
+policies change, and reach ``0.5``, where both scenarios never ask.
 
 Every policy is evaluated as the team ``learned:PATH`` on the evaluation seeds, with the
 analytic teams (``regret``, ``ev``, ``never``, ``always``, ``random``) and the
@@ -22,14 +27,27 @@ expected-value front of the ``front`` study (``ev`` deciding with ``F c_w``,
 policies, :func:`learned_bench`: a bench cannot take other teams later), the analytic teams
 and EV's front in another, the regret presets other than the default in a third.
 
+**The learned front** (:func:`learned_front`) is the upper concave envelope of the policies'
+points (mean services, mean found %), in the order of the services: a policy below the
+segment joining two others is left out, since a team that plays one of those two policies
+per episode, at random in the right proportion, finds more for the same mean workload. It
+is also what a linearly scalarised reward can reach: the policy that maximises ``found -
+lambda * services`` for some ``lambda`` is a vertex of that envelope, so a policy under it
+is one that the training of its ``lambda`` did not find. (The policies' order in
+``lambda`` is not always their order in services, and a line through them in that order
+would zigzag.)
+
 **Comparisons** (:func:`front_comparisons`), all by
 :func:`~regret_search_env.experiments.studies.front.compare_with_curve` (linear
 interpolation between neighbouring points at the point's mean services, the difference in
 found % paired per seed, 95% interval):
 
 * each baseline (``never``, ``always``, ``random``), each regret preset and each point of
-  EV's front against the learned front (its policies in the order of ``lambda``):
-  ``dominated`` means the learned front finds more at that workload;
+  EV's front against the learned front: ``dominated`` means the learned front finds more
+  at that workload. At 0 services the front is a policy that is never served, which is
+  the ``never`` team's episodes exactly unless the station turns away requests it makes
+  (each costs the robot a step); so ``never`` is at best ``on the curve`` (a difference of
+  exactly 0), and the same holds for any analytic team that a policy learned exactly;
 * each learned policy against EV's front;
 * each policy's mission cost against the best analytic team's (the highest mean mission
   cost among ``regret``, ``ev``, ``never``, ``always``, ``random``), paired per seed.
@@ -54,7 +72,6 @@ Output (``regret-search study learned-front --out DIR``)::
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import time
@@ -68,9 +85,11 @@ from rich.console import Console
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
+from regret_search_env.experiments.studies.learned_front_table import learned_front_table
 
 __all__ = [
     "ANALYTIC_TEAMS",
+    "LEARNED_FRONT_HYPER",
     "LEARNED_FRONT_SCENARIOS",
     "LEARNED_FRONT_TIMESTEPS",
     "LEARNED_FRONT_WEIGHTS",
@@ -79,6 +98,7 @@ __all__ = [
     "best_analytic",
     "front_comparisons",
     "learned_bench",
+    "learned_front",
     "learned_front_table",
     "policy_dir",
     "run_learned_front",
@@ -87,12 +107,19 @@ __all__ = [
 ]
 
 #: The workload weights ``lambda`` of the front (see the module docstring for the range).
-LEARNED_FRONT_WEIGHTS: tuple[float, ...] = (0.0, 0.02, 0.05, 0.1, 0.13, 0.16, 0.2, 0.5, 1.0)
+LEARNED_FRONT_WEIGHTS: tuple[float, ...] = (
+    0.0, 0.02, 0.05, 0.07, 0.085, 0.1, 0.12, 0.14, 0.15, 0.16, 0.17, 0.5,
+)  # fmt: skip
 #: The weights of ``--quick``.
 QUICK_WEIGHTS: tuple[float, ...] = (0.0, 0.5)
 #: Robot-steps of experience per policy by default (rounded up to whole PPO rollouts of
-#: 256 steps x 4 copies x 10 robots = 10,240 robot-steps: 256,000).
-LEARNED_FRONT_TIMESTEPS = 250_000
+#: 1,024 steps x 4 copies x 10 robots = 40,960 robot-steps: 1,024,000).
+LEARNED_FRONT_TIMESTEPS = 1_000_000
+#: PPO's hyper-parameters over the trainer's defaults (``PPO_DEFAULTS`` of
+#: ``regret_search_env.training.sb3``): returns undiscounted by GAE (``gae_lambda = 1``) over
+#: rollouts of 1,024 steps, the settings with which PPO trained on the mission cost learned the
+#: best analytic team of each paper scenario (docs/guide/learned.md, "Shipped policies").
+LEARNED_FRONT_HYPER: dict[str, Any] = {"gamma": 0.999, "gae_lambda": 1.0, "n_steps": 1024}
 #: Robot-steps per policy of ``--quick``.
 QUICK_TIMESTEPS = 5_000
 #: The paper scenarios.
@@ -111,12 +138,20 @@ def policy_dir(out: str | Path, scenario: str, weight: float) -> Path:
 
 
 def training_options(
-    scenario: str, weight: float, timesteps: int, seed: int, n_envs: int
+    scenario: str,
+    weight: float,
+    timesteps: int,
+    seed: int,
+    n_envs: int,
+    hyper: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The options a policy is trained with, as its ``metadata.json`` records them.
 
-    A policy whose metadata holds the same values is reused (:func:`train_policies`).
+    ``hyper`` (default :data:`LEARNED_FRONT_HYPER`) are the PPO hyper-parameters set over the
+    trainer's defaults. A policy whose metadata holds the same values (each of ``hyper``
+    read from its recorded ``hyperparameters``) is reused (:func:`train_policies`).
     """
+    hyper = LEARNED_FRONT_HYPER if hyper is None else hyper
     return {
         "algo": "ppo",
         "scenario": scenario,
@@ -125,6 +160,7 @@ def training_options(
         "timesteps_requested": int(timesteps),
         "seed": int(seed),
         "n_envs": int(n_envs),
+        "hyper": dict(sorted(hyper.items())),
     }
 
 
@@ -146,13 +182,17 @@ def learned_bench(learned: Sequence[tuple[float, str]]) -> str:
     return f"learned-{digest.hexdigest()[:12]}"
 
 
-def _recorded_options(path: Path) -> dict[str, Any] | None:
-    """The training options recorded in ``path/metadata.json`` (``None``: no policy)."""
+def _recorded_options(path: Path, hyper_keys: Sequence[str]) -> dict[str, Any] | None:
+    """The training options recorded in ``path/metadata.json`` (``None``: no policy).
+
+    ``hyper_keys``: the hyper-parameters to read back from its ``hyperparameters``.
+    """
     try:
         meta = json.loads((path / "metadata.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
     weight = meta.get("workload_weight")
+    recorded = meta.get("hyperparameters") or {}
     return {
         "algo": meta.get("algo"),
         "scenario": meta.get("scenario"),
@@ -160,7 +200,8 @@ def _recorded_options(path: Path) -> dict[str, Any] | None:
         "credit": meta.get("credit"),
         "timesteps_requested": meta.get("timesteps_requested"),
         "seed": meta.get("seed"),
-        "n_envs": (meta.get("hyperparameters") or {}).get("n_envs"),
+        "n_envs": recorded.get("n_envs"),
+        "hyper": {k: recorded.get(k) for k in sorted(hyper_keys)},
     }
 
 
@@ -187,6 +228,7 @@ def _train_one(job: tuple[Callable[..., Any], str, dict[str, Any]]) -> dict[str,
         n_envs=options["n_envs"],
         credit=options["credit"],
         workload_weight=options["workload_weight"],
+        hyper=dict(options["hyper"]),
         checkpoint_freq=0,
         progress_bar=False,
         torch_threads=1,
@@ -217,6 +259,7 @@ def train_policies(
     n_envs: int = 4,
     jobs: int = 1,
     console: Console | None = None,
+    hyper: Mapping[str, Any] | None = None,
 ) -> dict[str, dict[float, dict[str, Any]]]:
     """Train (or reuse) the policy of every scenario and weight; their training records.
 
@@ -224,14 +267,15 @@ def train_policies(
     import each other, and the CLI, which may, hands it over). Returns ``{scenario:
     {weight: training.json + {"path", "trained"}}}`` (``trained``: whether this call
     trained it). ``jobs > 1`` trains that many policies at a time, each in its own process
-    with one torch thread.
+    with one torch thread. ``hyper``: PPO's hyper-parameters over the trainer's defaults
+    (``None``: :data:`LEARNED_FRONT_HYPER`).
     """
     todo: list[tuple[Callable[..., Any], str, dict[str, Any]]] = []
     for s in scenarios:
         for w in weights:
             path = policy_dir(out, s, w)
-            options = training_options(s, w, timesteps, seed, n_envs)
-            recorded = _recorded_options(path)
+            options = training_options(s, w, timesteps, seed, n_envs, hyper)
+            recorded = _recorded_options(path, options["hyper"])
             if recorded == options and (path / "training.json").is_file():
                 continue
             if recorded is not None and console is not None:
@@ -282,6 +326,60 @@ def best_analytic(runs: Sequence[dict[str, Any]], scenario: str) -> str:
     return max(means, key=lambda t: means[t])
 
 
+def learned_front(
+    runs: Sequence[dict[str, Any]], scenario: str, learned: Sequence[tuple[float, str]]
+) -> list[tuple[float, str]]:
+    """The policies on the upper concave envelope of (mean services, mean found %).
+
+    Args:
+        runs: Runs of the policies.
+        scenario: The scenario.
+        learned: ``(lambda, team)`` of every policy.
+
+    Returns:
+        ``(lambda, team)`` of the envelope's vertices in increasing mean services (see the
+        module docstring): of policies on the same point, or at the same services, the one
+        that finds more (then the smaller ``lambda``) is kept; one between two vertices on
+        the segment joining them is left out. Means are taken over the seeds every policy
+        ran.
+    """
+
+    def by_seed(team: str, metric: str) -> dict[int, float]:
+        return {
+            r["seed"]: float(r["metrics"][metric])
+            for r in runs
+            if r["scenario"] == scenario and r["team"] == team
+        }
+
+    xs = {t: by_seed(t, X_METRIC) for _, t in learned}
+    ys = {t: by_seed(t, Y_METRIC) for _, t in learned}
+    seeds = sorted(set.intersection(*(set(x) for x in xs.values()))) if xs else []
+    if not seeds:
+        raise fail("runs", scenario, "common seeds of the learned policies")
+    points = sorted(
+        (
+            sum(xs[t][s] for s in seeds) / len(seeds),
+            -sum(ys[t][s] for s in seeds) / len(seeds),
+            w,
+            t,
+        )
+        for w, t in learned
+    )
+    hull: list[tuple[float, float, float, str]] = []
+    for x, neg_y, w, t in points:
+        y = -neg_y
+        if hull and x == hull[-1][0]:
+            continue  # the same services as a vertex that finds at least as much
+        while len(hull) >= 2:
+            (x0, y0, _, _), (x1, y1, _, _) = hull[-2], hull[-1]
+            if (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0) >= 0:
+                hull.pop()  # the last vertex is on or below the segment to this point
+            else:
+                break
+        hull.append((x, y, w, t))
+    return [(w, t) for _, _, w, t in hull]
+
+
 def front_comparisons(
     runs: Sequence[dict[str, Any]],
     preset_runs: Mapping[str, Sequence[dict[str, Any]]],
@@ -295,24 +393,26 @@ def front_comparisons(
         runs: The main bench's runs: the learned teams, the analytic teams, EV's front.
         preset_runs: ``{preset: runs of its regret team}`` for presets in other benches.
         scenario: The scenario.
-        learned: ``(lambda, team)`` of the learned front, in the order of ``lambda``.
+        learned: ``(lambda, team)`` of every policy, in the order of ``lambda``.
         ev_curve: ``(F, team)`` of EV's front, in the order of ``F`` (empty: none).
 
     Returns:
-        ``{"points": {name: comparison with the learned front}, "policies": {team:
-        comparison with EV's front}, "best_analytic": team, "cost_vs_best": {team:
-        paired mission-cost difference policy - best}, "dominates": {baseline: bool}}``.
+        ``{"front": (lambda, team) of the learned front (:func:`learned_front`), "points":
+        {name: comparison with the learned front}, "policies": {team: comparison with EV's
+        front}, "best_analytic": team, "cost_vs_best": {team: paired mission-cost
+        difference policy - best}, "dominates": {baseline: bool}}``.
     """
     from regret_search_env.experiments.studies.front import BASELINES, compare_with_curve
 
+    front = learned_front(runs, scenario, learned)
     points: dict[str, Any] = {}
     for b in BASELINES:
-        points[b] = compare_with_curve(runs, runs, scenario, learned, b)
-    points[f"regret ({PRESETS[0]})"] = compare_with_curve(runs, runs, scenario, learned, "regret")
+        points[b] = compare_with_curve(runs, runs, scenario, front, b)
+    points[f"regret ({PRESETS[0]})"] = compare_with_curve(runs, runs, scenario, front, "regret")
     for p, prs in preset_runs.items():
-        points[f"regret ({p})"] = compare_with_curve(runs, prs, scenario, learned, "regret")
+        points[f"regret ({p})"] = compare_with_curve(runs, prs, scenario, front, "regret")
     for f, t in ev_curve:
-        points[f"ev F={f:g}"] = compare_with_curve(runs, runs, scenario, learned, t)
+        points[f"ev F={f:g}"] = compare_with_curve(runs, runs, scenario, front, t)
     policies = {}
     if ev_curve:
         for _, t in learned:
@@ -320,6 +420,7 @@ def front_comparisons(
     best = best_analytic(runs, scenario)
     cost = {t: _paired_difference(runs, scenario, t, best) for _, t in learned}
     return {
+        "front": front,
         "points": points,
         "policies": policies,
         "best_analytic": best,
@@ -349,6 +450,7 @@ def run_learned_front(
     n_envs: int = 4,
     ev_front: bool = True,
     options: RunOptions | None = None,
+    hyper: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Train (or reuse) the policies, run (or resume) the benches; write and return the summary.
 
@@ -372,9 +474,12 @@ def run_learned_front(
         options: How the training and the benches run
             (:class:`~regret_search_env.experiments.options.RunOptions`: its ``jobs`` also
             trains that many policies at a time; ``None``: its defaults).
+        hyper: PPO's hyper-parameters over the trainer's defaults, recorded with each
+            policy (``None``: :data:`LEARNED_FRONT_HYPER`; ``{}``: the trainer's defaults).
 
     Raises:
-        ValueError: Naming the argument, for an unknown scenario, a bad weight, seed or size.
+        ValueError: Naming the argument, for an unknown scenario, a bad weight, seed, size
+            or hyper-parameter mapping.
     """
     from regret_search_env.env.config import SCENARIOS
     from regret_search_env.experiments.bench import BenchSpec
@@ -394,6 +499,9 @@ def run_learned_front(
     check_int("timesteps", timesteps, low=1)
     check_int("n_envs", n_envs, low=1, high=64)
     check_int("seeds", n_seeds, low=1)
+    if not _is_hyper(hyper):
+        raise fail("hyper", hyper, "a mapping of PPO's keyword names to values")
+    hyper = dict(LEARNED_FRONT_HYPER if hyper is None else hyper)
     options = RunOptions.of(options)
     start = time.perf_counter()
     trained = train_policies(
@@ -406,6 +514,7 @@ def run_learned_front(
         n_envs,
         jobs=options.workers,
         console=options.console,
+        hyper=hyper,
     )
     training_call = time.perf_counter() - start
     ev_curve = [(f, t) for f, t in curve_teams() if t != "ev"] if ev_front else []
@@ -461,6 +570,7 @@ def run_learned_front(
                         )
                     },
                     "trained_now": record["trained"],
+                    "on_front": any(t == team for _, t in comparisons["front"]),
                     "vs_ev_front": comparisons["policies"].get(team),
                     "cost_vs_best": comparisons["cost_vs_best"][team],
                 }
@@ -472,6 +582,7 @@ def run_learned_front(
             "analytic": analytic,
             "presets": {name: stat(m) for name, m in preset_rows.items()},
             "ev_front": [{"factor": f, "team": t, **stat(rows[t])} for f, t in full_curve],
+            "front": [w for w, _ in comparisons["front"]],
             "points": comparisons["points"],
             "best_analytic": comparisons["best_analytic"],
             "dominates": comparisons["dominates"],
@@ -488,6 +599,7 @@ def run_learned_front(
             "seed": train_seed,
             "n_envs": n_envs,
             "credit": "team",
+            "hyper": hyper,
             "signal": "found - lambda * services",
             "policy_wall_seconds": training_wall,
             "call_wall_seconds": training_call,
@@ -500,82 +612,6 @@ def run_learned_front(
     return {**summary, "run": stats.to_dict()}
 
 
-def _cell(stat: Mapping[str, Any], digits: int = 1) -> str:
-    lo, hi = stat["ci95"] if stat.get("ci95") is not None else (math.nan, math.nan)
-    if math.isnan(lo):
-        return f"{stat['mean']:.{digits}f}"
-    return f"{stat['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
-
-def _verdict(p: Mapping[str, Any], sep: str = " | ") -> str:
-    from regret_search_env.experiments.studies.common import format_interval
-
-    if p["difference"] is None:
-        return f"{p['verdict']}{sep}-"
-    lo, hi = p["difference"]["ci95"]
-    diff = format_interval({**p["difference"], "significant": lo > 0 or hi < 0})
-    return f"{p['verdict']}{sep}{diff}"
-
-
-def learned_front_table(summary: dict[str, Any]) -> str:
-    """The study's ``table.md``: the policies, the analytic teams, the comparisons."""
-    from regret_search_env.experiments.studies.common import format_interval, seeds_line
-
-    tr = summary["training"]
-    parts = [
-        "# The learned front: PPO trained on found - lambda x services",
-        "",
-        f"{seeds_line(summary['seeds'])}; means [95% CI]. One SB3 PPO policy per scenario and "
-        f"lambda, {tr['timesteps']:,} robot-steps requested (whole rollouts of "
-        f"{tr['n_envs']} copies), training seed {tr['seed']}, the team's mean reward as each "
-        "robot's signal. Mission cost: negative, higher is better. Comparisons with a front "
-        "interpolate it linearly at the point's mean services; the difference front - point "
-        "in found (%) is paired per seed (dominated = the front finds more there).",
-        "",
-    ]
-    for s in summary["scenarios"]:
-        r = summary["results"][s]
-        best = r["best_analytic"]
-        parts += [
-            f"## {s}",
-            "",
-            f"| lambda | services | found (%) | mission cost | - {best} (best analytic) | "
-            "robot-steps | wall s | CPU s | robot-steps/s | vs EV's front |",
-            "|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for p in r["policies"]:
-            t = p["training"]
-            ev = "-" if p["vs_ev_front"] is None else _verdict(p["vs_ev_front"], ": ")
-            parts.append(
-                f"| {p['workload_weight']:g} | {_cell(p[X_METRIC])} | {_cell(p[Y_METRIC])} | "
-                f"{_cell(p[COST], 0)} | {format_interval(p['cost_vs_best'])} | "
-                f"{t['robot_steps']:,} | {t['wall_seconds']:.1f} | {t['cpu_seconds']:.1f} | "
-                f"{t['robot_steps_per_second']:,.0f} | {ev} |"
-            )
-        parts += ["", "| team | services | found (%) | mission cost |", "|---|---|---|---|"]
-        teams = {**r["analytic"], **r["presets"]}
-        for name, m in teams.items():
-            label = f"regret ({m['preset']})" if "preset" in m else name
-            parts.append(
-                f"| {label} | {_cell(m[X_METRIC])} | {_cell(m[Y_METRIC])} | {_cell(m[COST], 0)} |"
-            )
-        for c in r["ev_front"]:
-            parts.append(
-                f"| ev F={c['factor']:g} | {_cell(c[X_METRIC])} | {_cell(c[Y_METRIC])} | "
-                f"{_cell(c[COST], 0)} |"
-            )
-        parts += [
-            "",
-            "Against the learned front: "
-            + ", ".join(
-                f"{b} {'dominated' if d else 'not dominated'}" for b, d in r["dominates"].items()
-            )
-            + ".",
-            "",
-            "| point | services | found (%) | verdict | learned front - point (found %) |",
-            "|---|---|---|---|---|",
-        ]
-        for name, p in r["points"].items():
-            parts.append(f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {_verdict(p)} |")
-        parts.append("")
-    return "\n".join(parts)
+def _is_hyper(hyper: Any) -> bool:
+    """Whether ``hyper`` is ``None`` or a mapping with string keys."""
+    return hyper is None or (isinstance(hyper, Mapping) and all(isinstance(k, str) for k in hyper))
