@@ -116,9 +116,10 @@ QUICK_WEIGHTS: tuple[float, ...] = (0.0, 0.5)
 #: 1,024 steps x 4 copies x 10 robots = 40,960 robot-steps: 1,024,000).
 LEARNED_FRONT_TIMESTEPS = 1_000_000
 #: PPO's hyper-parameters over the trainer's defaults (``PPO_DEFAULTS`` of
-#: ``regret_search_env.training.sb3``): returns undiscounted by GAE (``gae_lambda = 1``) over
-#: rollouts of 1,024 steps, the settings with which PPO trained on the mission cost learned the
-#: best analytic team of each paper scenario (docs/guide/learned.md, "Shipped policies").
+#: ``regret_search_env.training.sb3``): advantages from the returns collected to the end of
+#: each rollout of 1,024 steps (``gae_lambda = 1``: no bootstrapping inside it), discounted by
+#: ``gamma = 0.999``; the settings with which PPO trained on the mission cost learned the best
+#: analytic team of each paper scenario (docs/guide/learned.md, "Shipped policies").
 LEARNED_FRONT_HYPER: dict[str, Any] = {"gamma": 0.999, "gae_lambda": 1.0, "n_steps": 1024}
 #: Robot-steps per policy of ``--quick``.
 QUICK_TIMESTEPS = 5_000
