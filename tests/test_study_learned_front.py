@@ -147,13 +147,14 @@ def test_a_policy_with_the_same_training_options_is_reused(tmp_path: Path) -> No
 def test_a_policy_trained_with_other_hyper_parameters_is_retrained(tmp_path: Path) -> None:
     calls = []
 
-    def trainer(algo, scenario, *, timesteps, seed, out, n_envs, hyper, **kw):
+    def trainer(algo, scenario, station, *, timesteps, seed, out, n_envs, hyper, **kw):
         """Writes the metadata train() would (the options and hyperparameters)."""
         calls.append(dict(hyper))
         Path(out).mkdir(parents=True)
         meta = {
             "algo": algo,
             "scenario": scenario,
+            "station": station,
             "workload_weight": kw["workload_weight"],
             "credit": kw["credit"],
             "timesteps_requested": timesteps,

@@ -81,9 +81,10 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
         span_x = (max(xs) - min(xs)) or 1.0
         span_y = (max(ys) - min(ys)) or 1.0
         groups: list[tuple[float, float, list[str]]] = []  # labels of points that coincide
-        for p, x, y in zip(pols, xs, ys, strict=True):
+        for p in sorted(pols, key=lambda p: id(p) in on_front):  # the front's drawn on top
             face = "#ff7f0e" if id(p) in on_front else "white"
             _errorbar(ax, p, color="#ff7f0e", marker="o", ms=5, mfc=face)
+        for p, x, y in zip(pols, xs, ys, strict=True):
             for gx, gy, names in groups:
                 if abs(x - gx) / span_x < 0.04 and abs(y - gy) / span_y < 0.04:
                     names.append(f"{p['workload_weight']:g}")

@@ -10,14 +10,14 @@ finds about a fifth of the objects without asking and the ``always`` team about 
 quarters with some 360 services: the average service is worth about ``0.14`` objects, those
 beyond ``always`` (the regret team's 670 services for 91 %) about ``0.06``; in
 ``low_accuracy_high_cost`` ``always``'s 62 services find 6 points more than ``never``,
-about ``0.1`` objects each. The policies are trained with the trainer's default station
-(``regret``, the calibrated preset), which becomes their team's station. Trained with these
-settings the ``high_accuracy_low_cost`` policies go from asking on most readings (673
-services at ``lambda <= 0.02``) through 491, 340 and 111 services (``0.07``; ``0.05 ..
-0.1``; ``0.12``) to never asking from ``0.14`` (27 services at ``0.15``); in
-``low_accuracy_high_cost`` they ask at most 50 times (``0.05``) and never from ``0.085``.
-So the weights (:data:`LEARNED_FRONT_WEIGHTS`) are dense in ``0.05 .. 0.17``, where the
-policies change, and reach ``0.5``, where both scenarios never ask.
+about ``0.1`` objects each. The policies are trained and evaluated with the expected-value
+station (:data:`LEARNED_FRONT_STATION`), the station of those teams. Trained with these
+settings the ``high_accuracy_low_cost`` policies play the ``always`` team's episodes
+exactly at most weights up to ``0.14``, ask a little less (340 services, 70.2 %) at ``0.1 ..
+0.16`` and never ask from ``0.17``; in ``low_accuracy_high_cost`` they ask on most readings
+at ``0`` (153 services), play ``ev``'s episodes at ``0.07`` and ``always``'s at ``0.02 ..
+0.085``, and are never served from ``0.1``. So the weights (:data:`LEARNED_FRONT_WEIGHTS`)
+are dense in ``0.05 .. 0.17``, where the policies change, and reach ``0.5``.
 
 Every policy is evaluated as the team ``learned:PATH`` on the evaluation seeds, with the
 analytic teams (``regret``, ``ev``, ``never``, ``always``, ``random``) and the
@@ -91,6 +91,7 @@ __all__ = [
     "ANALYTIC_TEAMS",
     "LEARNED_FRONT_HYPER",
     "LEARNED_FRONT_SCENARIOS",
+    "LEARNED_FRONT_STATION",
     "LEARNED_FRONT_TIMESTEPS",
     "LEARNED_FRONT_WEIGHTS",
     "QUICK_TIMESTEPS",
@@ -121,6 +122,10 @@ LEARNED_FRONT_TIMESTEPS = 1_000_000
 #: ``gamma = 0.999``; the settings with which PPO trained on the mission cost learned the best
 #: analytic team of each paper scenario (docs/guide/learned.md, "Shipped policies").
 LEARNED_FRONT_HYPER: dict[str, Any] = {"gamma": 0.999, "gae_lambda": 1.0, "n_steps": 1024}
+#: The station the policies are trained and evaluated with: the expected-value station of the
+#: ``never``, ``always`` and ``random`` teams, so that a policy and those teams differ only in
+#: the robots' decisions (as for the shipped policies).
+LEARNED_FRONT_STATION = "ev"
 #: Robot-steps per policy of ``--quick``.
 QUICK_TIMESTEPS = 5_000
 #: The paper scenarios.
@@ -156,6 +161,7 @@ def training_options(
     return {
         "algo": "ppo",
         "scenario": scenario,
+        "station": LEARNED_FRONT_STATION,
         "workload_weight": float(weight),
         "credit": "team",
         "timesteps_requested": int(timesteps),
@@ -197,6 +203,7 @@ def _recorded_options(path: Path, hyper_keys: Sequence[str]) -> dict[str, Any] |
     return {
         "algo": meta.get("algo"),
         "scenario": meta.get("scenario"),
+        "station": meta.get("station"),
         "workload_weight": None if weight is None else float(weight),
         "credit": meta.get("credit"),
         "timesteps_requested": meta.get("timesteps_requested"),
@@ -223,6 +230,7 @@ def _train_one(job: tuple[Callable[..., Any], str, dict[str, Any]]) -> dict[str,
     model = train(
         "ppo",
         options["scenario"],
+        options["station"],
         timesteps=options["timesteps_requested"],
         seed=options["seed"],
         out=partial,
@@ -600,6 +608,7 @@ def run_learned_front(
             "seed": train_seed,
             "n_envs": n_envs,
             "credit": "team",
+            "station": LEARNED_FRONT_STATION,
             "hyper": hyper,
             "signal": "found - lambda * services",
             "policy_wall_seconds": training_wall,

@@ -52,8 +52,9 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         "",
         f"{seeds_line(summary['seeds'])}; means [95% CI]. One SB3 PPO policy per scenario and "
         f"lambda, {tr['timesteps']:,} robot-steps requested (whole rollouts of "
-        f"{tr['n_envs']} copies), training seed {tr['seed']}, the team's mean reward as each "
-        f"robot's signal, PPO's hyper-parameters {_hyper_text(tr.get('hyper') or {})}. "
+        f"{tr['n_envs']} copies), training seed {tr['seed']}, station "
+        f"{tr.get('station', 'regret')}, the team's mean reward as each robot's signal, PPO's "
+        f"hyper-parameters {_hyper_text(tr.get('hyper') or {})}. "
         "Mission cost: negative, higher is better. The learned front: the policies on the "
         "upper concave envelope of (services, found), marked 'front' (a policy under it is "
         "beaten by playing its two neighbours at random). Comparisons with a front "
