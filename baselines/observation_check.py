@@ -58,7 +58,7 @@ from stable_baselines3.common.utils import set_random_seed
 
 from regret_search_env import regret_search_v0
 from regret_search_env.agents.learned import POLICIES_DIR, read_metadata
-from regret_search_env.experiments.claims import UNBOUNDED, Interval
+from regret_search_env.experiments.claims import Interval, metric_range
 from regret_search_env.experiments.seeds import evaluation_seeds
 from regret_search_env.files import write_atomic
 from regret_search_env.training.common import TRAIN_SEED_OFFSET, reward_scale
@@ -165,7 +165,7 @@ def recipe(scenario: str, name: str, timesteps: int | None) -> dict[str, Any]:
     if name == "shipped":
         meta = read_metadata(POLICIES_DIR / f"ppo_{scenario}")
         recorded = meta["hyperparameters"]
-        hyper = {k: recorded[k] for k in recorded if k in PPO_DEFAULTS or k == "n_steps"}
+        hyper = {k: recorded[k] for k in recorded if k in PPO_DEFAULTS}
         n_envs, steps = int(recorded["n_envs"]), int(meta["timesteps_requested"])
     return {"hyper": hyper, "n_envs": n_envs, "timesteps": timesteps or steps}
 
@@ -216,8 +216,8 @@ def table(results: dict[str, Any]) -> str:
         "|---|---|---|---|---|---|",
     ]
 
-    def cell(values: list[float], digits: int = 0, bounds: tuple = UNBOUNDED) -> str:
-        iv = Interval.of(values, bounds)
+    def cell(values: list[float], digits: int = 0, metric: str = "") -> str:
+        iv = Interval.of(values, metric_range(metric))
         return f"{iv.mean:.{digits}f} [{iv.lo:.{digits}f}, {iv.hi:.{digits}f}]"
 
     for scenario, by_variant in results.items():
@@ -232,8 +232,8 @@ def table(results: dict[str, Any]) -> str:
                 paired = cell(list(np.subtract(cost, ref)))
             lines.append(
                 f"| `{scenario}` | {variant} | {cell(cost)} | "
-                f"{cell([r['objects_found_pct'] for r in runs], 1, (0.0, 100.0))} | "
-                f"{cell([r['human_services'] for r in runs], 0, (0.0, np.inf))} | {paired} |"
+                f"{cell([r['objects_found_pct'] for r in runs], 1, 'objects_found_pct')} | "
+                f"{cell([r['human_services'] for r in runs], 0, 'human_services')} | {paired} |"
             )
     return "\n".join(lines)
 
