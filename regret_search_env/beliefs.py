@@ -33,7 +33,14 @@ from scipy.special import expit
 
 from regret_search_env._validation import check_probabilities, fail
 
-__all__ = ["detection_accuracy", "posterior_correct", "posterior_present"]
+__all__ = [
+    "detection_accuracy",
+    "detection_accuracy_unchecked",
+    "posterior_correct",
+    "posterior_correct_unchecked",
+    "posterior_present",
+    "posterior_present_unchecked",
+]
 
 
 def detection_accuracy(q: ArrayLike, a: ArrayLike, d: ArrayLike) -> NDArray[np.float64]:
@@ -56,8 +63,20 @@ def detection_accuracy(q: ArrayLike, a: ArrayLike, d: ArrayLike) -> NDArray[np.f
         ValueError: If an argument is not a probability, or the shapes do not broadcast.
     """
     qq, aa, dd = _check_qad(q, a, d)
+    return detection_accuracy_unchecked(qq, aa, dd)
+
+
+def detection_accuracy_unchecked(
+    q: NDArray[np.float64], a: NDArray[np.float64], d: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """:func:`detection_accuracy` without the checks, for arguments already validated.
+
+    ``q``, ``a`` and ``d`` must be float64 probabilities that broadcast together (a
+    configuration's sensors and a drawn world's priors are); the floats are those of
+    :func:`detection_accuracy`. An episode's start computes it for every cell.
+    """
     with np.errstate(under="ignore"):
-        return np.clip(aa * (1.0 - qq) + dd * qq, 0.0, 1.0)
+        return np.clip(a * (1.0 - q) + d * q, 0.0, 1.0)
 
 
 def posterior_correct(
@@ -94,7 +113,7 @@ def posterior_correct(
     qq, aa, dd = _check_qad(q, a, d)
     obs = _check_bools("observed_present", observed_present)
     _broadcast_shape(q=qq, a=aa, d=dd, observed_present=obs)
-    return _posterior_correct(qq, aa, dd, obs)
+    return posterior_correct_unchecked(qq, aa, dd, obs)
 
 
 def posterior_present(
@@ -124,29 +143,37 @@ def posterior_present(
     qq, aa, dd = _check_qad(q, a, d)
     obs = _check_bools("observed_present", observed_present)
     _broadcast_shape(q=qq, a=aa, d=dd, observed_present=obs)
-    return _posterior_present(qq, aa, dd, obs)
+    return posterior_present_unchecked(qq, aa, dd, obs)
 
 
-def _posterior_correct(
+def posterior_correct_unchecked(
     q: NDArray[np.float64],
     a: NDArray[np.float64],
     d: NDArray[np.float64],
     observed_present: NDArray[np.bool_],
 ) -> NDArray[np.float64]:
-    """Unchecked :func:`posterior_correct` for hot paths (arguments already validated)."""
+    """:func:`posterior_correct` without the checks, for arguments already validated.
+
+    ``q``, ``a``, ``d`` float64 probabilities and ``observed_present`` a bool array, all
+    broadcasting together; the floats are those of :func:`posterior_correct`.
+    """
     with np.errstate(under="ignore"):
         present_if_op = _ratio(d, q, 1.0 - a, 1.0 - q, prior=q)  # P(s_p | o_p)
         absent_if_oa = _ratio(a, 1.0 - q, 1.0 - d, q, prior=1.0 - q)  # P(s_a | o_a)
     return np.where(observed_present, present_if_op, absent_if_oa)
 
 
-def _posterior_present(
+def posterior_present_unchecked(
     q: NDArray[np.float64],
     a: NDArray[np.float64],
     d: NDArray[np.float64],
     observed_present: NDArray[np.bool_],
 ) -> NDArray[np.float64]:
-    """Unchecked :func:`posterior_present` for hot paths (arguments already validated)."""
+    """:func:`posterior_present` without the checks, for arguments already validated.
+
+    The arguments as for :func:`posterior_correct_unchecked`; the floats are those of
+    :func:`posterior_present`.
+    """
     with np.errstate(under="ignore"):
         present_if_op = _ratio(d, q, 1.0 - a, 1.0 - q, prior=q)  # P(s_p | o_p)
         present_if_oa = _ratio(1.0 - d, q, a, 1.0 - q, prior=q)  # P(s_p | o_a)

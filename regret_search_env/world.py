@@ -28,7 +28,7 @@ from regret_search_env._validation import (
     fail,
 )
 
-__all__ = ["World"]
+__all__ = ["World", "smallest_keys"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,12 +228,32 @@ class World:
         v = rng.random(size=shape)
         human_correct = v < h_acc
         human_observations = np.where(human_correct, objects, ~objects)
-        return cls(
-            priors=priors,
-            objects=objects,
-            observations=observations,
-            human_observations=human_observations,
-        )
+        return cls._drawn(priors, objects, observations, human_observations)
+
+    @classmethod
+    def _drawn(
+        cls,
+        priors: NDArray[np.float64],
+        objects: NDArray[np.bool_],
+        observations: NDArray[np.bool_],
+        human_observations: NDArray[np.bool_],
+    ) -> World:
+        """A world from arrays :meth:`generate` has just drawn: frozen, not checked or copied.
+
+        The draws are valid by construction (priors in ``[prior_low, prior_high]``, objects
+        only where ``q > 0``, one owner of each array), so the checks and copies of
+        ``__post_init__`` are skipped: an episode's start draws one world.
+        """
+        world = object.__new__(cls)
+        for name, arr in (
+            ("priors", priors),
+            ("objects", objects),
+            ("observations", observations),
+            ("human_observations", human_observations),
+        ):
+            arr.setflags(write=False)
+            object.__setattr__(world, name, arr)
+        return world
 
 
 #: Bytes per cell that drawing a world takes at its peak (four float64 draws, the keys, their
@@ -257,10 +277,28 @@ def _draw_objects(
     e = rng.standard_exponential(size=q.size)
     keys = np.full(q.size, np.inf)
     np.divide(e, q, out=keys, where=q > 0.0)
-    chosen = np.argsort(keys, kind="stable")[:k]
-    objects = np.zeros(q.size, dtype=np.bool_)
-    objects[chosen] = True
-    return objects.reshape(priors.shape)
+    return smallest_keys(keys, k).reshape(priors.shape)
+
+
+def smallest_keys(keys: NDArray[np.float64], k: int) -> NDArray[np.bool_]:
+    """A mask of the ``k`` smallest of ``keys`` (NaN-free), ties broken by the lowest index.
+
+    The cells of ``np.argsort(keys, kind="stable")[:k]``, found in linear time: every key
+    below the ``k``-th smallest value is chosen, then the lowest-index keys equal to it
+    until there are ``k``.
+    """
+    chosen = np.zeros(keys.size, dtype=np.bool_)
+    if k <= 0:
+        return chosen
+    if k >= keys.size:
+        chosen[:] = True
+        return chosen
+    kth = np.partition(keys, k - 1)[k - 1]
+    np.less(keys, kth, out=chosen)
+    missing = k - int(np.count_nonzero(chosen))
+    if missing:
+        chosen[np.flatnonzero(keys == kth)[:missing]] = True
+    return chosen
 
 
 def _check_prior_range(prior_range: Any) -> tuple[float, float]:

@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from regret_search_env.world import World, _draw_objects
+from regret_search_env.world import World, _draw_objects, smallest_keys
 
 DEFAULTS = {
     "n_robots": 3,
@@ -360,3 +360,30 @@ def test_generate_accepts_the_maximum_k():
     """K equal to the number of cells is allowed when every prior is positive."""
     w = make(0, n_objects=60, prior_range=(0.05, 0.2))
     assert w.objects.all()
+
+
+# --- the drawing's pieces ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_smallest_keys_is_the_stable_argsort(seed):
+    """The k smallest keys, ties by the lowest index: those of a stable argsort's first k."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 60))
+    # Few distinct values, so ties at the k-th value are common; some +inf (q = 0 cells).
+    keys = rng.integers(0, 6, size=n).astype(np.float64)
+    keys[rng.random(n) < 0.2] = np.inf
+    for k in range(n + 1):
+        expected = np.zeros(n, dtype=bool)
+        expected[np.argsort(keys, kind="stable")[:k]] = True
+        got = smallest_keys(keys, k)
+        assert got.dtype == np.bool_ and got.sum() == k
+        np.testing.assert_array_equal(got, expected, err_msg=f"k={k} keys={keys}")
+
+
+def test_a_drawn_world_passes_the_checks_of_a_hand_built_one():
+    """generate() skips the checks of __post_init__: its arrays must pass them anyway."""
+    for seed in range(5):
+        w = make(seed)
+        rebuilt = World.from_arrays(w.priors, w.objects, w.observations, w.human_observations)
+        assert rebuilt == w

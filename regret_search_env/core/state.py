@@ -25,7 +25,11 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from regret_search_env.beliefs import detection_accuracy, posterior_correct, posterior_present
+from regret_search_env.beliefs import (
+    detection_accuracy_unchecked,
+    posterior_correct_unchecked,
+    posterior_present_unchecked,
+)
 from regret_search_env.world import World
 
 
@@ -50,9 +54,13 @@ def episode_tables(
     Written once for every simulator of the package (:meth:`SearchState.start` and the
     batched :mod:`regret_search_env.vector`), so both decide and plan on the same floats.
 
+    The inputs are not checked again (this runs at every episode's start): the world's
+    arrays were validated when it was made, and ``sensors`` must be probabilities, as a
+    :class:`~regret_search_env.env.config.ScenarioConfig`'s are.
+
     Args:
         world: The episode's world.
-        sensors: ``(R, 2)`` each robot's ``(a_r, d_r)``.
+        sensors: ``(R, 2)`` each robot's ``(a_r, d_r)``, probabilities.
         c_wrong: The cost ``c_w`` of a wrong final detection.
         decision_p: ``"posterior"`` or ``"prior_predictive"`` (docs/model.md section 2).
 
@@ -63,12 +71,15 @@ def episode_tables(
     n = world.n_robots
     cells = int(np.prod(world.region_shape))
     priors = world.priors.reshape(n, cells)
+    # A world's priors and a configuration's sensors are validated probabilities already.
+    sensors = np.asarray(sensors, dtype=np.float64)
     a, d = sensors[:, 0:1], sensors[:, 1:2]
+    pbar = detection_accuracy_unchecked(priors, a, d)
     if decision_p == "prior_predictive":
-        p_correct = detection_accuracy(priors, a, d)
+        p_correct = pbar.copy()
     else:
-        p_correct = posterior_correct(priors, a, d, world.observations.reshape(n, cells))
-    local_cost = (1.0 - detection_accuracy(priors, a, d)) * c_wrong
+        p_correct = posterior_correct_unchecked(priors, a, d, world.observations.reshape(n, cells))
+    local_cost = (1.0 - pbar) * c_wrong
     return priors, p_correct, local_cost
 
 
@@ -208,7 +219,7 @@ class SearchState:
             observed=observed.tolist(),
             human=world.human_observations.reshape(n, cells).tolist(),
             objects=world.objects.reshape(n, cells).tolist(),
-            p_present=posterior_present(priors, a, d, observed).tolist(),
+            p_present=posterior_present_unchecked(priors, a, d, observed).tolist(),
             cell=np.full(n, start_cell, dtype=np.int64),
             status=np.full(n, RobotStatus.PENDING, dtype=np.int64),
             visited=visited,
