@@ -214,6 +214,8 @@ def test_bad_input_is_refused_by_name():
         batch.step(np.zeros((2, 4)))  # floats
     with pytest.raises(ValueError, match="episode"):
         batch.metrics(2)
+    with pytest.raises(ValueError, match="episode 1 twice"):
+        batch.reset_episodes([1, 1], [3, 4])
 
 
 def test_paused_episodes_are_not_stepped():

@@ -52,11 +52,8 @@ def episode_tables(
     """The per-cell tables an episode derives from its world: priors, ``p_r``, local costs.
 
     Written once for every simulator of the package (:meth:`SearchState.start` and the
-    batched :mod:`regret_search_env.vector`), so both decide and plan on the same floats.
-
-    The inputs are not checked again (this runs at every episode's start): the world's
-    arrays were validated when it was made, and ``sensors`` must be probabilities, as a
-    :class:`~regret_search_env.env.config.ScenarioConfig`'s are.
+    batched :mod:`regret_search_env.vector`, which starts several episodes at once with
+    :func:`start_tables`), so both decide and plan on the same floats.
 
     Args:
         world: The episode's world.
@@ -71,16 +68,45 @@ def episode_tables(
     n = world.n_robots
     cells = int(np.prod(world.region_shape))
     priors = world.priors.reshape(n, cells)
-    # A world's priors and a configuration's sensors are validated probabilities already.
+    p_correct, local_cost = start_tables(
+        priors, world.observations.reshape(n, cells), sensors, c_wrong, decision_p
+    )
+    return priors, p_correct, local_cost
+
+
+def start_tables(
+    priors: NDArray[np.float64],
+    observed: NDArray[np.bool_],
+    sensors: NDArray[np.float64],
+    c_wrong: float,
+    decision_p: str = "posterior",
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``p_correct`` and the local cost of every cell, for one episode or a stack of them.
+
+    Every entry is computed elementwise from its cell's prior, reading and robot's sensor,
+    so an episode gets the same floats alone or stacked with others. The inputs are not
+    checked again (this runs at every episode's start): a world's arrays were validated
+    when it was made, and ``sensors`` must be probabilities, as a
+    :class:`~regret_search_env.env.config.ScenarioConfig`'s are.
+
+    Args:
+        priors: ``(..., R, H W)`` float64 priors ``q``.
+        observed: ``(..., R, H W)`` the sensor readings ("present").
+        sensors: ``(R, 2)`` each robot's ``(a_r, d_r)``.
+        c_wrong: The cost ``c_w`` of a wrong final detection.
+        decision_p: ``"posterior"`` or ``"prior_predictive"`` (docs/model.md section 2).
+
+    Returns:
+        ``p_correct`` and ``(1 - pbar) c_w``, float64 arrays of ``priors``' shape.
+    """
     sensors = np.asarray(sensors, dtype=np.float64)
     a, d = sensors[:, 0:1], sensors[:, 1:2]
     pbar = detection_accuracy_unchecked(priors, a, d)
     if decision_p == "prior_predictive":
         p_correct = pbar.copy()
     else:
-        p_correct = posterior_correct_unchecked(priors, a, d, world.observations.reshape(n, cells))
-    local_cost = (1.0 - pbar) * c_wrong
-    return priors, p_correct, local_cost
+        p_correct = posterior_correct_unchecked(priors, a, d, observed)
+    return p_correct, (1.0 - pbar) * c_wrong
 
 
 @dataclass(eq=False, slots=True)
@@ -241,4 +267,4 @@ class SearchState:
         return self.terminated or self.truncated
 
 
-__all__ = ["RobotStatus", "SearchState", "episode_tables"]
+__all__ = ["RobotStatus", "SearchState", "episode_tables", "start_tables"]

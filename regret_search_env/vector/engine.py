@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from regret_search_env._validation import check_choice, check_int, fail
 from regret_search_env.core.mechanics import line_terms
 from regret_search_env.core.metrics import episode_metrics
-from regret_search_env.core.state import RobotStatus, episode_tables
+from regret_search_env.core.state import RobotStatus, start_tables
 from regret_search_env.decision.models import SeparableModel
 from regret_search_env.env.observation import line_positions
 from regret_search_env.env.regret_search import MAX_SEED, RegretSearchEnv
@@ -229,6 +229,9 @@ class VectorSearch:
         episodes = [check_int("episode", b, low=0, high=self.n_envs - 1) for b in episodes]
         if len(seeds) != len(episodes):
             raise fail("seeds", f"{len(seeds)} seeds", f"one per episode ({len(episodes)})")
+        if len(set(episodes)) != len(episodes):
+            twice = next(b for b in episodes if episodes.count(b) > 1)
+            raise fail("episodes", f"episode {twice} twice", "distinct episode indices")
         for s in seeds:
             if s is not None:
                 check_int("seed", s, low=0, high=MAX_SEED)
@@ -244,8 +247,8 @@ class VectorSearch:
         for b, s in zip(episodes, seeds, strict=True):
             if s is not None or self._rngs[b] is None:
                 self._rngs[b] = np.random.default_rng(None if s is None else int(s))
-            self._start_episode(b, self._draw_world(b))
         idx = np.array(episodes, dtype=np.int64)
+        self._start_episodes(idx, [self._draw_world(b) for b in episodes])
         self._started[idx] = True
         st = self.state
         observe(
@@ -260,51 +263,59 @@ class VectorSearch:
         assert rng is not None
         return self.config.draw_world(rng)
 
-    def _start_episode(self, b: int, world: World) -> None:
-        """Fill slot ``b`` with the start of an episode on ``world`` (SearchState.start)."""
+    def _start_episodes(self, idx: NDArray[np.int64], worlds: list[World]) -> None:
+        """Fill slots ``idx`` with the starts of episodes on ``worlds`` (SearchState.start).
+
+        The episodes' tables are computed stacked, in one call per table: every entry is
+        elementwise, so each episode gets the floats it gets alone.
+        """
         cfg, st, r, cells = self.config, self.state, self.n_robots, self.n_cells
-        priors, p_correct, local_cost = episode_tables(
-            world, cfg.sensors, cfg.c_wrong, cfg.decision_p
+        k = len(worlds)
+        priors = np.stack([w.priors for w in worlds]).reshape(k, r, cells)
+        observed = np.stack([w.observations for w in worlds]).reshape(k, r, cells)
+        p_correct, local_cost = start_tables(
+            priors, observed, cfg.sensors, cfg.c_wrong, cfg.decision_p
         )
-        w = self._model.weight_unchecked(p_correct)
-        w = np.broadcast_to(w, p_correct.shape)
+        w = np.broadcast_to(self._model.weight_unchecked(p_correct), p_correct.shape)
         if not np.isfinite(w).all():
             raise fail(
                 "station",
                 type(self._model).__name__,
                 "a model with finite weights w(p) (or engine='reference')",
             )
-        st.priors[b] = priors
-        st.p_correct[b] = p_correct
-        st.local_cost[b] = local_cost
-        st.weights[b] = w
-        st.observed[b] = world.observations.reshape(r, cells)
-        st.human[b] = world.human_observations.reshape(r, cells)
-        st.objects[b] = world.objects.reshape(r, cells)
+        st.priors[idx] = priors
+        st.p_correct[idx] = p_correct
+        st.local_cost[idx] = local_cost
+        st.weights[idx] = w
+        st.observed[idx] = observed
+        st.human[idx] = np.stack([w.human_observations for w in worlds]).reshape(k, r, cells)
+        st.objects[idx] = np.stack([w.objects for w in worlds]).reshape(k, r, cells)
         start = cfg.start_index
-        st.visited[b] = False
-        st.visited[b, :, start] = True
-        st.final[b] = False
-        st.declared[b] = False
-        st.cell[b] = start
-        st.status[b] = int(RobotStatus.PENDING)
+        st.visited[idx] = False
+        st.visited[idx, :, start] = True
+        st.final[idx] = False
+        st.declared[idx] = False
+        st.cell[idx] = start
+        st.status[idx] = int(RobotStatus.PENDING)
         for name in ("final_count", "admitted_cost", "returns", "rewards", "end_charges", "moving",
                      "found", "served"):  # fmt: skip
-            getattr(st, name)[b] = 0
-        st.line_len[b] = 0
-        st.human_costs[b] = self._start_costs
-        st.line_x[b], st.line_y[b], st.monotone[b] = self._start_terms
-        st.k_target[b] = cfg.n_objects
-        st.fatigue[b] = cfg.fatigue.start() if cfg.fatigue is not None else -1.0
+            getattr(st, name)[idx] = 0
+        st.line_len[idx] = 0
+        st.human_costs[idx] = self._start_costs
+        st.line_x[idx], st.line_y[idx] = self._start_terms[0], self._start_terms[1]
+        st.monotone[idx] = self._start_terms[2]
+        st.k_target[idx] = cfg.n_objects
+        st.fatigue[idx] = cfg.fatigue.start() if cfg.fatigue is not None else -1.0
         for name in ("fatigue_sum", "t", "n_final", "n_declared", "services", "requests",
                      "rejections", "queue_sum", "overtakes", "team_cost", "cost_wrong",
                      "cost_human", "cost_travel", "cost_missed"):  # fmt: skip
-            getattr(st, name)[b] = 0
-        st.terminated[b] = st.truncated[b] = False
-        st.path[b, :, 0] = start
-        st.path_len[b] = 1
-        st.active[b] = True
-        self.memo.valid[b * r : (b + 1) * r] = False
+            getattr(st, name)[idx] = 0
+        st.terminated[idx] = False
+        st.truncated[idx] = False
+        st.path[idx, :, 0] = start
+        st.path_len[idx] = 1
+        st.active[idx] = True
+        self.memo.valid[(idx[:, None] * r + np.arange(r)).ravel()] = False  # rows b * R + robot
 
     def pause(self, episodes: Sequence[int]) -> None:
         """Stop stepping ``episodes`` until they are reset (their actions are then ignored)."""
