@@ -180,6 +180,10 @@ def posterior_present_unchecked(
     return np.where(observed_present, present_if_op, present_if_oa)
 
 
+#: The smallest normal float64: a product below it has lost precision (or is 0).
+_TINY = float(np.finfo(np.float64).tiny)
+
+
 def _ratio(
     x1: NDArray[np.float64],
     x2: NDArray[np.float64],
@@ -204,7 +208,9 @@ def _ratio(
     shape = den.shape
     out = np.array(np.broadcast_to(prior, shape), dtype=np.float64)
     np.divide(num, den, out=out, where=den > 0.0)
-    tiny = np.finfo(np.float64).tiny
+    tiny = _TINY
+    if not ((num < tiny).any() or (other < tiny).any()):  # every product a normal float
+        return np.clip(out, 0.0, 1.0)
     num_inexact = (num < tiny) & (x1 > 0.0) & (x2 > 0.0)
     other_inexact = (other < tiny) & (y1 > 0.0) & (y2 > 0.0)
     redo = np.broadcast_to(num_inexact | other_inexact, shape)
