@@ -1,7 +1,7 @@
 """``regret-search perf vector``: the batched simulator against the environment, side by side.
 
 In ``high_accuracy_low_cost`` with the DP planner and the regret team deciding, for
-``B`` in 1, 64 and 1,024 episodes at once, on one core, it measures in one run:
+``B`` in 1, 64, 256 and 1,024 episodes at once, on one core, it measures in one run:
 
 * the environment (:class:`~regret_search_env.env.regret_search.RegretSearchEnv`) stepped
   by the team's agent over whole episodes, and the do-nothing PettingZoo ``ParallelEnv``
@@ -113,7 +113,7 @@ def _identical(n_envs: int, want: dict[int, dict[str, float]]) -> bool:
 
 def measure(quick: bool = False) -> dict[str, Any]:
     """Measure every batch size; return a JSON-serialisable dict."""
-    sizes = (1, 8) if quick else (1, 64, 1024)
+    sizes = (1, 8) if quick else (1, 64, 256, 1024)
     env_episodes = 4 if quick else 40
     seconds = 0.5 if quick else 8.0
     environment, metrics = _environment(env_episodes)
