@@ -191,6 +191,19 @@ def test_interval_and_summary():
     assert {r["team"] for r in rows} == {"regret", "ev"}
 
 
+def test_interval_half_width_is_scipy_stats_t_quantile_bit_for_bit():
+    """The interval's quantile (scipy.special.stdtrit) is the float scipy.stats.t.ppf gives."""
+    import numpy as np
+    from scipy import stats
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 5, 30, 31, 200, 1001):
+        x = rng.normal(size=n)
+        iv = Interval.of(x.tolist())
+        half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / np.sqrt(n))
+        assert (iv.lo, iv.hi) == (float(x.mean()) - half, float(x.mean()) + half)
+
+
 def test_cli_run_and_bench(tmp_path, capsys):
     assert (
         main(["run", "--scenario", "low_accuracy_high_cost", "--team", "never", "--seed", "1"]) == 0

@@ -79,7 +79,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize
 from scipy.special import expit, ndtri
 
 from regret_search_env._validation import (
@@ -198,6 +197,8 @@ def _optimise(
     problem: FitProblem, starts: list[NDArray[np.float64]], method: str
 ) -> tuple[NDArray[np.float64], float, bool]:
     """Run the bounded optimiser from every start; return the best point, ``-ll / n``, success."""
+    from scipy.optimize import minimize  # here: scipy.optimize takes ~0.25 s to import
+
     box = problem.box()
     best: tuple[NDArray[np.float64], float, bool] | None = None
 
@@ -415,6 +416,8 @@ def _profile(
     exceeds the threshold or the box ends; the crossing is then bisected. A constraint
     that cannot be met inside :data:`BOUNDS` counts as outside.
     """
+    from scipy.optimize import minimize  # here: scipy.optimize takes ~0.25 s to import
+
     n = problem.n
     drop = 0.5 * float(ndtri(0.5 + 0.5 * level)) ** 2  # chi2_1(level) / 2
     box = problem.box()

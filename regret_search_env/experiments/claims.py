@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats
+from scipy.special import stdtrit
 
 #: Scenario -> list of (metric, direction, wording): direction +1 means regret > ev.
 PAPER_CLAIMS: dict[str, list[tuple[str, int, str]]] = {
@@ -111,7 +111,9 @@ class Interval:
         mean = float(x.mean()) if x.size else float("nan")
         if x.size < 2:
             return cls(mean, mean, mean, int(x.size))
-        half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+        # The t quantile: stdtrit is the function scipy.stats.t.ppf evaluates (the same
+        # float), without the import of scipy.stats (about 0.3 s at every start).
+        half = float(stdtrit(x.size - 1, 0.975) * x.std(ddof=1) / np.sqrt(x.size))
         lo, hi = bounds
         return cls(mean, max(mean - half, lo), min(mean + half, hi), int(x.size))
 
