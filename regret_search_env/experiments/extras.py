@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -9,7 +11,10 @@ from numpy.typing import NDArray
 
 from regret_search_env.planning import RegionDistances
 
-__all__ = ["episode_extras", "path_extras"]
+__all__ = ["ROW_BLOCK_VALUES", "episode_extras", "path_extras"]
+
+#: The most distances :func:`path_extras` holds at once (a block of rows, 2 MiB).
+ROW_BLOCK_VALUES = 1 << 18
 
 
 def episode_extras(env: Any) -> dict[str, float]:
@@ -39,18 +44,24 @@ def path_extras(
 
     Distances are read from the region's table by cell offset (the floats of ``dist[a, b]``),
     and each mean is numpy's over the same values in the same order as the matrix gives them.
+    The distances from a visited cell are a row of the region's matrix (kept between calls
+    when it holds at most :data:`ROW_BLOCK_VALUES` values, else read a block of steps at a
+    time); each step's mean is taken over the row's unvisited cells as ``mean`` takes it
+    (numpy's pairwise sum of the same array, divided by the count).
     """
     table, width = dist.table, dist.width
     rows, cols = np.divmod(np.asarray(cells, dtype=np.int64), width)
     moves = table[np.abs(np.diff(rows)), np.abs(np.diff(cols))]
-    all_rows, all_cols = np.divmod(np.arange(local_cost.shape[0]), width)
-    unvisited = np.ones(local_cost.shape[0], dtype=bool)
+    n_cells = local_cost.shape[0]
+    unvisited = np.ones(n_cells, dtype=bool)
+    left = n_cells  # unvisited cells
     alternatives = []
-    for a, row, col in zip(cells[:-1], rows.tolist(), cols.tolist(), strict=False):
-        unvisited[a] = False
-        if unvisited.any():
-            to_all = table[np.abs(row - all_rows), np.abs(col - all_cols)]
-            alternatives.append(float(to_all[unvisited].mean()))
+    for a, row in zip(cells[:-1], _distance_rows(dist, n_cells, rows, cols), strict=False):
+        if unvisited[a]:
+            unvisited[a] = False
+            left -= 1
+        if left:  # the mean as numpy's: the pairwise sum, divided by the count
+            alternatives.append(float(np.add.reduce(row[unvisited])) / left)
     cost = local_cost[cells]
     half = len(cells) // 2
     return {
@@ -58,3 +69,39 @@ def path_extras(
         "path_random_distance": float(np.mean(alternatives)) if alternatives else 0.0,
         "path_early_cost_gain": float(cost[:half].mean() - cost[half:].mean()) if half else 0.0,
     }
+
+
+def _distance_rows(
+    dist: RegionDistances, n_cells: int, rows: NDArray[np.int64], cols: NDArray[np.int64]
+) -> Iterator[NDArray[np.float64]]:
+    """The distances from each cell ``(rows[i], cols[i])`` to every cell, in cell order."""
+    if n_cells * n_cells <= ROW_BLOCK_VALUES:
+        table = dist.table
+        matrix = _distance_matrix(
+            table.tobytes(), table.dtype.str, table.shape, dist.width, n_cells
+        )
+        for i in (rows * dist.width + cols).tolist():
+            yield matrix[i]
+        return
+    all_rows, all_cols = np.divmod(np.arange(n_cells), dist.width)
+    block = max(1, ROW_BLOCK_VALUES // n_cells)
+    for start in range(0, rows.size, block):
+        stop = start + block
+        yield from dist.table[
+            np.abs(rows[start:stop, None] - all_rows), np.abs(cols[start:stop, None] - all_cols)
+        ]
+
+
+@functools.lru_cache(maxsize=8)
+def _distance_matrix(
+    table: bytes, dtype: str, shape: tuple[int, ...], width: int, n_cells: int
+) -> NDArray[np.float64]:
+    """The ``n_cells x n_cells`` matrix of a distance table (its bytes, dtype and shape)."""
+    values = np.frombuffer(table, dtype=np.dtype(dtype)).reshape(shape)
+    cell_rows, cell_cols = np.divmod(np.arange(n_cells), width)
+    matrix = values[
+        np.abs(cell_rows[:, None] - cell_rows[None, :]),
+        np.abs(cell_cols[:, None] - cell_cols[None, :]),
+    ]
+    matrix.setflags(write=False)
+    return matrix
