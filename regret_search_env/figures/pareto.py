@@ -146,13 +146,16 @@ _LABEL_OFFSETS = tuple(
 def _place_labels(fig: Figure, ax: Axes, points: Sequence[tuple[float, float, str, str]]) -> None:
     """Label each point with its team where the label covers no point, bar or other label.
 
-    The figure is laid out first and its layout then frozen, so the pixel positions used
-    here are the saved ones. Each label tries offsets around its point, nearest first, and
-    takes the first whose box overlaps no marker, error bar, legend or placed label (else
-    the least-overlapping one); a thin leader line joins a label set apart to its point.
+    The figure is laid out first (drawn without rendering) and its layout then frozen, so
+    the pixel positions used here are the saved ones. Each label tries offsets around its
+    point, nearest first, and takes the first whose box overlaps no marker, error bar,
+    legend or placed label (else the least-overlapping one); a thin leader line joins a
+    label set apart to its point. One annotation per point is moved through the offsets
+    (the box of each offset measured as a new annotation's would be), and the overlaps with
+    the obstacles are counted at once over their extents.
     """
     canvas = FigureCanvasAgg(fig)
-    canvas.draw()  # runs the constrained layout
+    fig.draw_without_rendering()  # runs the constrained layout
     fig.set_layout_engine("none")  # freeze it: the boxes below stay valid when saved
     renderer = canvas.get_renderer()
     obstacles = []
@@ -165,45 +168,71 @@ def _place_labels(fig: Figure, ax: Axes, points: Sequence[tuple[float, float, st
     for legend in [*ax.get_children()]:
         if type(legend).__name__ == "Legend":
             obstacles.append(legend.get_window_extent(renderer))
+    blocked = _Extents([o.extents for o in obstacles])
     frame = ax.get_window_extent(renderer)
     scale = fig.dpi / 72.0
     for x, y, team, colour in points:
         px, py = ax.transData.transform((x, y))
-        best = None
+        text = ax.annotate(
+            team,
+            (x, y),
+            xytext=_LABEL_OFFSETS[0],
+            textcoords="offset points",
+            fontsize=8,
+            color=colour,
+            fontweight="bold",
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
+            arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.8, "shrinkA": 0, "shrinkB": 5},
+            zorder=6,
+        )
+        best: tuple[float, tuple[float, float], Any] | None = None
         for dx, dy in _LABEL_OFFSETS:
-            text = ax.annotate(
-                team,
-                (x, y),
-                xytext=(dx, dy),
-                textcoords="offset points",
-                ha="left" if dx > 1 else "right" if dx < -1 else "center",
-                va="bottom" if dy > 1 else "top" if dy < -1 else "center",
-                fontsize=8,
-                color=colour,
-                fontweight="bold",
-                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
-                arrowprops={
-                    "arrowstyle": "-",
-                    "color": colour,
-                    "lw": 0.8,
-                    "shrinkA": 0,
-                    "shrinkB": 5,
-                },
-                zorder=6,
-            )
+            _set_offset(text, dx, dy)
             box = Text.get_window_extent(text, renderer).padded(2.0)  # without its leader
-            hits = sum(box.overlaps(o) for o in obstacles)
+            hits = blocked.overlapping(box.extents)
             inside = frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
             cost = hits + (0 if inside else 10) + math.hypot(dx, dy) * scale / 1000.0
             if best is None or cost < best[0]:
-                if best is not None:
-                    best[1].remove()
-                best = (cost, text, box)
-            else:
-                text.remove()
+                best = (cost, (dx, dy), box)
             if hits == 0 and inside:
                 break
         assert best is not None
+        _set_offset(text, *best[1])
         if math.hypot(*(np.asarray(best[2].p0) - (px, py))) < 18 * scale:
-            best[1].arrow_patch.set_visible(False)  # right beside its point: no leader line
-        obstacles.append(best[2])
+            text.arrow_patch.set_visible(False)  # right beside its point: no leader line
+        blocked.add(best[2].extents)
+
+
+def _set_offset(text: Text, dx: float, dy: float) -> None:
+    """Put a label ``(dx, dy)`` points from its point, aligned away from it."""
+    text.set_position((dx, dy))
+    text.set_horizontalalignment("left" if dx > 1 else "right" if dx < -1 else "center")
+    text.set_verticalalignment("bottom" if dy > 1 else "top" if dy < -1 else "center")
+
+
+class _Extents:
+    """Boxes ``(x0, y0, x1, y1)`` in pixels, for counting those a box overlaps.
+
+    ``overlapping`` counts as :meth:`matplotlib.transforms.BboxBase.overlaps` decides, box
+    by box (edges touching count), over all the boxes at once.
+    """
+
+    def __init__(self, extents: Sequence[Sequence[float]]) -> None:
+        e = np.asarray(extents, dtype=np.float64).reshape(-1, 4)
+        self.low = np.minimum(e[:, :2], e[:, 2:])
+        self.high = np.maximum(e[:, :2], e[:, 2:])
+
+    def add(self, extents: Sequence[float]) -> None:
+        """Add one box."""
+        e = np.asarray(extents, dtype=np.float64).reshape(1, 4)
+        self.low = np.concatenate([self.low, np.minimum(e[:, :2], e[:, 2:])])
+        self.high = np.concatenate([self.high, np.maximum(e[:, :2], e[:, 2:])])
+
+    def overlapping(self, extents: Sequence[float]) -> int:
+        """How many of the boxes the box ``extents`` overlaps."""
+        x0, y0, x1, y1 = (float(v) for v in extents)
+        x0, x1 = min(x0, x1), max(x0, x1)
+        y0, y1 = min(y0, y1), max(y0, y1)
+        low, high = self.low, self.high
+        hit = (x0 <= high[:, 0]) & (low[:, 0] <= x1) & (y0 <= high[:, 1]) & (low[:, 1] <= y1)
+        return int(np.count_nonzero(hit))
