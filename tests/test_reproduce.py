@@ -113,3 +113,46 @@ def test_reproduce_resumes_to_the_same_summary(reproduction, capsys) -> None:
     assert main(["reproduce", "--seeds", "2", "--jobs", "1", "--out", str(reproduction)]) == 0
     assert "resuming: 30 runs found" in capsys.readouterr().out
     assert (reproduction / "summary.json").read_bytes() == before
+
+
+def test_reproduce_killed_part_way_resumes_to_the_same_files(reproduction, tmp_path):
+    """kill -9 while the shared pool runs; the rerun writes the files of an unbroken run."""
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "killed"
+    argv = ["reproduce", "--seeds", "2", "--jobs", "2", "--out", str(out)]
+    code = f"from regret_search_env.cli import main\nmain({argv!r})\n"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL)
+    runs = out / "declared" / "runs.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if runs.exists() and len(runs.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.01)
+    proc.kill()
+    proc.wait()
+    written = len(runs.read_text().splitlines())
+    assert 3 <= written < 30, "the reproduction must be killed part way"
+    assert not (out / "summary.json").exists()
+    assert main(argv) == 0
+    for name in ("summary.json", "table.md"):
+        assert (out / name).read_bytes() == (reproduction / name).read_bytes()
+    for rule in STOP_RULES:
+        assert (out / rule / "summary.json").read_bytes() == (
+            reproduction / rule / "summary.json"
+        ).read_bytes()
+        keys = [
+            (r["scenario"], r["team"], r["seed"])
+            for r in map(json.loads, (out / rule / "runs.jsonl").read_text().splitlines())
+        ]
+        assert len(keys) == len(set(keys)) == 30  # nothing lost, nothing run twice
+
+
+def test_reproduce_on_the_environment_writes_the_same_files(reproduction, tmp_path):
+    out = tmp_path / "env"
+    argv = ["reproduce", "--seeds", "2", "--jobs", "2", "--engine", "env", "--out", str(out)]
+    assert main(argv) == 0
+    for name in ("summary.json", "table.md", "declared/summary.json", "all_cells/pareto.png"):
+        assert (out / name).read_bytes() == (reproduction / name).read_bytes(), name

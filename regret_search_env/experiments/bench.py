@@ -51,7 +51,7 @@ import contextlib
 import json
 import os
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,7 +79,7 @@ from regret_search_env.experiments.claims import (
     summarise,
 )
 from regret_search_env.experiments.extras import episode_extras
-from regret_search_env.experiments.runner import ENGINES, execute, run_task
+from regret_search_env.experiments.runner import ENGINES, SharedPool, execute, run_task
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS, check_evaluation_seeds
 from regret_search_env.experiments.store import (
     CONFIG_FILE,
@@ -108,15 +108,20 @@ __all__ = [  # the directory's files are read and written by experiments.store
     "RECORD_FIELDS",
     "RUNS_FILE",
     "TABLE_COLUMNS",
+    "BenchRun",
     "BenchSpec",
     "check_record",
     "config_digest",
     "draw_figures",
+    "draw_replay_figure",
+    "draw_result_figures",
     "episode_extras",
     "load_runs",
     "markdown_tables",
     "repair_tail",
+    "replay_figure_names",
     "run_bench",
+    "run_benches",
     "run_task",
     "small_seeds_note",
 ]
@@ -303,97 +308,203 @@ def run_bench(
 
     Returns the summary (also written to ``out/summary.json``).
     """
+    (summary,) = run_benches([(spec, out)], jobs, backend, ray_address, console, progress, engine)
+    return summary
+
+
+def run_benches(
+    benches: Sequence[tuple[BenchSpec, str | Path]],
+    jobs: int | None = None,
+    backend: str = "process",
+    ray_address: str | None = None,
+    console: Console | None = None,
+    progress: bool = True,
+    engine: str = "vector",
+    labels: Sequence[str] | None = None,
+) -> list[dict[str, Any]]:
+    """Run (or resume) several benches, each as :func:`run_bench` would; their summaries.
+
+    Every directory is locked before any episode runs and stays locked until its outputs
+    are written; each bench reads, resumes and appends to its own ``runs.jsonl`` as
+    :func:`run_bench` does. With more than one job on the process backend one pool of
+    workers (:class:`~regret_search_env.experiments.runner.SharedPool`) plays the episodes
+    of all the benches, queued one bench after the other, and draws their figures: those
+    that replay an episode (:func:`replay_figure_names`) once the episodes are queued, those
+    of the results (:func:`draw_result_figures`) when the bench's last run is in. With one
+    job, or Ray, the benches run one after the other in this process, figures included.
+    ``labels`` (one per bench) name the benches' progress bars and are printed, each with
+    its directory, before the bench's own notices.
+    """
     check_choice("backend", backend, ("process", "ray"))
     check_choice("engine", engine, ENGINES)
     jobs = os.cpu_count() or 1 if jobs is None else check_int("jobs", jobs, low=1)
     console = console or Console(width=150)
-    out = Path(out)
-    prepare_directory(out)
-    with DirectoryLock(out):
-        return _run_locked(spec, out, jobs, backend, ray_address, console, progress, engine)
+    names = list(labels) if labels is not None else [None] * len(benches)
+    with contextlib.ExitStack() as stack:
+        opened: list[BenchRun] = []
+        for name, (spec, out) in zip(names, benches, strict=True):
+            if name is not None:
+                console.print(f"{name}: {Path(out)}/")
+            opened.append(stack.enter_context(BenchRun(spec, out, console)))
+        bar = stack.enter_context(_progress(console, progress))
+        bars = [
+            bar.add_task("episodes" if name is None else f"episodes ({name})", total=len(b.todo))
+            for name, b in zip(names, opened, strict=True)
+        ]
+        if backend == "ray" or jobs == 1 or not any(b.todo for b in opened):
+            summaries = []
+            for b, task in zip(opened, bars, strict=True):
+                work = execute(b.todo, b.spec, jobs, backend, ray_address, engine)
+                with contextlib.closing(work) as finished:
+                    for record in finished:
+                        b.add(record)
+                        bar.advance(task)
+                summary = b.summarise()
+                with io_errors(b.out):
+                    draw_figures(b.spec, b.out, summary)
+                summaries.append(summary)
+            return summaries
+        pool = stack.enter_context(SharedPool(jobs))
+        return _run_shared(opened, pool, engine, lambda i: bar.advance(bars[i]))
 
 
-def _run_locked(
-    spec: BenchSpec,
-    out: Path,
-    jobs: int,
-    backend: str,
-    ray_address: str | None,
-    console: Console,
-    progress: bool,
-    engine: str,
-) -> dict[str, Any]:
-    """:func:`run_bench` once ``out`` exists and is locked."""
-    fingerprint = jsonable(spec.fingerprint())
-    digest = config_digest(fingerprint)
-    runs_path = out / RUNS_FILE
-    if runs_path.exists() and not runs_path.is_file():
-        raise fail("runs.jsonl", str(runs_path), f"a file of run records ({file_kind(runs_path)})")
-    with io_errors(out):
-        aside = repair_tail(runs_path)
-    if aside is not None:
-        console.print(
-            f"{runs_path} ended in a cut-off line (a bench killed while writing): "
-            f"set aside as {aside.name}; that run is run again"
-        )
-    with io_errors(out):
-        numbered = read_records(runs_path)
-    check_config(out, fingerprint, digest, [r for _, r in numbered])
-    done: dict[tuple[str, str, int], dict[str, Any]] = {}
-    where: dict[tuple[str, str, int], int] = {}
-    ignored = duplicates = 0
-    for line, r in numbered:
-        if r.get("config", digest) != digest:
-            ignored += 1
-            continue
-        key = (r["scenario"], r["team"], r["seed"])
-        if key in done:
-            duplicates += 1
-            continue
-        done[key] = r
-        where[key] = line
-    check_same_metrics(runs_path, done, where)
-    todo = [t for t in spec.tasks() if (t["scenario"], t["team"], t["seed"]) not in done]
-    if done or ignored:
-        notice = f"resuming: {len(done)} runs found in {runs_path}, {len(todo)} to go"
-        if ignored:
-            notice += f"; {ignored} records of another configuration ignored"
-        if duplicates:
-            notice += f"; {duplicates} duplicate records counted once"
-        console.print(notice)
-    with io_errors(out):
-        sink = runs_path.open("a", encoding="utf-8")
-    with (
-        sink,
-        _progress(console, progress) as bar,
-        contextlib.closing(execute(todo, spec, jobs, backend, ray_address, engine)) as finished,
-    ):
-        task_id = bar.add_task("episodes", total=len(todo))
-        for record in finished:
-            record["config"] = digest
-            check_record(record, f"the run {record.get('scenario')!r}/{record.get('team')!r}")
-            with io_errors(out):
-                sink.write(json.dumps(record, allow_nan=False) + "\n")
-                sink.flush()
-            done[(record["scenario"], record["team"], record["seed"])] = record
-            bar.advance(task_id)
-    # In the spec's order (scenario, team, seed), whatever order the runs finished in.
-    runs = [done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in spec.seeds()]
-    claims = check_claims(runs)
-    summary: dict[str, Any] = {
-        "seeds": {"first": spec.first_seed, "count": spec.n_seeds, **EVALUATION_SEEDS.to_dict()},
-        "rows": summarise(runs),
-        "claims": claims,
-        "warnings": claim_warnings(claims),
-    }
-    trends = fatigue.summarise_fatigue(runs)
-    if trends:  # scenarios with a tiring human (see regret_search_env.experiments.fatigue)
-        summary["fatigue"] = trends
-    with io_errors(out):
-        write_atomic(out / "summary.json", json.dumps(summary, indent=2))
-        write_atomic(out / "table.md", markdown_tables(summary["rows"]))
-        draw_figures(spec, out, summary)
-    return summary
+def _run_shared(
+    benches: list[BenchRun], pool: SharedPool, engine: str, advance: Callable[[int], None]
+) -> list[dict[str, Any]]:
+    """:func:`run_benches` on one pool: every bench's episodes, then their figures."""
+    left = [len(b.todo) for b in benches]
+    summaries: list[dict[str, Any] | None] = [None] * len(benches)
+
+    def complete(i: int) -> None:
+        summaries[i] = benches[i].summarise()
+        pool.submit_call(i, _draw_result_figures, benches[i].spec, benches[i].out, summaries[i])
+
+    for i, b in enumerate(benches):
+        pool.submit_runs(i, b.todo, b.spec, engine)
+    for i, b in enumerate(benches):
+        for name in replay_figure_names(b.spec):
+            pool.submit_call(i, _draw_replay_figure, b.spec, b.out, name)
+        if not left[i]:
+            complete(i)
+    for kind, i, value in pool.results():
+        if kind == "runs":
+            for record in value:
+                benches[i].add(record)
+                advance(i)
+            left[i] -= len(value)
+            if not left[i]:
+                complete(i)
+    assert all(s is not None for s in summaries)  # every bench's last run came in
+    return [s for s in summaries if s is not None]
+
+
+class BenchRun:
+    """One bench while it runs: its directory locked, its finished runs read, records added.
+
+    Entering locks ``out`` (refused at once while another bench holds it), sets aside a
+    cut-off last line of ``runs.jsonl``, reads the records and checks them against the
+    configuration (``config.json`` is written when missing), and says on ``console`` what
+    a resumed bench found; ``todo`` is then the runs still to do, in the spec's order.
+    :meth:`add` appends one finished run (flushed at once), :meth:`summarise` writes
+    ``summary.json`` and ``table.md`` once every run is in. Leaving releases the lock.
+    """
+
+    def __init__(self, spec: BenchSpec, out: str | Path, console: Console) -> None:
+        self.spec = spec
+        self.out = Path(out)
+        self.console = console
+        self.todo: list[dict[str, Any]] = []
+        self._done: dict[tuple[str, str, int], dict[str, Any]] = {}
+        self._stack = contextlib.ExitStack()
+
+    def __enter__(self) -> BenchRun:
+        prepare_directory(self.out)
+        with self._stack as stack:
+            stack.enter_context(DirectoryLock(self.out))
+            self._open()
+            self._stack = stack.pop_all()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stack.close()
+
+    def _open(self) -> None:
+        """Read and check ``runs.jsonl``, find the runs to do, open the file to append."""
+        spec, out = self.spec, self.out
+        fingerprint = jsonable(spec.fingerprint())
+        self.digest = digest = config_digest(fingerprint)
+        runs_path = out / RUNS_FILE
+        if runs_path.exists() and not runs_path.is_file():
+            raise fail(
+                "runs.jsonl", str(runs_path), f"a file of run records ({file_kind(runs_path)})"
+            )
+        with io_errors(out):
+            aside = repair_tail(runs_path)
+        if aside is not None:
+            self.console.print(
+                f"{runs_path} ended in a cut-off line (a bench killed while writing): "
+                f"set aside as {aside.name}; that run is run again"
+            )
+        with io_errors(out):
+            numbered = read_records(runs_path)
+        check_config(out, fingerprint, digest, [r for _, r in numbered])
+        done = self._done
+        where: dict[tuple[str, str, int], int] = {}
+        ignored = duplicates = 0
+        for line, r in numbered:
+            if r.get("config", digest) != digest:
+                ignored += 1
+                continue
+            key = (r["scenario"], r["team"], r["seed"])
+            if key in done:
+                duplicates += 1
+                continue
+            done[key] = r
+            where[key] = line
+        check_same_metrics(runs_path, done, where)
+        self.todo = [t for t in spec.tasks() if (t["scenario"], t["team"], t["seed"]) not in done]
+        if done or ignored:
+            notice = f"resuming: {len(done)} runs found in {runs_path}, {len(self.todo)} to go"
+            if ignored:
+                notice += f"; {ignored} records of another configuration ignored"
+            if duplicates:
+                notice += f"; {duplicates} duplicate records counted once"
+            self.console.print(notice)
+        with io_errors(out):
+            self._sink = self._stack.enter_context(runs_path.open("a", encoding="utf-8"))
+
+    def add(self, record: dict[str, Any]) -> None:
+        """Check one finished run's record, tag it with the configuration and append it."""
+        record["config"] = self.digest
+        check_record(record, f"the run {record.get('scenario')!r}/{record.get('team')!r}")
+        with io_errors(self.out):
+            self._sink.write(json.dumps(record, allow_nan=False) + "\n")
+            self._sink.flush()
+        self._done[(record["scenario"], record["team"], record["seed"])] = record
+
+    def summarise(self) -> dict[str, Any]:
+        """Write ``summary.json`` and ``table.md`` of every run of the spec; the summary."""
+        spec, done = self.spec, self._done
+        # In the spec's order (scenario, team, seed), whatever order the runs finished in.
+        runs = [done[(s, t, i)] for s in spec.scenarios for t in spec.teams for i in spec.seeds()]
+        claims = check_claims(runs)
+        summary: dict[str, Any] = {
+            "seeds": {
+                "first": spec.first_seed,
+                "count": spec.n_seeds,
+                **EVALUATION_SEEDS.to_dict(),
+            },
+            "rows": summarise(runs),
+            "claims": claims,
+            "warnings": claim_warnings(claims),
+        }
+        trends = fatigue.summarise_fatigue(runs)
+        if trends:  # scenarios with a tiring human (see regret_search_env.experiments.fatigue)
+            summary["fatigue"] = trends
+        with io_errors(self.out):
+            write_atomic(self.out / "summary.json", json.dumps(summary, indent=2))
+            write_atomic(self.out / "table.md", markdown_tables(summary["rows"]))
+        return summary
 
 
 def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Path]:
@@ -404,30 +515,67 @@ def draw_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Pa
     The queue timeline replays the first seed of the first multi-robot scenario for the
     ``regret`` and ``ev`` teams (or the first two teams benchmarked); the path figure replays
     the first seed of ``path_planning`` for the first team, a third of the way into the episode.
+    The figures that replay an episode (:func:`draw_replay_figure`) need no results, the
+    others (:func:`draw_result_figures`) only the summary: each can be drawn on its own.
     """
+    pareto, *trends = draw_result_figures(spec, out, summary)
+    replays = [draw_replay_figure(spec, out, name) for name in replay_figure_names(spec)]
+    return [pareto, *replays, *trends]
+
+
+def replay_figure_names(spec: BenchSpec) -> list[str]:
+    """The figures of :func:`draw_replay_figure` that ``spec`` has, in the order drawn."""
+    names = []
+    if any(SCENARIOS[s].n_robots > 1 for s in spec.scenarios):
+        names.append("queue_timeline")
+    if "path_planning" in spec.scenarios:
+        names.append("path")
+    return names
+
+
+def draw_replay_figure(spec: BenchSpec, out: Path, name: str) -> Path:
+    """Draw ``out/<name>.png`` of :func:`replay_figure_names` (see :func:`draw_figures`)."""
     from regret_search_env import figures as plots
 
+    check_choice("figure", name, ("queue_timeline", "path"))
     kw = {
         "ordering": spec.ordering,
         "regret_preset": spec.regret_preset,
         "regret_model": spec.regret_model(),
         **spec.overrides,
     }
-    written = [plots.plot_pareto(summary["rows"], out / "pareto.png")]
-    multi = [s for s in spec.scenarios if SCENARIOS[s].n_robots > 1]
-    teams = [t for t in ("regret", "ev") if t in spec.teams] or list(spec.teams[:2])
-    if multi:
+    if name == "queue_timeline":
+        multi = [s for s in spec.scenarios if SCENARIOS[s].n_robots > 1]
+        teams = [t for t in ("regret", "ev") if t in spec.teams] or list(spec.teams[:2])
         timelines = {
             t: plots.record_queue_timeline(multi[0], t, spec.first_seed, **kw) for t in teams
         }
-        written.append(plots.plot_queue_timeline(timelines, out / "queue_timeline.png"))
-    if "path_planning" in spec.scenarios:
-        snapshot = plots.record_path("path_planning", spec.teams[0], spec.first_seed, **kw)
-        written.append(plots.plot_path(snapshot, out / "path.png"))
+        return plots.plot_queue_timeline(timelines, out / "queue_timeline.png")
+    snapshot = plots.record_path("path_planning", spec.teams[0], spec.first_seed, **kw)
+    return plots.plot_path(snapshot, out / "path.png")
+
+
+def draw_result_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Path]:
+    """Draw ``pareto.png`` and the fatigue trends of :func:`draw_figures` from ``summary``."""
+    from regret_search_env import figures as plots
+
+    written = [plots.plot_pareto(summary["rows"], out / "pareto.png")]
     for scenario, trend in summary.get("fatigue", {}).items():
         name = "fatigue_trend.png" if scenario == "fatigue" else f"fatigue_trend_{scenario}.png"
         written.append(plots.plot_fatigue_trend(trend, out / name, scenario=scenario))
     return written
+
+
+def _draw_replay_figure(spec: BenchSpec, out: Path, name: str) -> Path:
+    """:func:`draw_replay_figure` in a pool worker, a problem with ``out`` as its ValueError."""
+    with io_errors(out):
+        return draw_replay_figure(spec, out, name)
+
+
+def _draw_result_figures(spec: BenchSpec, out: Path, summary: dict[str, Any]) -> list[Path]:
+    """:func:`draw_result_figures` in a pool worker (see :func:`_draw_replay_figure`)."""
+    with io_errors(out):
+        return draw_result_figures(spec, out, summary)
 
 
 def markdown_tables(rows: Sequence[dict[str, Any]]) -> str:

@@ -28,7 +28,7 @@ from regret_search_env.experiments.bench import (
     TABLE_COLUMNS,
     BenchSpec,
     markdown_tables,
-    run_bench,
+    run_benches,
 )
 from regret_search_env.experiments.claims import Interval
 from regret_search_env.experiments.options import RunOptions
@@ -96,19 +96,18 @@ def run_reproduction(
         )
         for rule in STOP_RULES
     }  # validated before anything is written
-    benches: dict[str, dict[str, Any]] = {}
+    # One pool plays the episodes of both benches and draws their figures.
+    summaries = run_benches(
+        [(spec, out / rule) for rule, spec in specs.items()],
+        jobs=options.jobs,
+        console=console,
+        progress=options.progress,
+        engine=options.engine,
+        labels=[f"stop rule {rule!r}" for rule in specs],
+    )
+    benches = dict(zip(specs, summaries, strict=True))
     rankings: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for rule, spec in specs.items():
-        if console is not None:
-            console.print(f"stop rule {rule!r}: {out / rule}/")
-        benches[rule] = run_bench(
-            spec,
-            out / rule,
-            jobs=options.jobs,
-            console=console,
-            progress=options.progress,
-            engine=options.engine,
-        )
         runs = bench_runs(spec, out / rule)
         rankings[rule] = {s: rank_teams(runs, s) for s in spec.scenarios}
     summary = {

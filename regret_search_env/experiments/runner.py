@@ -4,6 +4,8 @@
 record; :func:`execute` runs a bench's tasks in this process, in a process pool or as Ray
 tasks, on either engine (:data:`ENGINES`), and yields the records as they finish. Both
 engines give the same records (the episodes are bit-identical); only ``seconds`` differs.
+:class:`SharedPool` is one pool of worker processes for the episodes of several benches and
+other work (their figures), so that workers start once and no core waits between benches.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from typing import TYPE_CHECKING, Any
 
 from regret_search_env.agents import make_team, run_episode
@@ -27,7 +29,7 @@ from regret_search_env.experiments.options import ENGINES
 if TYPE_CHECKING:  # pragma: no cover
     from regret_search_env.experiments.bench import BenchSpec
 
-__all__ = ["ENGINES", "execute", "run_task", "work_units"]
+__all__ = ["ENGINES", "SharedPool", "execute", "run_task", "work_units"]
 
 
 def run_task(task: dict[str, Any], spec: BenchSpec) -> dict[str, Any]:
@@ -98,6 +100,59 @@ def execute(
             yield from fut.result()
     finally:  # on an error or an interruption, drop the runs not started yet
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+class SharedPool:
+    """One process pool for the episodes of several benches and for other calls (figures).
+
+    Work is queued in the order it is submitted and each worker takes the next item when it
+    is free: the units of every bench can be queued at once, and calls that need a bench's
+    results (its figures) added when they are in. :meth:`results` yields each finished item
+    with the key it was submitted under. The workers are those of :func:`execute` (they end
+    with this process, whatever ends it); leaving the ``with`` block drops the work not
+    started yet and waits for the rest.
+
+    Args:
+        jobs: Worker processes (>= 2; one job runs in the calling process instead).
+    """
+
+    def __init__(self, jobs: int) -> None:
+        self.jobs = jobs
+        self._pool = ProcessPoolExecutor(
+            max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),)
+        )
+        self._pending: dict[Future[Any], tuple[str, Any]] = {}
+
+    def __enter__(self) -> SharedPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def submit_runs(
+        self, key: Any, todo: list[dict[str, Any]], spec: BenchSpec, engine: str
+    ) -> int:
+        """Queue the episodes ``todo`` of ``spec`` in units (:func:`work_units`); how many."""
+        units = work_units(todo, engine, self.jobs)
+        for unit in units:
+            self._pending[self._pool.submit(_worker, (unit, spec, engine))] = ("runs", key)
+        return len(units)
+
+    def submit_call(self, key: Any, fn: Callable[..., Any], *args: Any) -> None:
+        """Queue ``fn(*args)`` (``fn`` and ``args`` picklable: a module's function)."""
+        self._pending[self._pool.submit(fn, *args)] = ("call", key)
+
+    def results(self) -> Iterator[tuple[str, Any, Any]]:
+        """``(kind, key, value)`` of each item as it finishes, also of items queued meanwhile.
+
+        ``kind`` is ``"runs"`` (``value``: the unit's records) or ``"call"`` (``value``:
+        what the call returned). An item that raised raises here.
+        """
+        while self._pending:
+            done, _ = wait(self._pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                kind, key = self._pending.pop(fut)
+                yield kind, key, fut.result()
 
 
 def work_units(todo: list[dict[str, Any]], engine: str, jobs: int) -> list[list[dict[str, Any]]]:
