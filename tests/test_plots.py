@@ -283,12 +283,19 @@ def test_pareto_labels_cover_no_point_and_no_other_label() -> None:
     ax.set_ylim(30, 70)
     pareto._place_labels(fig, ax, points)
     renderer = fig.canvas.get_renderer()
+    for t in ax.texts:  # placed where the saved figure draws them
+        t.update_positions(renderer)
     labels = [Text.get_window_extent(t, renderer) for t in ax.texts]  # text, not leader
     markers = [line.get_window_extent(renderer) for line in ax.lines]
+    frame = ax.get_window_extent(renderer)
     assert len(labels) == len(points)
     for i, box in enumerate(labels):
         assert not any(box.overlaps(m) for m in markers), f"label {i} covers a marker"
         assert not any(box.overlaps(o) for o in labels[:i] + labels[i + 1 :])
+        assert frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
+        px, py = ax.transData.transform(points[i][:2])
+        near = box.expanded(1.0, 1.0).padded(60 * fig.dpi / 72)  # the farthest offset tried
+        assert near.contains(px, py), f"label {i} is not beside its point"
 
 
 def test_gif_frames_share_one_palette(tmp_path: Path) -> None:

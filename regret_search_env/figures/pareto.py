@@ -188,6 +188,7 @@ def _place_labels(fig: Figure, ax: Axes, points: Sequence[tuple[float, float, st
         best: tuple[float, tuple[float, float], Any] | None = None
         for dx, dy in _LABEL_OFFSETS:
             _set_offset(text, dx, dy)
+            text.update_positions(renderer)  # the text placed at its offset from the point
             box = Text.get_window_extent(text, renderer).padded(2.0)  # without its leader
             hits = blocked.overlapping(box.extents)
             inside = frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
