@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import ctypes
 import os
+import queue
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from typing import TYPE_CHECKING, Any
 
 from regret_search_env.agents import make_team, run_episode
@@ -122,6 +123,8 @@ class SharedPool:
             max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),)
         )
         self._pending: dict[Future[Any], tuple[str, Any]] = {}
+        #: Futures as they finish (each puts itself here): O(1) a result, however many wait.
+        self._finished: queue.SimpleQueue[Future[Any]] = queue.SimpleQueue()
 
     def __enter__(self) -> SharedPool:
         return self
@@ -135,12 +138,16 @@ class SharedPool:
         """Queue the episodes ``todo`` of ``spec`` in units (:func:`work_units`); how many."""
         units = work_units(todo, engine, self.jobs)
         for unit in units:
-            self._pending[self._pool.submit(_worker, (unit, spec, engine))] = ("runs", key)
+            self._watch(self._pool.submit(_worker, (unit, spec, engine)), "runs", key)
         return len(units)
 
     def submit_call(self, key: Any, fn: Callable[..., Any], *args: Any) -> None:
         """Queue ``fn(*args)`` (``fn`` and ``args`` picklable: a module's function)."""
-        self._pending[self._pool.submit(fn, *args)] = ("call", key)
+        self._watch(self._pool.submit(fn, *args), "call", key)
+
+    def _watch(self, fut: Future[Any], kind: str, key: Any) -> None:
+        self._pending[fut] = (kind, key)
+        fut.add_done_callback(self._finished.put)
 
     def results(self) -> Iterator[tuple[str, Any, Any]]:
         """``(kind, key, value)`` of each item as it finishes, also of items queued meanwhile.
@@ -149,10 +156,9 @@ class SharedPool:
         what the call returned). An item that raised raises here.
         """
         while self._pending:
-            done, _ = wait(self._pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                kind, key = self._pending.pop(fut)
-                yield kind, key, fut.result()
+            fut = self._finished.get()
+            kind, key = self._pending.pop(fut)
+            yield kind, key, fut.result()
 
 
 def work_units(todo: list[dict[str, Any]], engine: str, jobs: int) -> list[list[dict[str, Any]]]:
