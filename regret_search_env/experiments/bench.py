@@ -42,7 +42,9 @@ go to ``DIR``:
 Work runs in a process pool (``--jobs``, default: the machine's cores) or as Ray tasks on a
 local or existing Ray cluster (``--backend ray``, ``--ray-address``). Pool workers end when
 the bench's process does, even when it is killed (SIGKILL): see
-:mod:`regret_search_env.experiments.runner`.
+:mod:`regret_search_env.experiments.runner`. The pool's workers also draw the figures;
+:func:`run_benches` runs several benches (``reproduce``'s two) on one pool, each bench
+with its own directory, lock and files.
 """
 
 from __future__ import annotations
