@@ -353,6 +353,9 @@ def run_benches(
             bar.add_task("episodes" if name is None else f"episodes ({name})", total=len(b.todo))
             for name, b in zip(names, opened, strict=True)
         ]
+        for task, b in zip(bars, opened, strict=True):
+            if not b.todo:  # finished at once: its clock stops
+                bar.update(task, completed=0)
         if backend == "ray" or jobs == 1 or not any(b.todo for b in opened):
             summaries = []
             for b, task in zip(opened, bars, strict=True):
