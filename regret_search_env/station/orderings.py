@@ -32,7 +32,6 @@ import itertools
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from regret_search_env.station.kernels import (
     canonical_ties_kernel,
@@ -153,6 +152,8 @@ def assign_optimal(e: NDArray[np.float64]) -> NDArray[np.int64]:
     sub = e[cand]
     cols = min(int((sub > 0.0).any(axis=0).sum()), k)  # rows decrease: willing columns lead
     value = np.maximum(sub[:, :cols], 0.0)
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs 0.15 s to import
+
     rows, slots = linear_sum_assignment(value, maximize=True)
     served = value[rows, slots] > 0.0
     assigned[cand[rows[served]]] = slots[served]
@@ -227,6 +228,8 @@ def order_optimal_compiled(
     if not ok:
         return None
     if cand.shape[0]:
+        from scipy.optimize import linear_sum_assignment  # imported when first needed
+
         rows, slots = linear_sum_assignment(value, maximize=True)
     else:  # nobody is willing at position 1: nobody is served
         rows = slots = cand
