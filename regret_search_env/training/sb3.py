@@ -86,7 +86,8 @@ from regret_search_env.agents.learned import (  # noqa: E402
     sb3_layers,
     write_policy,
 )
-from regret_search_env.training.slots import RobotSlots  # noqa: E402
+from regret_search_env.training.conditioned import conditioned_metadata  # noqa: E402
+from regret_search_env.training.slots import RobotSlots, check_range  # noqa: E402
 from regret_search_env.vector import VectorSearch  # noqa: E402
 
 #: What steps the environment copies (``engine`` of :func:`train`).
@@ -237,6 +238,7 @@ def train(
     log: Callable[[str], Any] | None = None,
     reward: str | None = None,
     engine: str = "vector",
+    weight_range: tuple[float, float] | None = None,
 ) -> Any:
     """Train one shared policy for every robot of ``scenario``; return the SB3 model.
 
@@ -278,6 +280,15 @@ def train(
             :class:`~regret_search_env.training.slots.RobotSlots`, in this process) or
             ``"supersuit"`` (SuperSuit's copies of the PettingZoo env, in ``num_cpus``
             processes). Both give the same experience, so the same policy.
+        weight_range: ``(lo, hi)``, ``0 <= lo < hi``, instead of ``workload_weight``: train
+            one weight-conditioned policy (``engine="vector"`` only). Each episode draws its
+            ``lambda`` uniformly in the range, rewards ``found - lambda * services``, and
+            the observations carry one more entry,
+            :data:`~regret_search_env.training.slots.WEIGHT_FIELD`. The policy written into
+            ``out`` records the range and the entry (``metadata.json``: ``conditioned``);
+            it needs the weight, so it is not played as it is:
+            :func:`~regret_search_env.training.conditioned.fold_weight` writes the policy of
+            one weight, in the environment's layout, from it.
     """
     credit = resolve_credit(credit, reward)
     params = check_options(
@@ -300,6 +311,16 @@ def train(
         overwrite=overwrite,
     )
     check_choice(opt("engine"), engine, ENGINES)
+    if weight_range is not None:
+        weight_range = check_range(weight_range)
+        if workload_weight is not None:
+            raise fail(
+                opt("workload_weight"),
+                workload_weight,
+                "None with weight_range (each episode draws its weight in the range)",
+            )
+        if engine != "vector":
+            raise fail(opt("engine"), engine, "'vector' with weight_range (the batch draws them)")
     if engine == "vector" and num_cpus:
         raise fail(opt("num_cpus"), num_cpus, "0 with --engine vector (the batch steps here)")
     if tensorboard is not None:
@@ -310,7 +331,7 @@ def train(
         station=station,
         ordering=ordering,
         regret_preset=regret_preset,
-        workload_weight=workload_weight,
+        workload_weight=workload_weight if weight_range is None else weight_range[0],
     )
     n_robots = env.config.n_robots
     total = planned_timesteps(algo, timesteps, n_envs * n_robots, params)
@@ -333,7 +354,9 @@ def train(
     #    SuperSuit's copies of the PettingZoo env (the same experience, bit for bit).
     if engine == "vector":
         base = getattr(env, "unwrapped", env)
-        venv = RobotSlots(VectorSearch(base, n_envs), workload_weight=workload_weight)
+        venv = RobotSlots(
+            VectorSearch(base, n_envs), workload_weight=workload_weight, weight_range=weight_range
+        )
         venv.seed(TRAIN_SEED_OFFSET + seed)
         venv.reset()
     else:
@@ -348,7 +371,7 @@ def train(
         venv = VecMonitor(venv)  # episode statistics (each robot's own cost) for the logs
 
         # 2. The learning signal: the team's reward (or the robot's own), scaled.
-        scale = signal_scale(env.config, workload_weight)
+        scale = signal_scale(env.config, workload_weight if weight_range is None else 0.0)
         venv = TeamReward(venv, n_robots, team=credit == "team", scale=scale)
 
     # 3. The model, and learning with checkpoints and a progress bar.
@@ -403,6 +426,8 @@ def train(
     meta["credit"] = credit
     meta["workload_weight"] = workload_weight
     meta["training_signal"] = signal_name(workload_weight)
+    if weight_range is not None:
+        conditioned_metadata(meta, weight_range)
     meta["config"] = env.config.to_dict()  # the accounting it learned (reward, stop rule, ...)
     layers, output, source = sb3_layers(model, algo)
     write_policy(out, layers, output, meta, source=source)
