@@ -11,11 +11,16 @@ import pytest
 from regret_search_env.cli import main
 from regret_search_env.experiments.studies.learned_front import (
     LEARNED_FRONT_HYPER,
+    LEARNED_FRONT_RANGES,
     best_analytic,
+    conditioned_dir,
+    conditioned_weights,
+    folded_dir,
     front_comparisons,
     learned_front,
     policy_dir,
     run_learned_front,
+    train_conditioned,
     train_policies,
     training_options,
 )
@@ -189,12 +194,97 @@ def test_a_policy_trained_with_other_hyper_parameters_is_retrained(tmp_path: Pat
         ({"timesteps": 0}, "timesteps"),
         ({"hyper": [("gamma", 0.99)]}, "hyper"),
         ({"hyper": {1: 0.99}}, "hyper"),
+        ({"recipe": "ensemble"}, "recipe"),
+        ({"recipe": "conditioned", "fold": None}, "fold"),
+        ({"weights": (0.1, 0.3), "scenarios": ("low_accuracy_high_cost",)}, "weights"),
+        ({"ranges": {S: (0.2, 0.1)}, "scenarios": (S,)}, "ranges"),
+        ({"ranges": {}, "scenarios": (S,)}, "ranges"),
+        ({"points": 1}, "points"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:
+    kwargs = {"fold": no_training, **kwargs}
     with pytest.raises(ValueError, match=match):
         run_learned_front(no_training, tmp_path / "out", **kwargs)
     assert not (tmp_path / "out").exists()
+
+
+def test_conditioned_weights_cover_the_range_evenly() -> None:
+    assert conditioned_weights((0.0, 0.25), 51)[:3] == (0.0, 0.005, 0.01)
+    assert conditioned_weights((0.0, 0.25), 51)[-1] == 0.25
+    assert conditioned_weights((0.1, 0.2), 3) == (0.1, 0.15, 0.2)
+    # Each default range reaches beyond where never becomes the optimum over EV's front.
+    assert LEARNED_FRONT_RANGES["high_accuracy_low_cost"][1] > 0.1905
+    assert LEARNED_FRONT_RANGES["low_accuracy_high_cost"][1] > 0.1012
+
+
+def conditioned_trainer(calls: list):
+    """A trainer that writes a real (tiny, random) weight-conditioned policy."""
+    import numpy as np
+
+    from regret_search_env.agents.learned import policy_metadata, write_policy
+    from regret_search_env.regret_search_v0 import parallel_env
+    from regret_search_env.training.conditioned import conditioned_metadata
+
+    def trainer(algo, scenario, station, *, timesteps, seed, out, n_envs, hyper, **kw):
+        calls.append(kw["weight_range"])
+        env = parallel_env(scenario, station=station)
+        meta = policy_metadata(
+            backend="sb3", algo=algo, env=env, scenario=scenario, station=station,
+            ordering="paper", regret_preset=None, reward=kw["credit"], timesteps=timesteps,
+            seed=seed, seconds=1.0, hyper={**hyper, "n_envs": n_envs}, command=None,
+        )  # fmt: skip
+        meta.update(timesteps_requested=timesteps, credit=kw["credit"])
+        conditioned_metadata(meta, kw["weight_range"])
+        rng = np.random.default_rng(seed)
+        layers = [(rng.normal(size=(4, 17)), rng.normal(size=4), "tanh"),
+                  (rng.normal(size=(2, 4)), rng.normal(size=2), "identity")]  # fmt: skip
+        write_policy(out, layers, "logits", meta, source="test")
+        return SimpleNamespace(num_timesteps=timesteps)
+
+    return trainer
+
+
+def test_one_conditioned_policy_per_scenario_and_seed_folded_at_each_weight(
+    tmp_path: Path,
+) -> None:
+    from regret_search_env.agents.learned import read_metadata
+    from regret_search_env.training.conditioned import fold_weight
+
+    calls: list = []
+    trainer = conditioned_trainer(calls)
+    ranges, weights = {S: (0.1, 0.3)}, {S: (0.1, 0.2)}
+    got = train_conditioned(trainer, fold_weight, tmp_path, ranges, weights, 500, seeds=(0, 1))
+    assert calls == [(0.1, 0.3), (0.1, 0.3)]
+    assert [(r["train_seed"], r["workload_weight"]) for r in got[S]] == [
+        (0, 0.1), (0, 0.2), (1, 0.1), (1, 0.2)
+    ]  # fmt: skip
+    assert all(r["trained"] and r["selection_services"] is None for r in got[S])
+    for seed in (0, 1):
+        source = read_metadata(conditioned_dir(tmp_path, S, seed))
+        assert source["conditioned"]["range"] == [0.1, 0.3] and source["seed"] == seed
+        for w in (0.1, 0.2):
+            meta = read_metadata(folded_dir(tmp_path, S, seed, w))
+            assert meta["workload_weight"] == w and meta["observation"]["shape"] == [16]
+            assert meta["conditioned"]["folded_at"] == w and meta["seed"] == seed
+    # The two seeds' networks differ, so do their folded policies.
+    a = (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").read_bytes()
+    assert a != (folded_dir(tmp_path, S, 1, 0.1) / "policy.npz").read_bytes()
+    # Again, with one more weight: nothing trained, the new weight folded, the others kept.
+    before = (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").stat().st_mtime_ns
+    again = train_conditioned(
+        trainer, fold_weight, tmp_path, ranges, {S: (0.1, 0.2, 0.3)}, 500, seeds=(0, 1)
+    )
+    assert len(calls) == 2 and not any(r["trained"] for r in again[S])
+    assert (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").stat().st_mtime_ns == before
+    assert read_metadata(folded_dir(tmp_path, S, 1, 0.3))["conditioned"]["folded_at"] == 0.3
+    # Another range: retrained, and every weight folded again from the new policy.
+    train_conditioned(
+        trainer, fold_weight, tmp_path, {S: (0.05, 0.3)}, {S: (0.1,)}, 500, seeds=(0,)
+    )
+    assert calls[-1] == (0.05, 0.3) and len(calls) == 3
+    meta = read_metadata(folded_dir(tmp_path, S, 0, 0.1))
+    assert meta["conditioned"]["range"] == [0.05, 0.3]
 
 
 @pytest.mark.slow
@@ -205,10 +295,11 @@ def test_quick_study_trains_evaluates_and_resumes(tmp_path: Path, capsys, monkey
     stale = policy_dir(out, S, 0.0).with_name(".lambda=0.partial")  # a killed training's
     stale.mkdir(parents=True)
     (stale / "policy.npz").write_bytes(b"half")
-    args = ["study", "learned-front", "--quick", "--jobs", "2", "--out", str(out), "--json"]
+    args = ["study", "learned-front", "--quick", "--recipe", "per-weight", "--jobs", "2"]
+    args += ["--out", str(out), "--json"]
     assert main(args) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["scenarios"] == [S] and summary["weights"] == [0.0, 0.5]
+    assert summary["scenarios"] == [S] and summary["weights"] == {S: [0.0, 0.5]}
     assert not stale.exists()
     result = summary["results"][S]
     for p, w in zip(result["policies"], (0.0, 0.5), strict=True):
@@ -238,3 +329,44 @@ def test_quick_study_trains_evaluates_and_resumes(tmp_path: Path, capsys, monkey
     benches = sorted(p.name for p in (out / "bench" / S).iterdir())
     assert [b for b in benches if not b.startswith("learned-")] == ["analytic", "regret-yg"]
     assert len(benches) == 4  # and the benches of the two sets of policies
+
+
+@pytest.mark.slow
+def test_quick_conditioned_study_folds_one_policy_and_resumes(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
+    """The default recipe: a conditioned policy per seed, evaluated at 3 weights of its range."""
+    monkeypatch.chdir(tmp_path)  # short team names (learned:study/...), as from a checkout
+    out = Path("study")
+    args = ["study", "learned-front", "--quick", "--jobs", "1", "--out", str(out), "--json"]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    lo, hi = LEARNED_FRONT_RANGES[S]
+    weights = [lo, round((lo + hi) / 2, 6), hi]
+    assert summary["recipe"] == "conditioned" and summary["weights"] == {S: weights}
+    assert summary["training"]["weight_ranges"] == {S: [lo, hi]}
+    assert summary["training"]["seeds"] == [0, 1]
+    policies = summary["results"][S]["policies"]
+    assert [(p["train_seed"], p["workload_weight"]) for p in policies] == [
+        (seed, w) for seed in (0, 1) for w in weights
+    ]
+    walls = 0.0
+    for seed in (0, 1):
+        source = json.loads((conditioned_dir(out, S, seed) / "metadata.json").read_text())
+        assert source["conditioned"]["range"] == [lo, hi] and source["timesteps"] >= 5000
+        walls += json.loads((conditioned_dir(out, S, seed) / "training.json").read_text())[
+            "wall_seconds"
+        ]
+    for p in policies:
+        meta = json.loads(Path(p["team"].removeprefix("learned:"), "metadata.json").read_text())
+        assert meta["conditioned"]["folded_at"] == p["workload_weight"]
+        assert meta["seed"] == p["train_seed"] and p["trained_now"]
+        assert p["selection_services"] is not None and p["selection_services"] >= 0
+    # Two trainings, each counted once however many weights it was folded at.
+    assert summary["training"]["policy_wall_seconds"] == pytest.approx(walls)
+    assert set(summary["results"][S]["by_train_seed"]) == {"0", "1"}
+    assert "training seed" in (out / "table.md").read_text()
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["run"]["episodes"] == 0
+    assert not any(p["trained_now"] for p in again["results"][S]["policies"])

@@ -154,23 +154,41 @@ def float_list(value: str) -> tuple[float, ...]:
 def add_learned_front(studies: Any, lists: HelpLists) -> None:
     """``study learned-front``: PPO policies trained per workload weight, as a front."""
     from regret_search_env.experiments.studies.learned_front import (
+        LEARNED_FRONT_CONDITIONED_TIMESTEPS,
+        LEARNED_FRONT_POINTS,
+        LEARNED_FRONT_RANGES,
         LEARNED_FRONT_SCENARIOS,
         LEARNED_FRONT_TIMESTEPS,
         LEARNED_FRONT_WEIGHTS,
+        QUICK_POINTS,
         QUICK_TIMESTEPS,
         QUICK_WEIGHTS,
+        RECIPES,
+        SELECTION_MAX_WEIGHTS,
     )
 
-    about = "PPO trained on found - lambda x services for each lambda: a front (resumable)"
+    about = "PPO trained on found - lambda x services, evaluated per lambda: a front (resumable)"
     parser = studies.add_parser("learned-front", help=about, description=about, **lists.fmt)
     add_scenarios(parser, lists, LEARNED_FRONT_SCENARIOS, quick=LEARNED_FRONT_SCENARIOS[:1])
+    ranges = "; ".join(f"{s}: {lo:g}-{hi:g}" for s, (lo, hi) in LEARNED_FRONT_RANGES.items())
+    parser.add_argument(
+        "--recipe",
+        choices=RECIPES,
+        default=RECIPES[0],
+        help="conditioned: one PPO policy per scenario that sees the weight, trained with "
+        f"lambda drawn per episode in the scenario's range ({ranges}), evaluated at "
+        f"{LEARNED_FRONT_POINTS} weights over it and up to {SELECTION_MAX_WEIGHTS} in all, "
+        "added where its workload jumps (--quick: "
+        f"{QUICK_POINTS}); per-weight: one policy trained per weight",
+    )
     parser.add_argument(
         "--weights",
         type=float_list,
         default=None,
         metavar="L[,L...]",
-        help="the workload weights lambda, at least two distinct numbers in [0, 1e6] "
-        "(default: "
+        help="the workload weights lambda, at least two distinct numbers in [0, 1e6]: those "
+        "evaluated (conditioned; inside every scenario's range; default: evenly spaced over "
+        "it) or trained (per-weight; default: "
         + ",".join(f"{w:g}" for w in LEARNED_FRONT_WEIGHTS)
         + "; --quick: "
         + ",".join(f"{w:g}" for w in QUICK_WEIGHTS)
@@ -180,8 +198,9 @@ def add_learned_front(studies: Any, lists: HelpLists) -> None:
         "--timesteps",
         type=positive_int,
         default=None,
-        help=f"robot-steps of training per policy, an integer >= 1, rounded up to whole PPO "
-        f"rollouts (default: {LEARNED_FRONT_TIMESTEPS:,}; --quick: {QUICK_TIMESTEPS:,})",
+        help="robot-steps of training per policy, an integer >= 1, rounded up to whole PPO "
+        f"rollouts (default: {LEARNED_FRONT_CONDITIONED_TIMESTEPS:,} per conditioned policy, "
+        f"{LEARNED_FRONT_TIMESTEPS:,} per weight; --quick: {QUICK_TIMESTEPS:,})",
     )
     parser.add_argument(
         "--no-ev-front",
@@ -429,23 +448,30 @@ def _sensitivity(args: argparse.Namespace, console: Console) -> dict[str, Any]:
 
 def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]:
     from regret_search_env.experiments.studies.learned_front import (
-        LEARNED_FRONT_TIMESTEPS,
-        LEARNED_FRONT_WEIGHTS,
+        LEARNED_FRONT_POINTS,
+        QUICK_POINTS,
         QUICK_TIMESTEPS,
         QUICK_WEIGHTS,
+        SELECTION_MAX_WEIGHTS,
         run_learned_front,
     )
+    from regret_search_env.training.conditioned import fold_weight
     from regret_search_env.training.sb3 import train
 
     quick = args.quick
+    per_weight = args.recipe == "per-weight"
     return run_learned_front(
         train,
         args.out,
         scenarios=scenarios(args),
-        weights=args.weights or (QUICK_WEIGHTS if quick else LEARNED_FRONT_WEIGHTS),
-        timesteps=args.timesteps or (QUICK_TIMESTEPS if quick else LEARNED_FRONT_TIMESTEPS),
+        weights=args.weights or (QUICK_WEIGHTS if quick and per_weight else None),
+        timesteps=args.timesteps or (QUICK_TIMESTEPS if quick else None),
         n_envs=2 if quick else 4,
         ev_front=not args.no_ev_front,
+        recipe=args.recipe,
+        fold=fold_weight,
+        points=QUICK_POINTS if quick else LEARNED_FRONT_POINTS,
+        max_weights=QUICK_POINTS if quick else SELECTION_MAX_WEIGHTS,
         **common_kwargs(args, console),
     )
 

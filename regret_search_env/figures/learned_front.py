@@ -20,6 +20,17 @@ MARKERS = {
 }
 
 
+#: Up to this many policies every point is labelled with its ``lambda``; beyond it (a
+#: weight-conditioned policy evaluated at many weights) only the front's vertices are.
+MAX_LABELS = 15
+
+
+def _label(policy: dict[str, Any], seeds: set[Any]) -> str:
+    """``0.15`` (or ``0.15 s1`` when the policies come from several training seeds)."""
+    text = f"{policy['workload_weight']:g}"
+    return f"{text} s{policy['train_seed']}" if len(seeds) > 1 else text
+
+
 def _errorbar(ax: Any, m: dict[str, Any], **style: Any) -> None:
     """A point at (services, found) with its 95% intervals."""
     x, x_lo, x_hi = interval_errors(m["human_services"])
@@ -68,14 +79,19 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
         pols = r["policies"]
         xs = [p["human_services"]["mean"] for p in pols]
         ys = [p["objects_found_pct"]["mean"] for p in pols]
-        by_weight = {p["workload_weight"]: p for p in pols}
-        front = [by_weight[w] for w in r.get("front", [p["workload_weight"] for p in pols])]
+        by_team = {p["team"]: p for p in pols}
+        front = [by_team[t] for t in r.get("front", [p["team"] for p in pols])]
         ax.plot(
             [p["human_services"]["mean"] for p in front],
             [p["objects_found_pct"]["mean"] for p in front],
             color="#ff7f0e",
             lw=1.8,
-            label="learned front (PPO, found - lambda x services)",
+            label="learned front (PPO, found - lambda x services)"
+            + (
+                ", one policy conditioned on lambda"
+                if summary.get("recipe") == "conditioned"
+                else ""
+            ),
         )
         on_front = {id(p) for p in front}
         span_x = (max(xs) - min(xs)) or 1.0
@@ -84,13 +100,19 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
         for p in sorted(pols, key=lambda p: id(p) in on_front):  # the front's drawn on top
             face = "#ff7f0e" if id(p) in on_front else "white"
             _errorbar(ax, p, color="#ff7f0e", marker="o", ms=5, mfc=face)
-        for p, x, y in zip(pols, xs, ys, strict=True):
+        seeds = {p.get("train_seed") for p in pols}
+        labelled = [
+            (p, x, y)
+            for p, x, y in zip(pols, xs, ys, strict=True)
+            if len(pols) <= MAX_LABELS or id(p) in on_front
+        ]
+        for p, x, y in labelled:
             for gx, gy, names in groups:
                 if abs(x - gx) / span_x < 0.04 and abs(y - gy) / span_y < 0.04:
-                    names.append(f"{p['workload_weight']:g}")
+                    names.append(_label(p, seeds))
                     break
             else:
-                groups.append((x, y, [f"{p['workload_weight']:g}"]))
+                groups.append((x, y, [_label(p, seeds)]))
         for x, y, names in groups:
             ax.annotate(
                 "lambda " + ", ".join(names),
@@ -124,8 +146,8 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
             fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False, ncol=2
         )
     fig.suptitle(
-        f"Learned front: PPO per workload weight lambda ({summary['seeds']['count']} evaluation "
-        "seeds, 95% CIs)",
+        f"Learned front: PPO evaluated per workload weight lambda ({summary['seeds']['count']} "
+        "evaluation seeds, 95% CIs)",
         fontsize=11,
     )
     return save_figure(fig, path)

@@ -1,23 +1,29 @@
 """The ``learned-front`` study: PPO policies trained for the trade-off, as a front.
 
-For each paper scenario and each workload weight ``lambda`` (:data:`LEARNED_FRONT_WEIGHTS`)
-one SB3 PPO policy, shared by the ten robots, is trained on ``found - lambda * services``
-(:func:`regret_search_env.training.sb3.train` with ``workload_weight=lambda``, the team's
-mean reward as every robot's signal, the hyper-parameters :data:`LEARNED_FRONT_HYPER`,
-:data:`LEARNED_FRONT_TIMESTEPS` robot-steps each). ``lambda`` is the objects a team should
-give up to spare the human one service. In ``high_accuracy_low_cost`` the ``never`` team
-finds about a fifth of the objects without asking and the ``always`` team about three
-quarters with some 360 services: the average service is worth about ``0.14`` objects, those
-beyond ``always`` (the regret team's 670 services for 91 %) about ``0.06``; in
-``low_accuracy_high_cost`` ``always``'s 62 services find 6 points more than ``never``,
-about ``0.1`` objects each. The policies are trained and evaluated with the expected-value
-station (:data:`LEARNED_FRONT_STATION`), the station of those teams. Trained with these
-settings the ``high_accuracy_low_cost`` policies play the ``always`` team's episodes
-exactly at most weights up to ``0.14``, ask a little less (340 services, 70.2 %) at ``0.1 ..
-0.16`` and never ask from ``0.17``; in ``low_accuracy_high_cost`` they ask on most readings
-at ``0`` (153 services), play ``ev``'s episodes at ``0.07`` and ``always``'s at ``0.02 ..
-0.085``, and are never served from ``0.1``. So the weights (:data:`LEARNED_FRONT_WEIGHTS`)
-are dense in ``0.05 .. 0.17``, where the policies change, and reach ``0.5``.
+Two recipes train SB3 PPO policies, shared by the ten robots, on ``found - lambda *
+services`` (the team's mean reward as every robot's signal, the hyper-parameters
+:data:`LEARNED_FRONT_HYPER`, the expected-value station :data:`LEARNED_FRONT_STATION`, the
+station of ``never``, ``always`` and ``random``). ``lambda`` is the objects a team should
+give up to spare the human one service.
+
+* ``"conditioned"`` (the default, :func:`train_conditioned`): per paper scenario and
+  training seed (:data:`LEARNED_FRONT_TRAIN_SEEDS`) one policy that sees the weight, an
+  observation entry (:data:`regret_search_env.training.slots.WEIGHT_FIELD`), trained with
+  ``lambda`` drawn per episode over the scenario's range (:data:`LEARNED_FRONT_RANGES`:
+  from 0 to twice the weight beyond which the optimum over EV's front is ``never``, so the
+  range holds every weight at which that optimum moves and as wide a band where the policy
+  should learn not to ask), :data:`LEARNED_FRONT_CONDITIONED_TIMESTEPS` robot-steps each.
+  It is evaluated at weights chosen along the workload axis on selection worlds
+  (:func:`select_weights`: 11 evenly spaced, then more where the services jump, at most
+  :data:`SELECTION_MAX_WEIGHTS`), each the network with the weight folded into its first
+  layer (:func:`regret_search_env.training.conditioned.fold_weight`), an ordinary policy;
+* ``"per-weight"`` (:func:`train_policies`): one policy per weight of
+  :data:`LEARNED_FRONT_WEIGHTS`, :data:`LEARNED_FRONT_TIMESTEPS` robot-steps each, trained
+  with ``workload_weight=lambda``. Its policies are all-or-nothing: the stochastic policy
+  asks on "present" readings with a probability that falls with ``lambda`` but hardly
+  depends on the reading, and the greedy policy evaluated asks on all of them (340
+  services in ``high_accuracy_low_cost``) or on none, the switch between ``0.16`` and
+  ``0.17`` (docs/guide/learned.md, "The learned front").
 
 Every policy is evaluated as the team ``learned:PATH`` on the evaluation seeds, with the
 analytic teams (``regret``, ``ev``, ``never``, ``always``, ``random``) and the
@@ -58,10 +64,15 @@ renamed when complete, so an interrupted training leaves no half policy; a polic
 one with other options is retrained. The benches resume as every bench does (a policy
 retrained changes its digest, so its old episodes are not mixed in).
 
+With several training seeds the summary also gives each seed's own front against the
+baselines (``by_train_seed``).
+
 Output (``regret-search study learned-front --out DIR``)::
 
-    DIR/policies/<scenario>/lambda=<L>/   each policy (policy.npz, metadata.json,
-                                          training.json: wall and CPU seconds)
+    DIR/policies/<scenario>/conditioned-seed=<K>/ a weight-conditioned policy (17 inputs)
+    DIR/policies/<scenario>/seed=<K>/lambda=<L>/  it folded at lambda = L
+    DIR/policies/<scenario>/lambda=<L>/   each policy of --recipe per-weight (policy.npz,
+                                          metadata.json, training.json: wall and CPU seconds)
     DIR/bench/<scenario>/learned-<digest>/ the policies (resumable; another set of weights or
                                           a retrained policy: another digest, a new bench)
     DIR/bench/<scenario>/analytic/        the analytic teams and EV's front (resumable)
@@ -71,40 +82,63 @@ Output (``regret-search study learned-front --out DIR``)::
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
-
-from rich.console import Console
 
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
 from regret_search_env.experiments.studies.learned_front_table import learned_front_table
+from regret_search_env.experiments.studies.learned_front_training import (
+    LEARNED_FRONT_HYPER,
+    LEARNED_FRONT_POINTS,
+    LEARNED_FRONT_STATION,
+    LEARNED_FRONT_TRAIN_SEEDS,
+    SELECTION_MAX_WEIGHTS,
+    conditioned_dir,
+    conditioned_weights,
+    folded_dir,
+    policy_dir,
+    select_weights,
+    train_conditioned,
+    train_policies,
+    training_options,
+    weight_services,
+)
 
 __all__ = [
     "ANALYTIC_TEAMS",
+    "LEARNED_FRONT_CONDITIONED_TIMESTEPS",
     "LEARNED_FRONT_HYPER",
+    "LEARNED_FRONT_POINTS",
+    "LEARNED_FRONT_RANGES",
     "LEARNED_FRONT_SCENARIOS",
     "LEARNED_FRONT_STATION",
     "LEARNED_FRONT_TIMESTEPS",
+    "LEARNED_FRONT_TRAIN_SEEDS",
     "LEARNED_FRONT_WEIGHTS",
+    "QUICK_POINTS",
     "QUICK_TIMESTEPS",
     "QUICK_WEIGHTS",
+    "RECIPES",
+    "SELECTION_MAX_WEIGHTS",
     "best_analytic",
+    "conditioned_dir",
+    "conditioned_weights",
+    "folded_dir",
     "front_comparisons",
     "learned_bench",
     "learned_front",
     "learned_front_table",
     "policy_dir",
     "run_learned_front",
+    "select_weights",
+    "train_conditioned",
     "train_policies",
     "training_options",
+    "weight_services",
 ]
 
 #: The workload weights ``lambda`` of the front (see the module docstring for the range).
@@ -113,19 +147,29 @@ LEARNED_FRONT_WEIGHTS: tuple[float, ...] = (
 )  # fmt: skip
 #: The weights of ``--quick``.
 QUICK_WEIGHTS: tuple[float, ...] = (0.0, 0.5)
+#: The range of workload weights of the weight-conditioned policy of each paper scenario
+#: (the default recipe): from 0 to twice (rounded down to a hundredth) the weight beyond which
+#: the optimum of ``found - lambda * services`` over EV's front (the ``ev_cw<F>`` teams and
+#: ``ev``, 30 evaluation seeds) is the ``never`` team: 0.1905 in ``high_accuracy_low_cost``
+#: and 0.1012 in ``low_accuracy_high_cost`` (the steepest slope from ``never`` to a point of
+#: that front). Below that weight the optimum moves along the front; above it, in a band as
+#: wide, the policy should learn not to ask (with 1.3 times that weight, 0.13, the
+#: ``low_accuracy_high_cost`` policy of either training seed asked the same at every weight).
+LEARNED_FRONT_RANGES: dict[str, tuple[float, float]] = {
+    "high_accuracy_low_cost": (0.0, 0.38),
+    "low_accuracy_high_cost": (0.0, 0.2),
+}
+#: Weights of ``--quick`` (no more are added).
+QUICK_POINTS = 3
+#: Robot-steps of the weight-conditioned policy of each scenario (rounded up to whole
+#: rollouts: 2,007,040).
+LEARNED_FRONT_CONDITIONED_TIMESTEPS = 2_000_000
+#: The study's recipes: one weight-conditioned policy per scenario (the default), or one
+#: policy per weight.
+RECIPES = ("conditioned", "per-weight")
 #: Robot-steps of experience per policy by default (rounded up to whole PPO rollouts of
 #: 1,024 steps x 4 copies x 10 robots = 40,960 robot-steps: 1,024,000).
 LEARNED_FRONT_TIMESTEPS = 1_000_000
-#: PPO's hyper-parameters over the trainer's defaults (``PPO_DEFAULTS`` of
-#: ``regret_search_env.training.sb3``): advantages from the returns collected to the end of
-#: each rollout of 1,024 steps (``gae_lambda = 1``: no bootstrapping inside it), discounted by
-#: ``gamma = 0.999``; the settings with which PPO trained on the mission cost learned the best
-#: analytic team of each paper scenario (docs/guide/learned.md, "Shipped policies").
-LEARNED_FRONT_HYPER: dict[str, Any] = {"gamma": 0.999, "gae_lambda": 1.0, "n_steps": 1024}
-#: The station the policies are trained and evaluated with: the expected-value station of the
-#: ``never``, ``always`` and ``random`` teams, so that a policy and those teams differ only in
-#: the robots' decisions (as for the shipped policies).
-LEARNED_FRONT_STATION = "ev"
 #: Robot-steps per policy of ``--quick``.
 QUICK_TIMESTEPS = 5_000
 #: The paper scenarios.
@@ -136,39 +180,6 @@ ANALYTIC_TEAMS = ("regret", "ev", "never", "always", "random")
 #: of the main bench).
 PRESETS = ("calibrated", "yg")
 X_METRIC, Y_METRIC, COST = "human_services", "objects_found_pct", "mission_cost"
-
-
-def policy_dir(out: str | Path, scenario: str, weight: float) -> Path:
-    """Where the policy of ``scenario`` and ``lambda = weight`` lives in the study ``out``."""
-    return Path(out) / "policies" / scenario / f"lambda={weight:g}"
-
-
-def training_options(
-    scenario: str,
-    weight: float,
-    timesteps: int,
-    seed: int,
-    n_envs: int,
-    hyper: Mapping[str, Any] | None = None,
-) -> dict[str, Any]:
-    """The options a policy is trained with, as its ``metadata.json`` records them.
-
-    ``hyper`` (default :data:`LEARNED_FRONT_HYPER`) are the PPO hyper-parameters set over the
-    trainer's defaults. A policy whose metadata holds the same values (each of ``hyper``
-    read from its recorded ``hyperparameters``) is reused (:func:`train_policies`).
-    """
-    hyper = LEARNED_FRONT_HYPER if hyper is None else hyper
-    return {
-        "algo": "ppo",
-        "scenario": scenario,
-        "station": LEARNED_FRONT_STATION,
-        "workload_weight": float(weight),
-        "credit": "team",
-        "timesteps_requested": int(timesteps),
-        "seed": int(seed),
-        "n_envs": int(n_envs),
-        "hyper": dict(sorted(hyper.items())),
-    }
 
 
 def learned_bench(learned: Sequence[tuple[float, str]]) -> str:
@@ -187,138 +198,6 @@ def learned_bench(learned: Sequence[tuple[float, str]]) -> str:
         path = team.removeprefix("learned:")
         digest.update(f"{w!r}:{policy_digest(path)}\n".encode())
     return f"learned-{digest.hexdigest()[:12]}"
-
-
-def _recorded_options(path: Path, hyper_keys: Sequence[str]) -> dict[str, Any] | None:
-    """The training options recorded in ``path/metadata.json`` (``None``: no policy).
-
-    ``hyper_keys``: the hyper-parameters to read back from its ``hyperparameters``.
-    """
-    try:
-        meta = json.loads((path / "metadata.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    weight = meta.get("workload_weight")
-    recorded = meta.get("hyperparameters") or {}
-    return {
-        "algo": meta.get("algo"),
-        "scenario": meta.get("scenario"),
-        "station": meta.get("station"),
-        "workload_weight": None if weight is None else float(weight),
-        "credit": meta.get("credit"),
-        "timesteps_requested": meta.get("timesteps_requested"),
-        "seed": meta.get("seed"),
-        "n_envs": recorded.get("n_envs"),
-        "hyper": {k: recorded.get(k) for k in sorted(hyper_keys)},
-    }
-
-
-def _train_one(job: tuple[Callable[..., Any], str, dict[str, Any]]) -> dict[str, Any]:
-    """Train one policy (``job``: trainer, path, options) elsewhere, then move it to ``path``.
-
-    The policy is trained into a temporary directory beside ``path`` and renamed when
-    complete. Runs in a worker process (or in this one for ``jobs = 1``): one torch thread, the
-    environments stepped in this process, so the CPU seconds measured here are the policy's.
-    Returns its ``training.json``.
-    """
-    train, target, options = job[0], Path(job[1]), job[2]
-
-    partial = target.with_name(f".{target.name}.partial")
-    if partial.exists():
-        shutil.rmtree(partial)
-    wall, cpu = time.perf_counter(), time.process_time()
-    model = train(
-        "ppo",
-        options["scenario"],
-        options["station"],
-        timesteps=options["timesteps_requested"],
-        seed=options["seed"],
-        out=partial,
-        n_envs=options["n_envs"],
-        credit=options["credit"],
-        workload_weight=options["workload_weight"],
-        hyper=dict(options["hyper"]),
-        checkpoint_freq=0,
-        progress_bar=False,
-        torch_threads=1,
-        command="regret-search study learned-front",
-    )
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    steps = int(model.num_timesteps)
-    record = {
-        "robot_steps": steps,
-        "wall_seconds": wall,
-        "cpu_seconds": cpu,
-        "robot_steps_per_second": steps / wall if wall > 0 else 0.0,
-    }
-    (partial / "training.json").write_text(json.dumps(record, indent=2), encoding="utf-8")
-    if target.exists():
-        shutil.rmtree(target)
-    os.replace(partial, target)
-    return record
-
-
-def train_policies(
-    trainer: Callable[..., Any],
-    out: str | Path,
-    scenarios: Sequence[str],
-    weights: Sequence[float],
-    timesteps: int,
-    seed: int = 0,
-    n_envs: int = 4,
-    jobs: int = 1,
-    console: Console | None = None,
-    hyper: Mapping[str, Any] | None = None,
-) -> dict[str, dict[float, dict[str, Any]]]:
-    """Train (or reuse) the policy of every scenario and weight; their training records.
-
-    ``trainer`` is :func:`regret_search_env.training.sb3.train` (passed in: the tools do not
-    import each other, and the CLI, which may, hands it over). Returns ``{scenario:
-    {weight: training.json + {"path", "trained"}}}`` (``trained``: whether this call
-    trained it). ``jobs > 1`` trains that many policies at a time, each in its own process
-    with one torch thread. ``hyper``: PPO's hyper-parameters over the trainer's defaults
-    (``None``: :data:`LEARNED_FRONT_HYPER`).
-    """
-    todo: list[tuple[Callable[..., Any], str, dict[str, Any]]] = []
-    for s in scenarios:
-        for w in weights:
-            path = policy_dir(out, s, w)
-            options = training_options(s, w, timesteps, seed, n_envs, hyper)
-            recorded = _recorded_options(path, options["hyper"])
-            if recorded == options and (path / "training.json").is_file():
-                continue
-            if recorded is not None and console is not None:
-                console.print(f"{path}/: trained with other options, retraining")
-            todo.append((trainer, str(path), options))
-    if console is not None and todo:
-        console.print(f"training {len(todo)} PPO policies ({jobs} at a time)")
-    done: set[str] = set()
-    if jobs > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            for path, record in zip((j[1] for j in todo), pool.map(_train_one, todo), strict=True):
-                done.add(path)
-                _report(console, path, record)
-    else:
-        for job in todo:
-            record = _train_one(job)
-            done.add(job[1])
-            _report(console, job[1], record)
-    result: dict[str, dict[float, dict[str, Any]]] = {}
-    for s in scenarios:
-        result[s] = {}
-        for w in weights:
-            path = policy_dir(out, s, w)
-            record = json.loads((path / "training.json").read_text(encoding="utf-8"))
-            result[s][w] = {**record, "path": str(path), "trained": str(path) in done}
-    return result
-
-
-def _report(console: Console | None, path: str, record: Mapping[str, Any]) -> None:
-    if console is not None:
-        console.print(
-            f"{path}/: {record['robot_steps']:,} robot-steps in {record['wall_seconds']:.1f} s "
-            f"({record['robot_steps_per_second']:,.0f} robot-steps/s)"
-        )
 
 
 def best_analytic(runs: Sequence[dict[str, Any]], scenario: str) -> str:
@@ -453,13 +332,19 @@ def run_learned_front(
     n_seeds: int = 30,
     first_seed: int = EVALUATION_SEEDS.start,
     scenarios: Sequence[str] = LEARNED_FRONT_SCENARIOS,
-    weights: Sequence[float] = LEARNED_FRONT_WEIGHTS,
-    timesteps: int = LEARNED_FRONT_TIMESTEPS,
+    weights: Sequence[float] | None = None,
+    timesteps: int | None = None,
     train_seed: int = 0,
     n_envs: int = 4,
     ev_front: bool = True,
     options: RunOptions | None = None,
     hyper: Mapping[str, Any] | None = None,
+    recipe: str = "conditioned",
+    fold: Callable[..., Any] | None = None,
+    ranges: Mapping[str, tuple[float, float]] | None = None,
+    points: int = LEARNED_FRONT_POINTS,
+    max_weights: int = SELECTION_MAX_WEIGHTS,
+    train_seeds: Sequence[int] = LEARNED_FRONT_TRAIN_SEEDS,
 ) -> dict[str, Any]:
     """Train (or reuse) the policies, run (or resume) the benches; write and return the summary.
 
@@ -475,8 +360,13 @@ def run_learned_front(
         first_seed: The first evaluation seed.
         scenarios: The scenarios (default: both paper scenarios).
         weights: The workload weights ``lambda``, distinct numbers in ``[0, 1e6]`` (at
-            least two: a front).
-        timesteps: Robot-steps of training per policy (>= 1; rounded up to whole rollouts).
+            least two: a front): those trained (``"per-weight"``; ``None``:
+            :data:`LEARNED_FRONT_WEIGHTS`) or those the conditioned policy is evaluated at,
+            inside every scenario's range (``None``: ``points`` weights over each range,
+            :func:`conditioned_weights`).
+        timesteps: Robot-steps of training per policy (>= 1; rounded up to whole rollouts;
+            ``None``: :data:`LEARNED_FRONT_TIMESTEPS` per weight, or
+            :data:`LEARNED_FRONT_CONDITIONED_TIMESTEPS` per conditioned policy).
         train_seed: The training seed of every policy.
         n_envs: Environment copies per training (1 to 64).
         ev_front: Whether EV's front (``ev`` deciding with ``F c_w``) runs in the benches.
@@ -485,10 +375,22 @@ def run_learned_front(
             trains that many policies at a time; ``None``: its defaults).
         hyper: PPO's hyper-parameters over the trainer's defaults, recorded with each
             policy (``None``: :data:`LEARNED_FRONT_HYPER`; ``{}``: the trainer's defaults).
+        recipe: ``"conditioned"`` (one weight-conditioned policy per scenario, trained over
+            its range, :func:`train_conditioned`) or ``"per-weight"`` (one policy per weight,
+            :func:`train_policies`).
+        fold: :func:`regret_search_env.training.conditioned.fold_weight` (``"conditioned"``
+            only; passed in like ``trainer``).
+        ranges: ``{scenario: (lo, hi)}``, the conditioned policies' ranges (``None``:
+            :data:`LEARNED_FRONT_RANGES`).
+        points: Weights of the first grid over each range when ``weights`` is ``None``
+            (>= 2; :func:`select_weights` adds more, up to ``max_weights``).
+        max_weights: The most weights :func:`select_weights` evaluates a policy at.
+        train_seeds: The training seeds of the conditioned policies (one policy per scenario
+            and seed; ``train_seed`` is the per-weight recipe's).
 
     Raises:
-        ValueError: Naming the argument, for an unknown scenario, a bad weight, seed, size
-            or hyper-parameter mapping.
+        ValueError: Naming the argument, for an unknown scenario, a bad weight, seed, size,
+            recipe, range or hyper-parameter mapping.
     """
     from regret_search_env.env.config import SCENARIOS
     from regret_search_env.experiments.bench import BenchSpec
@@ -501,10 +403,40 @@ def run_learned_front(
         raise fail("scenarios", scenarios, "at least one of " + ", ".join(SCENARIOS))
     for s in scenarios:
         check_choice("scenario", s, tuple(SCENARIOS))
-    weights = tuple(float(check_real("weights", w, low=0.0, high=1e6)) for w in weights)
-    if len(weights) < 2 or len(set(weights)) != len(weights):
-        raise fail("weights", weights, "at least two distinct numbers in [0, 1e6]")
-    weights = tuple(sorted(weights))
+    check_choice("recipe", recipe, RECIPES)
+    conditioned = recipe == "conditioned"
+    if weights is not None:
+        weights = tuple(float(check_real("weights", w, low=0.0, high=1e6)) for w in weights)
+        if len(weights) < 2 or len(set(weights)) != len(weights):
+            raise fail("weights", weights, "at least two distinct numbers in [0, 1e6]")
+        weights = tuple(sorted(weights))
+    weight_ranges: dict[str, tuple[float, float]] = {}
+    by_scenario: dict[str, tuple[float, ...]] = {}
+    if conditioned:
+        if not callable(fold):
+            raise fail("fold", fold, "the function that folds a weight into a policy")
+        check_int("points", points, low=2)
+        check_int("max_weights", max_weights, low=points)
+        given = LEARNED_FRONT_RANGES if ranges is None else ranges
+        for s in scenarios:
+            if s not in given:
+                raise fail("ranges", dict(given), f"a range of weights for {s}")
+            lo, hi = (float(x) for x in given[s])
+            if not 0.0 <= lo < hi <= 1e6:
+                raise fail(f"ranges[{s!r}]", given[s], "(lo, hi) with 0 <= lo < hi <= 1e6")
+            weight_ranges[s] = (lo, hi)
+            if weights is not None and not all(lo <= w <= hi for w in weights):
+                raise fail("weights", weights, f"weights in {s}'s range [{lo:g}, {hi:g}]")
+        timesteps = LEARNED_FRONT_CONDITIONED_TIMESTEPS if timesteps is None else timesteps
+        train_seeds = tuple(train_seeds)
+        if not train_seeds or len(set(train_seeds)) != len(train_seeds):
+            raise fail("train_seeds", train_seeds, "distinct integers >= 0, at least one")
+        for seed in train_seeds:
+            check_int("train_seeds", seed, low=0)
+    else:
+        weights = weights or LEARNED_FRONT_WEIGHTS
+        by_scenario = {s: weights for s in scenarios}
+        timesteps = LEARNED_FRONT_TIMESTEPS if timesteps is None else timesteps
     check_int("timesteps", timesteps, low=1)
     check_int("n_envs", n_envs, low=1, high=64)
     check_int("seeds", n_seeds, low=1)
@@ -513,18 +445,44 @@ def run_learned_front(
     hyper = dict(LEARNED_FRONT_HYPER if hyper is None else hyper)
     options = RunOptions.of(options)
     start = time.perf_counter()
-    trained = train_policies(
-        trainer,
-        out,
-        scenarios,
-        weights,
-        timesteps,
-        train_seed,
-        n_envs,
-        jobs=options.workers,
-        console=options.console,
-        hyper=hyper,
-    )
+    records: dict[str, list[dict[str, Any]]]
+    if conditioned:
+        assert fold is not None
+        records = train_conditioned(
+            trainer,
+            fold,
+            out,
+            weight_ranges,
+            None if weights is None else {s: weights for s in scenarios},
+            timesteps,
+            train_seeds,
+            n_envs,
+            jobs=options.workers,
+            console=options.console,
+            hyper=hyper,
+            points=points,
+            max_weights=max_weights,
+        )
+        by_scenario = {
+            s: tuple(sorted({r["workload_weight"] for r in records[s]})) for s in scenarios
+        }
+    else:
+        trained = train_policies(
+            trainer,
+            out,
+            scenarios,
+            by_scenario[scenarios[0]],
+            timesteps,
+            train_seed,
+            n_envs,
+            jobs=options.workers,
+            console=options.console,
+            hyper=hyper,
+        )
+        records = {
+            s: [{**trained[s][w], "train_seed": train_seed, "workload_weight": w} for w in weights]
+            for s in scenarios
+        }
     training_call = time.perf_counter() - start
     ev_curve = [(f, t) for f, t in curve_teams() if t != "ev"] if ev_front else []
     full_curve = curve_teams() if ev_front else []
@@ -533,7 +491,7 @@ def run_learned_front(
     learned: dict[str, list[tuple[float, str]]] = {}
     analytic_bench = "analytic" if ev_front else "analytic-no-ev-front"
     for s in scenarios:
-        learned[s] = [(w, f"learned:{trained[s][w]['path']}") for w in weights]
+        learned[s] = [(r["workload_weight"], f"learned:{r['path']}") for r in records[s]]
         variants[f"bench/{s}/{learned_bench(learned[s])}"] = BenchSpec(
             scenarios=(s,), teams=tuple(t for _, t in learned[s]), **kw
         )
@@ -555,6 +513,21 @@ def run_learned_front(
             f"regret ({p})": next(iter(summarise(r)))["metrics"] for p, r in preset_runs.items()
         }
         comparisons = front_comparisons(main, preset_runs, s, learned[s], full_curve)
+        by_train_seed: dict[str, Any] = {}
+        seeds_here = sorted({r["train_seed"] for r in records[s]})
+        if len(seeds_here) > 1:  # each seed's own front against the baselines
+            for seed in seeds_here:
+                own = [
+                    lt
+                    for lt, r in zip(learned[s], records[s], strict=True)
+                    if r["train_seed"] == seed
+                ]
+                c = front_comparisons(main, {}, s, own, [])
+                by_train_seed[str(seed)] = {
+                    "front": [t for _, t in c["front"]],
+                    "points": {b: c["points"][b] for b in c["dominates"]},
+                    "dominates": c["dominates"],
+                }
 
         def stat(m: Mapping[str, Any]) -> dict[str, Any]:
             return {
@@ -562,11 +535,11 @@ def run_learned_front(
             }
 
         policies = []
-        for w, team in learned[s]:
-            record = trained[s][w]
+        for (w, team), record in zip(learned[s], records[s], strict=True):
             policies.append(
                 {
                     "workload_weight": w,
+                    "train_seed": record["train_seed"],
                     "team": team,
                     **stat(rows[team]),
                     "training": {
@@ -579,6 +552,7 @@ def run_learned_front(
                         )
                     },
                     "trained_now": record["trained"],
+                    "selection_services": record.get("selection_services"),
                     "on_front": any(t == team for _, t in comparisons["front"]),
                     "vs_ev_front": comparisons["policies"].get(team),
                     "cost_vs_best": comparisons["cost_vs_best"][team],
@@ -591,26 +565,34 @@ def run_learned_front(
             "analytic": analytic,
             "presets": {name: stat(m) for name, m in preset_rows.items()},
             "ev_front": [{"factor": f, "team": t, **stat(rows[t])} for f, t in full_curve],
-            "front": [w for w, _ in comparisons["front"]],
+            "front": [t for _, t in comparisons["front"]],
+            "by_train_seed": by_train_seed,
             "points": comparisons["points"],
             "best_analytic": comparisons["best_analytic"],
             "dominates": comparisons["dominates"],
         }
-    training_wall = sum(trained[s][w]["wall_seconds"] for s in scenarios for w in weights)
+    # Each training once (a conditioned policy's record is shared by its weights).
+    trainings = {r.get("conditioned", r["path"]): r for s in scenarios for r in records[s]}
+    training_wall = sum(r["wall_seconds"] for r in trainings.values())
     summary = {
         "study": "learned-front",
         "seeds": {"first": first_seed, "count": n_seeds, **EVALUATION_SEEDS.to_dict()},
         "scenarios": list(scenarios),
-        "weights": list(weights),
+        "recipe": recipe,
+        "weights": {s: list(by_scenario[s]) for s in scenarios},
         "training": {
+            "recipe": recipe,
+            "weight_ranges": {s: list(r) for s, r in weight_ranges.items()} or None,
             "algo": "ppo",
             "timesteps": timesteps,
-            "seed": train_seed,
+            "seed": train_seed if not conditioned else None,
+            "seeds": list(train_seeds) if conditioned else [train_seed],
             "n_envs": n_envs,
             "credit": "team",
             "station": LEARNED_FRONT_STATION,
             "hyper": hyper,
-            "signal": "found - lambda * services",
+            "signal": "found - lambda * services"
+            + (", lambda drawn per episode in the range" if conditioned else ""),
             "policy_wall_seconds": training_wall,
             "call_wall_seconds": training_call,
         },

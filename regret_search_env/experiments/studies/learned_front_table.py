@@ -47,12 +47,26 @@ def learned_front_table(summary: dict[str, Any]) -> str:
     from regret_search_env.experiments.studies.common import format_interval, seeds_line
 
     tr = summary["training"]
+    if tr.get("recipe") == "conditioned":
+        ranges = ", ".join(
+            f"{s} [{lo:g}, {hi:g}]" for s, (lo, hi) in (tr.get("weight_ranges") or {}).items()
+        )
+        policies = (
+            "One SB3 PPO policy per scenario conditioned on lambda (an observation entry; "
+            f"lambda drawn per episode in {ranges}), evaluated at each lambda below (the "
+            "weight folded into its first layer; one training per scenario, so the training "
+            f"columns repeat), {tr['timesteps']:,} robot-steps requested"
+        )
+    else:
+        policies = (
+            f"One SB3 PPO policy per scenario and lambda, {tr['timesteps']:,} robot-steps requested"
+        )
     parts = [
         "# The learned front: PPO trained on found - lambda x services",
         "",
-        f"{seeds_line(summary['seeds'])}; means [95% CI]. One SB3 PPO policy per scenario and "
-        f"lambda, {tr['timesteps']:,} robot-steps requested (whole rollouts of "
-        f"{tr['n_envs']} copies), training seed {tr['seed']}, station "
+        f"{seeds_line(summary['seeds'])}; means [95% CI]. {policies} (whole rollouts of "
+        f"{tr['n_envs']} copies), training seeds "
+        f"{', '.join(str(x) for x in tr.get('seeds') or [tr.get('seed')])}, station "
         f"{tr.get('station', 'regret')}, the team's mean reward as each robot's signal, PPO's "
         f"hyper-parameters {_hyper_text(tr.get('hyper') or {})}. "
         "Mission cost: negative, higher is better. The learned front: the policies on the "
@@ -68,15 +82,16 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         parts += [
             f"## {s}",
             "",
-            f"| lambda | front | services | found (%) | mission cost | - {best} (best analytic) | "
-            "robot-steps | wall s | CPU s | robot-steps/s | vs EV's front |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            f"| lambda | training seed | front | services | found (%) | mission cost | - {best} "
+            "(best analytic) | robot-steps | wall s | CPU s | robot-steps/s | vs EV's front |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for p in r["policies"]:
             t = p["training"]
             ev = "-" if p["vs_ev_front"] is None else _verdict(p["vs_ev_front"], ": ")
             parts.append(
-                f"| {p['workload_weight']:g} | {'front' if p.get('on_front') else '-'} | "
+                f"| {p['workload_weight']:g} | {p.get('train_seed', tr.get('seed'))} | "
+                f"{'front' if p.get('on_front') else '-'} | "
                 f"{_cell(p[X_METRIC])} | {_cell(p[Y_METRIC])} | "
                 f"{_cell(p[COST], 0)} | {format_interval(p['cost_vs_best'])} | "
                 f"{t['robot_steps']:,} | {t['wall_seconds']:.1f} | {t['cpu_seconds']:.1f} | "
@@ -107,5 +122,16 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         ]
         for name, p in r["points"].items():
             parts.append(f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {_verdict(p)} |")
+        if r.get("by_train_seed"):
+            parts += [
+                "",
+                "Each training seed's policies alone (their own front):",
+                "",
+                "| training seed | baseline | verdict | its front - baseline (found %) |",
+                "|---|---|---|---|",
+            ]
+            for seed, c in r["by_train_seed"].items():
+                for name, p in c["points"].items():
+                    parts.append(f"| {seed} | {name} | {_verdict(p)} |")
         parts.append("")
     return "\n".join(parts)
