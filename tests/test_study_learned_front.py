@@ -12,6 +12,7 @@ from regret_search_env.cli import main
 from regret_search_env.experiments.studies.learned_front import (
     LEARNED_FRONT_HYPER,
     LEARNED_FRONT_RANGES,
+    SELECTION_SEED,
     best_analytic,
     conditioned_dir,
     conditioned_weights,
@@ -119,6 +120,55 @@ def test_the_front_is_the_upper_concave_envelope_of_the_policies() -> None:
         learned_front(policies, S, [(0.0, "nobody")])
 
 
+def selection(team: str, services: list[float], found: list[float], cost: float) -> list:
+    """Records of ``team`` on selection worlds (training seeds from SELECTION_SEED)."""
+    return [
+        {**r, "seed": SELECTION_SEED + i}
+        for i, r in enumerate(runs(team, services, found, cost=cost))
+    ]
+
+
+def test_the_front_is_chosen_on_the_selection_worlds_and_judged_on_the_evaluation_seeds() -> None:
+    # On the evaluation seeds "lucky" finds 70 % at 100 services, above l1 (60 %): it would be
+    # a vertex of the in-sample envelope. On the selection worlds it finds 40 %, under the
+    # segment from l5 to l0 (46.7 at 100 services): not a vertex of the held-out front, l1 is.
+    learned = [*LEARNED, (0.2, "lucky")]
+    lucky = runs("lucky", [100, 100, 90, 110], [69, 71, 70, 70], cost=-40)
+    random = runs("random", [100] * 4, [64, 66, 65, 65])
+    evaluation = FRONT + lucky + random + [r for r in ANALYTIC if r["team"] != "random"]
+    chosen = (
+        selection("l0", [300] * 4, [80] * 4, cost=-50)
+        + selection("l1", [100] * 4, [60] * 4, cost=-80)
+        + selection("l5", [0] * 4, [30] * 4, cost=-200)
+        + selection("lucky", [100] * 4, [40] * 4, cost=-90)
+    )
+    held_out = front_comparisons(evaluation, {}, S, learned, [], chosen)
+    in_sample = held_out["in_sample"]
+    assert held_out["front"] == [(0.5, "l5"), (0.1, "l1"), (0.0, "l0")]
+    assert in_sample["front"] == [(0.5, "l5"), (0.2, "lucky"), (0.0, "l0")]
+    # random at 100 services: 60 on the held-out front (l1's evaluation points), 70 in sample.
+    r_held, r_in = held_out["points"]["random"], in_sample["points"]["random"]
+    assert r_held["between"] == ["l5", "l1"] and r_held["lam"] == pytest.approx(1.0)
+    assert r_held["verdict"] == "beyond the curve" and not held_out["dominates"]["random"]
+    assert r_held["difference"]["mean"] == pytest.approx(-5.0)
+    assert r_in["verdict"] == "dominated" and in_sample["dominates"]["random"]
+    assert r_in["difference"]["mean"] == pytest.approx(5.0)
+    # always at 200: half-way from l1 to l0 (70 %) held out, from lucky to l0 (75 %) in sample.
+    assert held_out["points"]["always"]["curve_found"] == pytest.approx(70.0)
+    assert in_sample["points"]["always"]["curve_found"] == pytest.approx(75.0)
+    # The best mission cost: l0 on the selection worlds (-50 there), judged on the evaluation
+    # seeds against ev (-60 + i): +10; in sample lucky (-40 + i), +20.
+    assert held_out["best_analytic"] == "ev"
+    best = held_out["best_cost"]
+    assert best["team"] == "l0" and best["chosen_mean"] == pytest.approx(-48.5)
+    assert best["difference"]["mean"] == pytest.approx(10.0)
+    assert in_sample["best_cost"]["team"] == "lucky"
+    assert in_sample["best_cost"]["difference"]["mean"] == pytest.approx(20.0)
+    # Without selection worlds the choices are the in-sample ones.
+    alone = front_comparisons(evaluation, {}, S, learned, [])
+    assert alone["front"] == in_sample["front"] and alone["best_cost"]["team"] == "lucky"
+
+
 def test_mission_cost_is_compared_with_the_best_analytic_team_paired() -> None:
     records = FRONT + ANALYTIC
     assert best_analytic(records, S) == "ev"  # -60 + i: the highest mean
@@ -200,6 +250,7 @@ def test_a_policy_trained_with_other_hyper_parameters_is_retrained(tmp_path: Pat
         ({"ranges": {S: (0.2, 0.1)}, "scenarios": (S,)}, "ranges"),
         ({"ranges": {}, "scenarios": (S,)}, "ranges"),
         ({"points": 1}, "points"),
+        ({"selection_episodes": 1}, "selection_episodes"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:
@@ -364,9 +415,27 @@ def test_quick_conditioned_study_folds_one_policy_and_resumes(
         assert p["selection_services"] is not None and p["selection_services"] >= 0
     # Two trainings, each counted once however many weights it was folded at.
     assert summary["training"]["policy_wall_seconds"] == pytest.approx(walls)
-    assert set(summary["results"][S]["by_train_seed"]) == {"0", "1"}
-    assert "training seed" in (out / "table.md").read_text()
+    result = summary["results"][S]
+    assert set(result["by_train_seed"]) == {"0", "1"}
+    # Every folded policy played the same 4 selection worlds, recorded once each.
+    assert summary["selection"]["first"] == SELECTION_SEED and summary["selection"]["count"] == 4
+    log = out / "selection" / S / "runs.jsonl"
+    lines = log.read_text().splitlines()
+    assert len(lines) == 6 * 4
+    assert {json.loads(x)["seed"] for x in lines} == set(range(SELECTION_SEED, SELECTION_SEED + 4))
+    teams = {p["team"] for p in policies}
+    assert all(p["selection"]["human_services"] >= 0 for p in policies)
+    assert set(result["front"]) <= teams and set(result["in_sample"]["front"]) <= teams
+    assert result["best_cost"]["team"] in teams and result["best_cost"]["difference"]["n"] == 2
+    best = next(p for p in policies if p["team"] == result["best_cost"]["team"])
+    assert best["selection"]["mission_cost"] == max(
+        p["selection"]["mission_cost"] for p in policies
+    )
+    table = (out / "table.md").read_text()
+    assert "training seed" in table and "In sample (secondary" in table
     assert main(args) == 0
     again = json.loads(capsys.readouterr().out)
     assert again["run"]["episodes"] == 0
+    assert log.read_text().splitlines() == lines  # nothing played again
+    assert again["results"][S]["front"] == result["front"]
     assert not any(p["trained_now"] for p in again["results"][S]["policies"])

@@ -450,8 +450,10 @@ def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]
     from regret_search_env.experiments.studies.learned_front import (
         LEARNED_FRONT_POINTS,
         QUICK_POINTS,
+        QUICK_SELECTION_EPISODES,
         QUICK_TIMESTEPS,
         QUICK_WEIGHTS,
+        SELECTION_EVAL_EPISODES,
         SELECTION_MAX_WEIGHTS,
         run_learned_front,
     )
@@ -472,6 +474,7 @@ def _learned_front(args: argparse.Namespace, console: Console) -> dict[str, Any]
         fold=fold_weight,
         points=QUICK_POINTS if quick else LEARNED_FRONT_POINTS,
         max_weights=QUICK_POINTS if quick else SELECTION_MAX_WEIGHTS,
+        selection_episodes=QUICK_SELECTION_EPISODES if quick else SELECTION_EVAL_EPISODES,
         **common_kwargs(args, console),
     )
 

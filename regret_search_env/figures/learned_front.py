@@ -41,8 +41,10 @@ def _errorbar(ax: Any, m: dict[str, Any], **style: Any) -> None:
 def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
     """One panel per scenario: objects found (%) against human services.
 
-    The learned front joins the policies on it (the summary's ``front``, the upper concave
-    envelope, in the order of the services); every policy is a point labelled with its
+    The learned front joins the policies on it (the summary's ``front``: the vertices of the
+    upper concave envelope of the policies' points on the selection worlds, in the order of
+    their services there, each drawn at its evaluation point, so the line need not be
+    concave); every policy is a point labelled with its
     ``lambda`` (one label for policies that land on the same point; bars: 95% intervals
     over the seeds), hollow when it lies under the front; EV's front (``ev`` deciding with
     ``F c_w``, when the study ran it) is the dashed blue curve; the analytic teams and the
@@ -86,12 +88,8 @@ def plot_learned_front(summary: dict[str, Any], path: PathLike) -> Path:
             [p["objects_found_pct"]["mean"] for p in front],
             color="#ff7f0e",
             lw=1.8,
-            label="learned front (PPO, found - lambda x services)"
-            + (
-                ", one policy conditioned on lambda"
-                if summary.get("recipe") == "conditioned"
-                else ""
-            ),
+            label="learned front (PPO; vertices picked on selection worlds)"
+            + (", conditioned on lambda" if summary.get("recipe") == "conditioned" else ""),
         )
         on_front = {id(p) for p in front}
         span_x = (max(xs) - min(xs)) or 1.0

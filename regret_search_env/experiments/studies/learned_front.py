@@ -33,10 +33,21 @@ expected-value front of the ``front`` study (``ev`` deciding with ``F c_w``,
 policies, :func:`learned_bench`: a bench cannot take other teams later), the analytic teams
 and EV's front in another, the regret presets other than the default in a third.
 
+**Selection worlds, then evaluation seeds.** Every policy also plays
+:data:`SELECTION_EVAL_EPISODES` episodes on selection worlds (:func:`selection_runs`:
+training seeds from :data:`SELECTION_SEED` on, the same for every policy, paired), and the
+choices are made there: the front's vertices and the best policy by mission cost. The
+verdicts are measured on the evaluation seeds, which took no part in those choices. Taking
+the best of many noisy policies on the seeds that then judge them inflates the verdicts
+(the winner's curse); the envelope of the evaluation points is kept in the summary as
+``in_sample``, a secondary result.
+
 **The learned front** (:func:`learned_front`) is the upper concave envelope of the policies'
-points (mean services, mean found %), in the order of the services: a policy below the
-segment joining two others is left out, since a team that plays one of those two policies
-per episode, at random in the right proportion, finds more for the same mean workload. It
+points on the selection worlds (mean services, mean found %), in the order of the
+services: a policy below the segment joining two others is left out, since a team that
+plays one of those two policies per episode, at random in the right proportion, finds more
+for the same mean workload (the front is then drawn and judged at its vertices' evaluation
+points, interpolated between them). It
 is also what a linearly scalarised reward can reach: the policy that maximises ``found -
 lambda * services`` for some ``lambda`` is a vertex of that envelope, so a policy under it
 is one that the training of its ``lambda`` did not find. (The policies' order in
@@ -56,7 +67,9 @@ found % paired per seed, 95% interval):
   exactly 0), and the same holds for any analytic team that a policy learned exactly;
 * each learned policy against EV's front;
 * each policy's mission cost against the best analytic team's (the highest mean mission
-  cost among ``regret``, ``ev``, ``never``, ``always``, ``random``), paired per seed.
+  cost among ``regret``, ``ev``, ``never``, ``always``, ``random``), paired per seed; the
+  policy reported as the learned teams' best (``best_cost``) is the one of the highest mean
+  mission cost on the selection worlds.
 
 **Resuming.** A policy is trained into a temporary directory beside its final place and
 renamed when complete, so an interrupted training leaves no half policy; a policy whose
@@ -77,6 +90,8 @@ Output (``regret-search study learned-front --out DIR``)::
                                           a retrained policy: another digest, a new bench)
     DIR/bench/<scenario>/analytic/        the analytic teams and EV's front (resumable)
     DIR/bench/<scenario>/regret-<preset>/ the regret team with another preset
+    DIR/selection/<scenario>/runs.jsonl   every policy's episodes on the selection worlds
+                                          (keyed by the policy's digest; resumable)
     DIR/summary.json, DIR/table.md, DIR/learned_front.png
 """
 
@@ -90,18 +105,28 @@ from typing import Any
 from regret_search_env._validation import check_choice, check_int, check_real, fail
 from regret_search_env.experiments.options import RunOptions
 from regret_search_env.experiments.seeds import EVALUATION_SEEDS
+from regret_search_env.experiments.studies.learned_front_compare import (
+    ANALYTIC_TEAMS,
+    PRESETS,
+    best_analytic,
+    front_comparisons,
+    learned_front,
+)
 from regret_search_env.experiments.studies.learned_front_table import learned_front_table
 from regret_search_env.experiments.studies.learned_front_training import (
     LEARNED_FRONT_HYPER,
     LEARNED_FRONT_POINTS,
     LEARNED_FRONT_STATION,
     LEARNED_FRONT_TRAIN_SEEDS,
+    SELECTION_EVAL_EPISODES,
     SELECTION_MAX_WEIGHTS,
+    SELECTION_SEED,
     conditioned_dir,
     conditioned_weights,
     folded_dir,
     policy_dir,
     select_weights,
+    selection_runs,
     train_conditioned,
     train_policies,
     training_options,
@@ -120,10 +145,13 @@ __all__ = [
     "LEARNED_FRONT_TRAIN_SEEDS",
     "LEARNED_FRONT_WEIGHTS",
     "QUICK_POINTS",
+    "QUICK_SELECTION_EPISODES",
     "QUICK_TIMESTEPS",
     "QUICK_WEIGHTS",
     "RECIPES",
+    "SELECTION_EVAL_EPISODES",
     "SELECTION_MAX_WEIGHTS",
+    "SELECTION_SEED",
     "best_analytic",
     "conditioned_dir",
     "conditioned_weights",
@@ -135,6 +163,7 @@ __all__ = [
     "policy_dir",
     "run_learned_front",
     "select_weights",
+    "selection_runs",
     "train_conditioned",
     "train_policies",
     "training_options",
@@ -161,6 +190,8 @@ LEARNED_FRONT_RANGES: dict[str, tuple[float, float]] = {
 }
 #: Weights of ``--quick`` (no more are added).
 QUICK_POINTS = 3
+#: Selection worlds of ``--quick`` (:func:`selection_runs`).
+QUICK_SELECTION_EPISODES = 4
 #: Robot-steps of the weight-conditioned policy of each scenario (rounded up to whole
 #: rollouts: 2,007,040).
 LEARNED_FRONT_CONDITIONED_TIMESTEPS = 2_000_000
@@ -174,11 +205,6 @@ LEARNED_FRONT_TIMESTEPS = 1_000_000
 QUICK_TIMESTEPS = 5_000
 #: The paper scenarios.
 LEARNED_FRONT_SCENARIOS = ("high_accuracy_low_cost", "low_accuracy_high_cost")
-#: The analytic teams every policy is compared with (the best by mission cost is the goal).
-ANALYTIC_TEAMS = ("regret", "ev", "never", "always", "random")
-#: The regret presets drawn as points (the first, the default preset, is the ``regret`` team
-#: of the main bench).
-PRESETS = ("calibrated", "yg")
 X_METRIC, Y_METRIC, COST = "human_services", "objects_found_pct", "mission_cost"
 
 
@@ -200,132 +226,6 @@ def learned_bench(learned: Sequence[tuple[float, str]]) -> str:
     return f"learned-{digest.hexdigest()[:12]}"
 
 
-def best_analytic(runs: Sequence[dict[str, Any]], scenario: str) -> str:
-    """The analytic team (:data:`ANALYTIC_TEAMS`) of the highest mean mission cost."""
-    means: dict[str, float] = {}
-    for t in ANALYTIC_TEAMS:
-        values = [
-            float(r["metrics"][COST]) for r in runs if r["scenario"] == scenario and r["team"] == t
-        ]
-        if values:
-            means[t] = sum(values) / len(values)
-    if not means:
-        raise fail("runs", scenario, "runs of the analytic teams " + ", ".join(ANALYTIC_TEAMS))
-    return max(means, key=lambda t: means[t])
-
-
-def learned_front(
-    runs: Sequence[dict[str, Any]], scenario: str, learned: Sequence[tuple[float, str]]
-) -> list[tuple[float, str]]:
-    """The policies on the upper concave envelope of (mean services, mean found %).
-
-    Args:
-        runs: Runs of the policies.
-        scenario: The scenario.
-        learned: ``(lambda, team)`` of every policy.
-
-    Returns:
-        ``(lambda, team)`` of the envelope's vertices in increasing mean services (see the
-        module docstring): of policies on the same point, or at the same services, the one
-        that finds more (then the smaller ``lambda``) is kept; one between two vertices on
-        the segment joining them is left out. Means are taken over the seeds every policy
-        ran.
-    """
-
-    def by_seed(team: str, metric: str) -> dict[int, float]:
-        return {
-            r["seed"]: float(r["metrics"][metric])
-            for r in runs
-            if r["scenario"] == scenario and r["team"] == team
-        }
-
-    xs = {t: by_seed(t, X_METRIC) for _, t in learned}
-    ys = {t: by_seed(t, Y_METRIC) for _, t in learned}
-    seeds = sorted(set.intersection(*(set(x) for x in xs.values()))) if xs else []
-    if not seeds:
-        raise fail("runs", scenario, "common seeds of the learned policies")
-    points = sorted(
-        (
-            sum(xs[t][s] for s in seeds) / len(seeds),
-            -sum(ys[t][s] for s in seeds) / len(seeds),
-            w,
-            t,
-        )
-        for w, t in learned
-    )
-    hull: list[tuple[float, float, float, str]] = []
-    for x, neg_y, w, t in points:
-        y = -neg_y
-        if hull and x == hull[-1][0]:
-            continue  # the same services as a vertex that finds at least as much
-        while len(hull) >= 2:
-            (x0, y0, _, _), (x1, y1, _, _) = hull[-2], hull[-1]
-            if (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0) >= 0:
-                hull.pop()  # the last vertex is on or below the segment to this point
-            else:
-                break
-        hull.append((x, y, w, t))
-    return [(w, t) for _, _, w, t in hull]
-
-
-def front_comparisons(
-    runs: Sequence[dict[str, Any]],
-    preset_runs: Mapping[str, Sequence[dict[str, Any]]],
-    scenario: str,
-    learned: Sequence[tuple[float, str]],
-    ev_curve: Sequence[tuple[float, str]],
-) -> dict[str, Any]:
-    """The study's comparisons in ``scenario`` (see the module docstring).
-
-    Args:
-        runs: The main bench's runs: the learned teams, the analytic teams, EV's front.
-        preset_runs: ``{preset: runs of its regret team}`` for presets in other benches.
-        scenario: The scenario.
-        learned: ``(lambda, team)`` of every policy, in the order of ``lambda``.
-        ev_curve: ``(F, team)`` of EV's front, in the order of ``F`` (empty: none).
-
-    Returns:
-        ``{"front": (lambda, team) of the learned front (:func:`learned_front`), "points":
-        {name: comparison with the learned front}, "policies": {team: comparison with EV's
-        front}, "best_analytic": team, "cost_vs_best": {team: paired mission-cost
-        difference policy - best}, "dominates": {baseline: bool}}``.
-    """
-    from regret_search_env.experiments.studies.front import BASELINES, compare_with_curve
-
-    front = learned_front(runs, scenario, learned)
-    points: dict[str, Any] = {}
-    for b in BASELINES:
-        points[b] = compare_with_curve(runs, runs, scenario, front, b)
-    points[f"regret ({PRESETS[0]})"] = compare_with_curve(runs, runs, scenario, front, "regret")
-    for p, prs in preset_runs.items():
-        points[f"regret ({p})"] = compare_with_curve(runs, prs, scenario, front, "regret")
-    for f, t in ev_curve:
-        points[f"ev F={f:g}"] = compare_with_curve(runs, runs, scenario, front, t)
-    policies = {}
-    if ev_curve:
-        for _, t in learned:
-            policies[t] = compare_with_curve(runs, runs, scenario, ev_curve, t)
-    best = best_analytic(runs, scenario)
-    cost = {t: _paired_difference(runs, scenario, t, best) for _, t in learned}
-    return {
-        "front": front,
-        "points": points,
-        "policies": policies,
-        "best_analytic": best,
-        "cost_vs_best": cost,
-        "dominates": {b: points[b]["verdict"] == "dominated" for b in BASELINES},
-    }
-
-
-def _paired_difference(
-    runs: Sequence[dict[str, Any]], scenario: str, team: str, base: str
-) -> dict[str, Any] | None:
-    """Mission cost ``team - base`` paired by seed (``{"mean", "ci95", "n", "significant"}``)."""
-    from regret_search_env.experiments.studies.common import paired_contrast
-
-    return paired_contrast(runs, scenario, COST, {team: 1.0, base: -1.0})
-
-
 def run_learned_front(
     trainer: Callable[..., Any],
     out: str | Path,
@@ -345,6 +245,7 @@ def run_learned_front(
     points: int = LEARNED_FRONT_POINTS,
     max_weights: int = SELECTION_MAX_WEIGHTS,
     train_seeds: Sequence[int] = LEARNED_FRONT_TRAIN_SEEDS,
+    selection_episodes: int = SELECTION_EVAL_EPISODES,
 ) -> dict[str, Any]:
     """Train (or reuse) the policies, run (or resume) the benches; write and return the summary.
 
@@ -387,6 +288,9 @@ def run_learned_front(
         max_weights: The most weights :func:`select_weights` evaluates a policy at.
         train_seeds: The training seeds of the conditioned policies (one policy per scenario
             and seed; ``train_seed`` is the per-weight recipe's).
+        selection_episodes: Selection worlds every policy plays (>= 2,
+            :func:`selection_runs`), on which the front's vertices and the best policy by
+            mission cost are chosen.
 
     Raises:
         ValueError: Naming the argument, for an unknown scenario, a bad weight, seed, size,
@@ -440,6 +344,7 @@ def run_learned_front(
     check_int("timesteps", timesteps, low=1)
     check_int("n_envs", n_envs, low=1, high=64)
     check_int("seeds", n_seeds, low=1)
+    check_int("selection_episodes", selection_episodes, low=2)
     if not _is_hyper(hyper):
         raise fail("hyper", hyper, "a mapping of PPO's keyword names to values")
     hyper = dict(LEARNED_FRONT_HYPER if hyper is None else hyper)
@@ -506,13 +411,24 @@ def run_learned_front(
     runs = run_variants(out, variants, options, stats=stats)
     scenario_summaries: dict[str, Any] = {}
     for s in scenarios:
+        selection = selection_runs(
+            out,
+            s,
+            [(t, r["path"]) for (_, t), r in zip(learned[s], records[s], strict=True)],
+            selection_episodes,
+        )
         main = runs[f"bench/{s}/{learned_bench(learned[s])}"] + runs[f"bench/{s}/{analytic_bench}"]
         rows = {r["team"]: r["metrics"] for r in summarise(main)}
         preset_runs = {p: runs[f"bench/{s}/regret-{p}"] for p in PRESETS[1:]}
         preset_rows = {
             f"regret ({p})": next(iter(summarise(r)))["metrics"] for p, r in preset_runs.items()
         }
-        comparisons = front_comparisons(main, preset_runs, s, learned[s], full_curve)
+        comparisons = front_comparisons(main, preset_runs, s, learned[s], full_curve, selection)
+        seed_of = {t: r["train_seed"] for (_, t), r in zip(learned[s], records[s], strict=True)}
+
+        def best_of(c: Mapping[str, Any], seed_of: Mapping[str, int] = seed_of) -> dict[str, Any]:
+            return {**c, "train_seed": seed_of[c["team"]]}
+
         by_train_seed: dict[str, Any] = {}
         seeds_here = sorted({r["train_seed"] for r in records[s]})
         if len(seeds_here) > 1:  # each seed's own front against the baselines
@@ -522,11 +438,13 @@ def run_learned_front(
                     for lt, r in zip(learned[s], records[s], strict=True)
                     if r["train_seed"] == seed
                 ]
-                c = front_comparisons(main, {}, s, own, [])
+                c = front_comparisons(main, {}, s, own, [], selection)
                 by_train_seed[str(seed)] = {
                     "front": [t for _, t in c["front"]],
                     "points": {b: c["points"][b] for b in c["dominates"]},
                     "dominates": c["dominates"],
+                    "best_cost": best_of(c["best_cost"]),
+                    "in_sample": _in_sample(c["in_sample"], best_of),
                 }
 
         def stat(m: Mapping[str, Any]) -> dict[str, Any]:
@@ -553,7 +471,11 @@ def run_learned_front(
                     },
                     "trained_now": record["trained"],
                     "selection_services": record.get("selection_services"),
+                    "selection": _means(selection, s, team),
                     "on_front": any(t == team for _, t in comparisons["front"]),
+                    "on_in_sample_front": any(
+                        t == team for _, t in comparisons["in_sample"]["front"]
+                    ),
                     "vs_ev_front": comparisons["policies"].get(team),
                     "cost_vs_best": comparisons["cost_vs_best"][team],
                 }
@@ -569,7 +491,9 @@ def run_learned_front(
             "by_train_seed": by_train_seed,
             "points": comparisons["points"],
             "best_analytic": comparisons["best_analytic"],
+            "best_cost": best_of(comparisons["best_cost"]),
             "dominates": comparisons["dominates"],
+            "in_sample": _in_sample(comparisons["in_sample"], best_of),
         }
     # Each training once (a conditioned policy's record is shared by its weights).
     trainings = {r.get("conditioned", r["path"]): r for s in scenarios for r in records[s]}
@@ -577,6 +501,11 @@ def run_learned_front(
     summary = {
         "study": "learned-front",
         "seeds": {"first": first_seed, "count": n_seeds, **EVALUATION_SEEDS.to_dict()},
+        "selection": {
+            "first": SELECTION_SEED,
+            "count": selection_episodes,
+            "chosen": "the front's vertices and the best policy by mission cost",
+        },
         "scenarios": list(scenarios),
         "recipe": recipe,
         "weights": {s: list(by_scenario[s]) for s in scenarios},
@@ -602,6 +531,27 @@ def run_learned_front(
     }
     write_study(out, summary, learned_front_table(summary), "learned_front")
     return {**summary, "run": stats.to_dict()}
+
+
+def _means(runs: Sequence[dict[str, Any]], scenario: str, team: str) -> dict[str, float]:
+    """``team``'s mean services, found % and mission cost over its ``runs`` in ``scenario``."""
+    rows = [r["metrics"] for r in runs if r["scenario"] == scenario and r["team"] == team]
+    return {k: sum(float(m[k]) for m in rows) / len(rows) for k in (X_METRIC, Y_METRIC, COST)}
+
+
+def _in_sample(
+    c: Mapping[str, Any], best_of: Callable[[Mapping[str, Any]], dict[str, Any]]
+) -> dict[str, Any]:
+    """The in-sample comparisons (:func:`front_comparisons`) as the summary keeps them.
+
+    ``best_of`` completes the best policy's entry (with its training seed).
+    """
+    return {
+        "front": [t for _, t in c["front"]],
+        "points": dict(c["points"]),
+        "dominates": dict(c["dominates"]),
+        "best_cost": best_of(c["best_cost"]),
+    }
 
 
 def _is_hyper(hyper: Any) -> bool:

@@ -42,6 +42,48 @@ def _verdict(p: Mapping[str, Any], sep: str = " | ") -> str:
     return f"{p['verdict']}{sep}{diff}"
 
 
+def _marks(p: Mapping[str, Any]) -> str:
+    """``front`` (a vertex chosen on the selection worlds), ``in-sample``, both or ``-``.
+
+    ``in-sample``: a vertex of the envelope of the evaluation points.
+    """
+    marks = [
+        m
+        for m, on in (("front", p.get("on_front")), ("in-sample", p.get("on_in_sample_front")))
+        if on
+    ]
+    return ", ".join(marks) or "-"
+
+
+def _selection(m: Mapping[str, Any] | None) -> str:
+    """``162.5 / 24.6 / -7862``: mean services, found % and mission cost on the selection worlds."""
+    if not m:
+        return "-"
+    return f"{m[X_METRIC]:.1f} / {m[Y_METRIC]:.1f} / {m[COST]:.0f}"
+
+
+def _best_line(b: Mapping[str, Any], best: str, where: str) -> str:
+    """The policy of the best mission cost ``where`` and its evaluation difference to ``best``."""
+    from regret_search_env.experiments.studies.common import format_interval
+
+    seed = f", training seed {b['train_seed']}" if b.get("train_seed") is not None else ""
+    return (
+        f"Best mission cost {where}: lambda {b['workload_weight']:g}{seed} "
+        f"({b['chosen_mean']:.0f} there); on the evaluation seeds it - {best}: "
+        f"{format_interval(b['difference'])}."
+    )
+
+
+def _in_sample_line(c: Mapping[str, Any], best: str) -> str:
+    """The secondary line: the verdicts of the envelope chosen on the evaluation seeds."""
+    verdicts = ", ".join(f"{name} {_verdict(p, ' ')}" for name, p in c["points"].items())
+    return (
+        "In sample (secondary; vertices and best policy picked on the evaluation seeds that "
+        f"judge them, so biased upward): {verdicts}. "
+        + _best_line(c["best_cost"], best, "on the evaluation seeds")
+    )
+
+
 def learned_front_table(summary: dict[str, Any]) -> str:
     """The study's ``table.md``: the policies, the analytic teams, the comparisons."""
     from regret_search_env.experiments.studies.common import format_interval, seeds_line
@@ -61,17 +103,28 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         policies = (
             f"One SB3 PPO policy per scenario and lambda, {tr['timesteps']:,} robot-steps requested"
         )
+    sel = summary.get("selection")
+    selection = (
+        f"Selection worlds: {sel['count']} episodes from training seed {sel['first']:,} on, "
+        f"the same for every policy (means there in the 'selection' column: services / found "
+        f"/ mission cost), where {sel['chosen']} are chosen. "
+        if sel
+        else ""
+    )
     parts = [
         "# The learned front: PPO trained on found - lambda x services",
         "",
-        f"{seeds_line(summary['seeds'])}; means [95% CI]. {policies} (whole rollouts of "
+        f"{seeds_line(summary['seeds'])}; means [95% CI]. {selection}{policies} (whole rollouts of "
         f"{tr['n_envs']} copies), training seeds "
         f"{', '.join(str(x) for x in tr.get('seeds') or [tr.get('seed')])}, station "
         f"{tr.get('station', 'regret')}, the team's mean reward as each robot's signal, PPO's "
         f"hyper-parameters {_hyper_text(tr.get('hyper') or {})}. "
         "Mission cost: negative, higher is better. The learned front: the policies on the "
-        "upper concave envelope of (services, found), marked 'front' (a policy under it is "
-        "beaten by playing its two neighbours at random). Comparisons with a front "
+        "upper concave envelope of (services, found) on the selection worlds, marked 'front' "
+        "(a policy under it is beaten by playing its two neighbours at random), judged at "
+        "their evaluation points; 'in-sample' marks the envelope of the evaluation points "
+        "themselves, a secondary result biased upward (the best of many noisy policies picked "
+        "on the seeds that judge them). Comparisons with a front "
         "interpolate it linearly at the point's mean services; the difference front - point "
         "in found (%) is paired per seed (dominated = the front finds more there).",
         "",
@@ -82,16 +135,17 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         parts += [
             f"## {s}",
             "",
-            f"| lambda | training seed | front | services | found (%) | mission cost | - {best} "
-            "(best analytic) | robot-steps | wall s | CPU s | robot-steps/s | vs EV's front |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+            f"| lambda | training seed | front | selection | services | found (%) | mission cost "
+            f"| - {best} (best analytic) | robot-steps | wall s | CPU s | robot-steps/s "
+            "| vs EV's front |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for p in r["policies"]:
             t = p["training"]
             ev = "-" if p["vs_ev_front"] is None else _verdict(p["vs_ev_front"], ": ")
             parts.append(
                 f"| {p['workload_weight']:g} | {p.get('train_seed', tr.get('seed'))} | "
-                f"{'front' if p.get('on_front') else '-'} | "
+                f"{_marks(p)} | {_selection(p.get('selection'))} | "
                 f"{_cell(p[X_METRIC])} | {_cell(p[Y_METRIC])} | "
                 f"{_cell(p[COST], 0)} | {format_interval(p['cost_vs_best'])} | "
                 f"{t['robot_steps']:,} | {t['wall_seconds']:.1f} | {t['cpu_seconds']:.1f} | "
@@ -122,16 +176,39 @@ def learned_front_table(summary: dict[str, Any]) -> str:
         ]
         for name, p in r["points"].items():
             parts.append(f"| {name} | {p['services']:.1f} | {p['found']:.1f} | {_verdict(p)} |")
+        if r.get("best_cost"):
+            parts += ["", _best_line(r["best_cost"], best, "on the selection worlds")]
+        if r.get("in_sample"):
+            parts += ["", _in_sample_line(r["in_sample"], best)]
         if r.get("by_train_seed"):
             parts += [
                 "",
-                "Each training seed's policies alone (their own front):",
+                "Each training seed's policies alone (their own front, chosen on the selection "
+                "worlds; the in-sample verdict beside it):",
                 "",
-                "| training seed | baseline | verdict | its front - baseline (found %) |",
-                "|---|---|---|---|",
+                "| training seed | baseline | verdict | its front - baseline (found %) | in-sample "
+                "verdict | in-sample front - baseline |",
+                "|---|---|---|---|---|---|",
             ]
             for seed, c in r["by_train_seed"].items():
+                inside = (c.get("in_sample") or {}).get("points", {})
                 for name, p in c["points"].items():
-                    parts.append(f"| {seed} | {name} | {_verdict(p)} |")
+                    other = _verdict(inside[name]) if name in inside else "- | -"
+                    parts.append(f"| {seed} | {name} | {_verdict(p)} | {other} |")
+            for seed, c in r["by_train_seed"].items():
+                if c.get("best_cost"):
+                    parts += [
+                        "",
+                        f"Training seed {seed}: "
+                        + _best_line(c["best_cost"], best, "on the selection worlds")
+                        + (
+                            " In sample: "
+                            + _best_line(
+                                c["in_sample"]["best_cost"], best, "on the evaluation seeds"
+                            )
+                            if c.get("in_sample")
+                            else ""
+                        ),
+                    ]
         parts.append("")
     return "\n".join(parts)

@@ -30,6 +30,7 @@ __all__ = [
     "LEARNED_FRONT_STATION",
     "LEARNED_FRONT_TRAIN_SEEDS",
     "SELECTION_EPISODES",
+    "SELECTION_EVAL_EPISODES",
     "SELECTION_GAP",
     "SELECTION_MAX_WEIGHTS",
     "SELECTION_MIN_STEP",
@@ -39,6 +40,7 @@ __all__ = [
     "folded_dir",
     "policy_dir",
     "select_weights",
+    "selection_runs",
     "train_conditioned",
     "train_policies",
     "training_options",
@@ -73,6 +75,11 @@ SELECTION_EPISODES = 16
 #: environments' own (``1,000,000 + seed + copy``), so the weights are chosen on worlds that
 #: no evaluation plays (docs/model.md section 10).
 SELECTION_SEED = TRAINING_SEEDS.start + 1_000_000_000
+#: Selection worlds on which every folded policy is played (:func:`selection_runs`, the same
+#: worlds for every policy, paired by seed, from :data:`SELECTION_SEED` on): the learned
+#: front's vertices and the best policy by mission cost are chosen there, and judged on the
+#: evaluation seeds, which took no part in the choice.
+SELECTION_EVAL_EPISODES = 30
 #: The training seeds of the weight-conditioned policies: two per scenario, since one seed's
 #: policy may switch from asking on most readings to never asking within a few thousandths
 #: of the weight, its policies in between playing erratically (docs/guide/learned.md).
@@ -406,6 +413,82 @@ def weight_services(
             for b, m in infos.get("final_metrics", {}).items():
                 services[b] = float(m[X_METRIC])
         result[float(w)] = sum(services.values()) / episodes
+    return result
+
+
+def selection_runs(
+    out: str | Path,
+    scenario: str,
+    policies: Sequence[tuple[str, str | Path]],
+    episodes: int = SELECTION_EVAL_EPISODES,
+    seed: int = SELECTION_SEED,
+) -> list[dict[str, Any]]:
+    """Every policy's episodes on the selection worlds, played (or read back) once each.
+
+    Each policy of ``policies`` (``(team, policy directory)``: an ordinary policy, such as one
+    folded from a conditioned policy) plays ``episodes`` episodes of the batched simulator,
+    reset from ``seed, seed + 1, ...`` (selection worlds among the training seeds, the same
+    for every policy: paired by seed), acting as ``learned:PATH`` does (the most likely
+    action; robots without a pending detection ask nothing), with the policy's station.
+
+    The episodes are recorded in ``out/selection/<scenario>/runs.jsonl``, one line per
+    episode with the policy's digest (:func:`regret_search_env.agents.learned.policy_digest`)
+    and appended per policy, so a rerun plays only the policies not yet complete there (a
+    retrained policy has another digest; a cut-off last line is ignored).
+
+    Returns:
+        Records shaped like a bench's (``scenario``, ``team``, ``seed``, ``metrics``: mean
+        services, found % and mission cost), ``episodes`` per policy, in the order given.
+    """
+    import numpy as np
+
+    from regret_search_env.agents.learned import policy_digest, read_metadata, read_policy
+    from regret_search_env.env.observation import INDEX
+    from regret_search_env.regret_search_v0 import parallel_env
+    from regret_search_env.vector import VectorSearch
+
+    wanted = set(range(seed, seed + episodes))
+    log = Path(out) / "selection" / scenario / "runs.jsonl"
+    recorded: dict[str, dict[int, dict[str, float]]] = {}
+    if log.is_file():
+        for line in log.read_text(encoding="utf-8").splitlines():
+            try:
+                row = json.loads(line)
+                recorded.setdefault(row["digest"], {})[int(row["seed"])] = row["metrics"]
+            except (ValueError, KeyError, TypeError):
+                continue  # a line cut off by an interruption
+    metrics = (X_METRIC, "objects_found_pct", "mission_cost")
+    pending = INDEX["pending"]
+    result: list[dict[str, Any]] = []
+    for team, path in policies:
+        digest = policy_digest(path)
+        have = recorded.get(digest, {})
+        if not wanted <= set(have):
+            meta = read_metadata(path)
+            net = read_policy(path, meta)
+            env = parallel_env(scenario, station=meta.get("station", LEARNED_FRONT_STATION))
+            batch = VectorSearch(env, episodes, autoreset=False)
+            obs, _ = batch.reset(seed=seed)
+            have = {}
+            while len(have) < episodes:
+                x = obs.reshape(-1, net.n_inputs)
+                actions = np.argmax(net(x), axis=1).reshape(obs.shape[:2])
+                actions = np.where(obs[..., pending] > 0.5, actions, 0)
+                obs, _, _, _, infos = batch.step(actions)
+                for b, m in infos.get("final_metrics", {}).items():
+                    have[seed + int(b)] = {k: float(m[k]) for k in metrics}
+            log.parent.mkdir(parents=True, exist_ok=True)
+            with log.open("a", encoding="utf-8") as f:
+                for s in sorted(have):
+                    row = {"digest": digest, "seed": s, "metrics": have[s]}
+                    f.write(json.dumps(row) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            recorded[digest] = have
+        result.extend(
+            {"scenario": scenario, "team": team, "seed": s, "metrics": have[s]}
+            for s in sorted(wanted)
+        )
     return result
 
 
