@@ -116,7 +116,8 @@ def front_comparisons(
         scenario: The scenario.
         learned: ``(lambda, team)`` of every policy, in the order of ``lambda``.
         ev_curve: ``(F, team)`` of EV's front, in the order of ``F`` (empty: none).
-        selection: The policies' runs on the selection worlds (:func:`selection_runs`;
+        selection: The policies' runs on the selection worlds
+            (:func:`~regret_search_env.experiments.studies.learned_front_training.selection_runs`;
             ``None``: the choices are made on ``runs``, in sample).
 
     Returns:
