@@ -11,11 +11,17 @@ import pytest
 from regret_search_env.cli import main
 from regret_search_env.experiments.studies.learned_front import (
     LEARNED_FRONT_HYPER,
+    LEARNED_FRONT_RANGES,
+    SELECTION_SEED,
     best_analytic,
+    conditioned_dir,
+    conditioned_weights,
+    folded_dir,
     front_comparisons,
     learned_front,
     policy_dir,
     run_learned_front,
+    train_conditioned,
     train_policies,
     training_options,
 )
@@ -114,6 +120,55 @@ def test_the_front_is_the_upper_concave_envelope_of_the_policies() -> None:
         learned_front(policies, S, [(0.0, "nobody")])
 
 
+def selection(team: str, services: list[float], found: list[float], cost: float) -> list:
+    """Records of ``team`` on selection worlds (training seeds from SELECTION_SEED)."""
+    return [
+        {**r, "seed": SELECTION_SEED + i}
+        for i, r in enumerate(runs(team, services, found, cost=cost))
+    ]
+
+
+def test_the_front_is_chosen_on_the_selection_worlds_and_judged_on_the_evaluation_seeds() -> None:
+    # On the evaluation seeds "lucky" finds 70 % at 100 services, above l1 (60 %): it would be
+    # a vertex of the in-sample envelope. On the selection worlds it finds 40 %, under the
+    # segment from l5 to l0 (46.7 at 100 services): not a vertex of the held-out front, l1 is.
+    learned = [*LEARNED, (0.2, "lucky")]
+    lucky = runs("lucky", [100, 100, 90, 110], [69, 71, 70, 70], cost=-40)
+    random = runs("random", [100] * 4, [64, 66, 65, 65])
+    evaluation = FRONT + lucky + random + [r for r in ANALYTIC if r["team"] != "random"]
+    chosen = (
+        selection("l0", [300] * 4, [80] * 4, cost=-50)
+        + selection("l1", [100] * 4, [60] * 4, cost=-80)
+        + selection("l5", [0] * 4, [30] * 4, cost=-200)
+        + selection("lucky", [100] * 4, [40] * 4, cost=-90)
+    )
+    held_out = front_comparisons(evaluation, {}, S, learned, [], chosen)
+    in_sample = held_out["in_sample"]
+    assert held_out["front"] == [(0.5, "l5"), (0.1, "l1"), (0.0, "l0")]
+    assert in_sample["front"] == [(0.5, "l5"), (0.2, "lucky"), (0.0, "l0")]
+    # random at 100 services: 60 on the held-out front (l1's evaluation points), 70 in sample.
+    r_held, r_in = held_out["points"]["random"], in_sample["points"]["random"]
+    assert r_held["between"] == ["l5", "l1"] and r_held["lam"] == pytest.approx(1.0)
+    assert r_held["verdict"] == "beyond the curve" and not held_out["dominates"]["random"]
+    assert r_held["difference"]["mean"] == pytest.approx(-5.0)
+    assert r_in["verdict"] == "dominated" and in_sample["dominates"]["random"]
+    assert r_in["difference"]["mean"] == pytest.approx(5.0)
+    # always at 200: half-way from l1 to l0 (70 %) held out, from lucky to l0 (75 %) in sample.
+    assert held_out["points"]["always"]["curve_found"] == pytest.approx(70.0)
+    assert in_sample["points"]["always"]["curve_found"] == pytest.approx(75.0)
+    # The best mission cost: l0 on the selection worlds (-50 there), judged on the evaluation
+    # seeds against ev (-60 + i): +10; in sample lucky (-40 + i), +20.
+    assert held_out["best_analytic"] == "ev"
+    best = held_out["best_cost"]
+    assert best["team"] == "l0" and best["chosen_mean"] == pytest.approx(-48.5)
+    assert best["difference"]["mean"] == pytest.approx(10.0)
+    assert in_sample["best_cost"]["team"] == "lucky"
+    assert in_sample["best_cost"]["difference"]["mean"] == pytest.approx(20.0)
+    # Without selection worlds the choices are the in-sample ones.
+    alone = front_comparisons(evaluation, {}, S, learned, [])
+    assert alone["front"] == in_sample["front"] and alone["best_cost"]["team"] == "lucky"
+
+
 def test_mission_cost_is_compared_with_the_best_analytic_team_paired() -> None:
     records = FRONT + ANALYTIC
     assert best_analytic(records, S) == "ev"  # -60 + i: the highest mean
@@ -189,12 +244,98 @@ def test_a_policy_trained_with_other_hyper_parameters_is_retrained(tmp_path: Pat
         ({"timesteps": 0}, "timesteps"),
         ({"hyper": [("gamma", 0.99)]}, "hyper"),
         ({"hyper": {1: 0.99}}, "hyper"),
+        ({"recipe": "ensemble"}, "recipe"),
+        ({"recipe": "conditioned", "fold": None}, "fold"),
+        ({"weights": (0.1, 0.3), "scenarios": ("low_accuracy_high_cost",)}, "weights"),
+        ({"ranges": {S: (0.2, 0.1)}, "scenarios": (S,)}, "ranges"),
+        ({"ranges": {}, "scenarios": (S,)}, "ranges"),
+        ({"points": 1}, "points"),
+        ({"selection_episodes": 1}, "selection_episodes"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path: Path, kwargs, match) -> None:
+    kwargs = {"fold": no_training, **kwargs}
     with pytest.raises(ValueError, match=match):
         run_learned_front(no_training, tmp_path / "out", **kwargs)
     assert not (tmp_path / "out").exists()
+
+
+def test_conditioned_weights_cover_the_range_evenly() -> None:
+    assert conditioned_weights((0.0, 0.25), 51)[:3] == (0.0, 0.005, 0.01)
+    assert conditioned_weights((0.0, 0.25), 51)[-1] == 0.25
+    assert conditioned_weights((0.1, 0.2), 3) == (0.1, 0.15, 0.2)
+    # Each default range reaches beyond where never becomes the optimum over EV's front.
+    assert LEARNED_FRONT_RANGES["high_accuracy_low_cost"][1] > 0.1905
+    assert LEARNED_FRONT_RANGES["low_accuracy_high_cost"][1] > 0.1012
+
+
+def conditioned_trainer(calls: list):
+    """A trainer that writes a real (tiny, random) weight-conditioned policy."""
+    import numpy as np
+
+    from regret_search_env.agents.learned import policy_metadata, write_policy
+    from regret_search_env.regret_search_v0 import parallel_env
+    from regret_search_env.training.conditioned import conditioned_metadata
+
+    def trainer(algo, scenario, station, *, timesteps, seed, out, n_envs, hyper, **kw):
+        calls.append(kw["weight_range"])
+        env = parallel_env(scenario, station=station)
+        meta = policy_metadata(
+            backend="sb3", algo=algo, env=env, scenario=scenario, station=station,
+            ordering="paper", regret_preset=None, reward=kw["credit"], timesteps=timesteps,
+            seed=seed, seconds=1.0, hyper={**hyper, "n_envs": n_envs}, command=None,
+        )  # fmt: skip
+        meta.update(timesteps_requested=timesteps, credit=kw["credit"])
+        conditioned_metadata(meta, kw["weight_range"])
+        rng = np.random.default_rng(seed)
+        layers = [(rng.normal(size=(4, 17)), rng.normal(size=4), "tanh"),
+                  (rng.normal(size=(2, 4)), rng.normal(size=2), "identity")]  # fmt: skip
+        write_policy(out, layers, "logits", meta, source="test")
+        return SimpleNamespace(num_timesteps=timesteps)
+
+    return trainer
+
+
+def test_one_conditioned_policy_per_scenario_and_seed_folded_at_each_weight(
+    tmp_path: Path,
+) -> None:
+    from regret_search_env.agents.learned import read_metadata
+    from regret_search_env.training.conditioned import fold_weight
+
+    calls: list = []
+    trainer = conditioned_trainer(calls)
+    ranges, weights = {S: (0.1, 0.3)}, {S: (0.1, 0.2)}
+    got = train_conditioned(trainer, fold_weight, tmp_path, ranges, weights, 500, seeds=(0, 1))
+    assert calls == [(0.1, 0.3), (0.1, 0.3)]
+    assert [(r["train_seed"], r["workload_weight"]) for r in got[S]] == [
+        (0, 0.1), (0, 0.2), (1, 0.1), (1, 0.2)
+    ]  # fmt: skip
+    assert all(r["trained"] and r["selection_services"] is None for r in got[S])
+    for seed in (0, 1):
+        source = read_metadata(conditioned_dir(tmp_path, S, seed))
+        assert source["conditioned"]["range"] == [0.1, 0.3] and source["seed"] == seed
+        for w in (0.1, 0.2):
+            meta = read_metadata(folded_dir(tmp_path, S, seed, w))
+            assert meta["workload_weight"] == w and meta["observation"]["shape"] == [16]
+            assert meta["conditioned"]["folded_at"] == w and meta["seed"] == seed
+    # The two seeds' networks differ, so do their folded policies.
+    a = (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").read_bytes()
+    assert a != (folded_dir(tmp_path, S, 1, 0.1) / "policy.npz").read_bytes()
+    # Again, with one more weight: nothing trained, the new weight folded, the others kept.
+    before = (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").stat().st_mtime_ns
+    again = train_conditioned(
+        trainer, fold_weight, tmp_path, ranges, {S: (0.1, 0.2, 0.3)}, 500, seeds=(0, 1)
+    )
+    assert len(calls) == 2 and not any(r["trained"] for r in again[S])
+    assert (folded_dir(tmp_path, S, 0, 0.1) / "policy.npz").stat().st_mtime_ns == before
+    assert read_metadata(folded_dir(tmp_path, S, 1, 0.3))["conditioned"]["folded_at"] == 0.3
+    # Another range: retrained, and every weight folded again from the new policy.
+    train_conditioned(
+        trainer, fold_weight, tmp_path, {S: (0.05, 0.3)}, {S: (0.1,)}, 500, seeds=(0,)
+    )
+    assert calls[-1] == (0.05, 0.3) and len(calls) == 3
+    meta = read_metadata(folded_dir(tmp_path, S, 0, 0.1))
+    assert meta["conditioned"]["range"] == [0.05, 0.3]
 
 
 @pytest.mark.slow
@@ -205,10 +346,11 @@ def test_quick_study_trains_evaluates_and_resumes(tmp_path: Path, capsys, monkey
     stale = policy_dir(out, S, 0.0).with_name(".lambda=0.partial")  # a killed training's
     stale.mkdir(parents=True)
     (stale / "policy.npz").write_bytes(b"half")
-    args = ["study", "learned-front", "--quick", "--jobs", "2", "--out", str(out), "--json"]
+    args = ["study", "learned-front", "--quick", "--recipe", "per-weight", "--jobs", "2"]
+    args += ["--out", str(out), "--json"]
     assert main(args) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["scenarios"] == [S] and summary["weights"] == [0.0, 0.5]
+    assert summary["scenarios"] == [S] and summary["weights"] == {S: [0.0, 0.5]}
     assert not stale.exists()
     result = summary["results"][S]
     for p, w in zip(result["policies"], (0.0, 0.5), strict=True):
@@ -238,3 +380,62 @@ def test_quick_study_trains_evaluates_and_resumes(tmp_path: Path, capsys, monkey
     benches = sorted(p.name for p in (out / "bench" / S).iterdir())
     assert [b for b in benches if not b.startswith("learned-")] == ["analytic", "regret-yg"]
     assert len(benches) == 4  # and the benches of the two sets of policies
+
+
+@pytest.mark.slow
+def test_quick_conditioned_study_folds_one_policy_and_resumes(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
+    """The default recipe: a conditioned policy per seed, evaluated at 3 weights of its range."""
+    monkeypatch.chdir(tmp_path)  # short team names (learned:study/...), as from a checkout
+    out = Path("study")
+    args = ["study", "learned-front", "--quick", "--jobs", "1", "--out", str(out), "--json"]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    lo, hi = LEARNED_FRONT_RANGES[S]
+    weights = [lo, round((lo + hi) / 2, 6), hi]
+    assert summary["recipe"] == "conditioned" and summary["weights"] == {S: weights}
+    assert summary["training"]["weight_ranges"] == {S: [lo, hi]}
+    assert summary["training"]["seeds"] == [0, 1]
+    policies = summary["results"][S]["policies"]
+    assert [(p["train_seed"], p["workload_weight"]) for p in policies] == [
+        (seed, w) for seed in (0, 1) for w in weights
+    ]
+    walls = 0.0
+    for seed in (0, 1):
+        source = json.loads((conditioned_dir(out, S, seed) / "metadata.json").read_text())
+        assert source["conditioned"]["range"] == [lo, hi] and source["timesteps"] >= 5000
+        walls += json.loads((conditioned_dir(out, S, seed) / "training.json").read_text())[
+            "wall_seconds"
+        ]
+    for p in policies:
+        meta = json.loads(Path(p["team"].removeprefix("learned:"), "metadata.json").read_text())
+        assert meta["conditioned"]["folded_at"] == p["workload_weight"]
+        assert meta["seed"] == p["train_seed"] and p["trained_now"]
+        assert p["selection_services"] is not None and p["selection_services"] >= 0
+    # Two trainings, each counted once however many weights it was folded at.
+    assert summary["training"]["policy_wall_seconds"] == pytest.approx(walls)
+    result = summary["results"][S]
+    assert set(result["by_train_seed"]) == {"0", "1"}
+    # Every folded policy played the same 4 selection worlds, recorded once each.
+    assert summary["selection"]["first"] == SELECTION_SEED and summary["selection"]["count"] == 4
+    log = out / "selection" / S / "runs.jsonl"
+    lines = log.read_text().splitlines()
+    assert len(lines) == 6 * 4
+    assert {json.loads(x)["seed"] for x in lines} == set(range(SELECTION_SEED, SELECTION_SEED + 4))
+    teams = {p["team"] for p in policies}
+    assert all(p["selection"]["human_services"] >= 0 for p in policies)
+    assert set(result["front"]) <= teams and set(result["in_sample"]["front"]) <= teams
+    assert result["best_cost"]["team"] in teams and result["best_cost"]["difference"]["n"] == 2
+    best = next(p for p in policies if p["team"] == result["best_cost"]["team"])
+    assert best["selection"]["mission_cost"] == max(
+        p["selection"]["mission_cost"] for p in policies
+    )
+    table = (out / "table.md").read_text()
+    assert "training seed" in table and "In sample (secondary" in table
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["run"]["episodes"] == 0
+    assert log.read_text().splitlines() == lines  # nothing played again
+    assert again["results"][S]["front"] == result["front"]
+    assert not any(p["trained_now"] for p in again["results"][S]["policies"])
