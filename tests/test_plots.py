@@ -173,6 +173,43 @@ def test_plot_pareto(tmp_path: Path) -> None:
         plots.plot_pareto([], tmp_path / "empty.png")
 
 
+def test_pareto_names_learned_teams_by_what_differs() -> None:
+    """learned:PATH loses the directory the policies share; other teams keep their names."""
+    root = "learned:/abs/out/policies/high_accuracy_low_cost"
+    names = pareto.short_team_names(
+        ["ev", f"{root}/seed=0/lambda=0.1", f"{root}/seed=1/lambda=0.2"]
+    )
+    assert names == {
+        "ev": "ev",
+        f"{root}/seed=0/lambda=0.1": "learned:seed=0/lambda=0.1",
+        f"{root}/seed=1/lambda=0.2": "learned:seed=1/lambda=0.2",
+    }
+    assert pareto.short_team_names(["learned:runs/ppo/hi"]) == {"learned:runs/ppo/hi": "learned:hi"}
+    mixed = pareto.short_team_names(["learned:/a/x", "learned:b/x"])  # no common directory
+    assert mixed == {"learned:/a/x": "learned:/a/x", "learned:b/x": "learned:b/x"}
+
+
+def test_pareto_with_a_study_of_policies_names_them_in_a_legend(tmp_path: Path) -> None:
+    """Dozens of learned teams with long absolute paths: no point labels, a legend beside the
+    axes, no layout warning (the suite turns warnings into errors)."""
+    rows = [
+        {
+            "scenario": "high_accuracy_low_cost",
+            "team": f"learned:{tmp_path}/policies/seed={i % 2}/lambda={i / 100:g}",
+            "n_seeds": 30,
+            "metrics": {
+                "human_services": {"mean": 8.0 * i, "ci95": [8.0 * i - 5, 8.0 * i + 5]},
+                "objects_found_pct": {"mean": 20.0 + i, "ci95": [18.0 + i, 22.0 + i]},
+            },
+        }
+        for i in range(pareto.MAX_LABELLED_TEAMS * 4)
+    ]
+    out = plots.plot_pareto(rows, tmp_path / "many.png")
+    _check_png(out)
+    few = plots.plot_pareto(rows[: pareto.MAX_LABELLED_TEAMS], tmp_path / "few.png")
+    _check_png(few)
+
+
 def test_plot_queue_timeline(timelines: dict[str, dict], tmp_path: Path) -> None:
     out = plots.plot_queue_timeline(timelines, tmp_path / "queue.png", max_steps=20)
     _check_png(out, min_size=(800, 500))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import posixpath
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,37 @@ from regret_search_env.figures.common import (
     team_colour,
 )
 
+#: Teams up to which every point is labelled beside it; beyond, the legend alone names them
+#: (dozens of labels would cover the points), set outside the axes in columns.
+MAX_LABELLED_TEAMS = 12
+
+
+def short_team_names(teams: Sequence[str]) -> dict[str, str]:
+    """Each team's name as the figure shows it: ``learned:PATH`` without what all share.
+
+    Learned teams are named by their policies' paths, which in a study differ only in their
+    last parts (``.../policies/<scenario>/seed=0/lambda=0.1``): with two or more, the
+    common directory is dropped (``learned:seed=0/lambda=0.1``); one alone keeps its last
+    folder. Other names are kept.
+    """
+    paths = [t.removeprefix("learned:") for t in teams if t.startswith("learned:")]
+    norm = {p: posixpath.normpath(p.replace(chr(92), "/")) for p in paths}
+    common = ""
+    if len(paths) >= 2:
+        try:
+            common = posixpath.commonpath(list(norm.values()))
+        except ValueError:  # absolute and relative paths mixed
+            common = ""
+    elif paths:
+        common = posixpath.dirname(norm[paths[0]])
+    out = {}
+    for team in teams:
+        if team.startswith("learned:") and common:
+            out[team] = "learned:" + posixpath.relpath(norm[team.removeprefix("learned:")], common)
+        else:
+            out[team] = team
+    return out
+
 
 def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     """Objects found against human services, one point per (team, scenario), with 95% CIs.
@@ -32,6 +64,9 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     right of the expected-value team in ``high_accuracy_low_cost`` and down and to the left
     in ``low_accuracy_high_cost``. Colour encodes the team, the marker the scenario; each
     point is labelled with its team and carries 95% interval error bars on both axes.
+    With more than :data:`MAX_LABELLED_TEAMS` teams (a study's learned policies) the points
+    are not labelled one by one: the legend, beside the axes, names every team
+    (:func:`short_team_names`).
 
     Args:
         rows: Summary rows of the benchmark, each ``{"scenario", "team", "n_seeds",
@@ -45,6 +80,8 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     if not rows:
         raise ValueError("plot_pareto needs at least one summary row")
     teams = list(dict.fromkeys(str(r["team"]) for r in rows))
+    names = short_team_names(teams)
+    crowded = len(teams) > MAX_LABELLED_TEAMS
     scenarios = list(dict.fromkeys(str(r["scenario"]) for r in rows))
     fig = Figure(figsize=(8.0, 5.6), layout="constrained")
     ax = fig.add_subplot()
@@ -70,7 +107,7 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
             capsize=3,
             alpha=0.95,
         )
-        points.append((x, y, team, colour))
+        points.append((x, y, names[team], colour))
     # The paper's comparison: an arrow from the expected-value team to the regret team.
     means = {
         (str(r["team"]), str(r["scenario"])): (
@@ -105,7 +142,7 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     ax.grid(True, alpha=0.3)
     ax.margins(0.12)
     team_handles = [
-        Patch(facecolor=team_colour(t, teams), edgecolor="black", label=t) for t in teams
+        Patch(facecolor=team_colour(t, teams), edgecolor="black", label=names[t]) for t in teams
     ]
     scen_handles = [
         Line2D(
@@ -120,8 +157,15 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
         )
         for s in scenarios
     ]
-    first = ax.legend(handles=team_handles, title="team", loc="upper left", fontsize=8)
-    ax.add_artist(first)
+    if crowded:  # beside the axes, in columns of at most 30 teams
+        columns = math.ceil(len(teams) / 30)
+        fig.set_size_inches(8.0 + 2.6 * columns, 5.6)
+        fig.legend(
+            handles=team_handles, title="team", loc="outside right upper", fontsize=6, ncols=columns
+        )
+    else:
+        first = ax.legend(handles=team_handles, title="team", loc="upper left", fontsize=8)
+        ax.add_artist(first)
     if shifted:
         scen_handles.append(
             Line2D([], [], color="#444444", lw=1.0, ls="--", label="ev -> regret (same worlds)")
@@ -131,7 +175,8 @@ def plot_pareto(rows: list[dict[str, Any]], path: PathLike) -> Path:
     low, high = ax.get_ylim()
     ax.set_ylim(max(low, -4.0), min(high, 104.0))
     ax.set_xlim(left=max(ax.get_xlim()[0], -0.04 * ax.get_xlim()[1]))
-    _place_labels(fig, ax, points)
+    if not crowded:
+        _place_labels(fig, ax, points)
     return save_figure(fig, path)
 
 
