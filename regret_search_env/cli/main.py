@@ -21,6 +21,8 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     or PPO with RLlib (``--backend rllib``, locally or on a Ray cluster).
 ``convert-policy``
     Convert a raw SB3 model / RLlib checkpoint you trust into the safe policy format.
+``fold-weight``
+    The policy of one workload weight from a policy trained with ``--workload-weight-range``.
 ``elicit``
     Measure a person: a resumable questionnaire of sure-versus-risky choices, fitted into a
     regret profile (``--out PROFILE.json``).
@@ -28,12 +30,13 @@ Sub-commands (``regret-search COMMAND --help`` for each):
     Benchmarks that print figures: the station's orderings; the environment's speed; the
     DP kernel against its numpy reference; step time against robots and region size.
 
-Each sub-command's options and code are one module of this package (``run``, ``bench``
-with ``reproduce``, ``study``, ``calibrate``, ``train`` with ``convert-policy``, ``elicit``,
-``perf``); this one assembles them (:func:`build_parser`, :data:`COMMANDS`). What they share
-is in :mod:`regret_search_env.cli.args`. Every option's help gives its default and range. Tables
-fit the terminal's width (:mod:`regret_search_env.tables`); commands that print tables take
-``--json``. A user's error ends in one line ``regret-search: error: ...`` with exit status 2.
+Each sub-command's options and code are one module of this package (``run``, ``bench`` with
+``reproduce``, ``study``, ``calibrate``, ``train`` with ``convert-policy`` and
+``fold-weight``, ``elicit``, ``perf``); this one assembles them (:func:`build_parser`,
+:data:`COMMANDS`). What they share is in :mod:`regret_search_env.cli.args`. Every option's
+help gives its default and range. Tables fit the terminal's width
+(:mod:`regret_search_env.tables`); commands that print tables take ``--json``. A user's
+error ends in one line ``regret-search: error: ...`` with exit status 2.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace, Console], int]] = {
     "calibrate": calibrate.cmd_calibrate,
     "train": train.cmd_train,
     "convert-policy": train.cmd_convert_policy,
+    "fold-weight": train.cmd_fold_weight,
     "elicit": elicit.cmd_elicit,
     "perf": perf.cmd_perf,
 }

@@ -1,4 +1,4 @@
-"""``regret-search train`` and ``convert-policy``: a policy shared by all robots, safely stored.
+"""``regret-search train``, ``convert-policy``, ``fold-weight``: a policy shared by all robots.
 
 The trainers live in :mod:`regret_search_env.training` (which never imports the CLI);
 this module maps the flags onto them, checks that no flag of the other backend is given,
@@ -23,7 +23,7 @@ from regret_search_env.cli.args import (
 
 
 def add_parsers(sub: Any, lists: HelpLists) -> None:
-    """Add ``train`` and ``convert-policy`` to the sub-commands ``sub``."""
+    """Add ``train``, ``convert-policy`` and ``fold-weight`` to the sub-commands ``sub``."""
     scenarios = lists.scenarios
     fmt = lists.fmt
     tr = sub.add_parser("train", help="train one policy shared by all robots (SB3 or RLlib)", **fmt)
@@ -69,6 +69,14 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
         metavar="LAMBDA",
         help="the trade-off's LAMBDA (--reward tradeoff): found - LAMBDA * workload (the "
         "human's services), a real number >= 0 (default: none, train on the mission cost)",
+    )
+    tr.add_argument(
+        "--workload-weight-range",
+        default=None,
+        metavar="LO,HI",
+        help="sb3: train one policy conditioned on the trade-off's LAMBDA instead: every "
+        "episode draws LAMBDA uniformly in [LO, HI] (0 <= LO < HI) and the observations carry "
+        "it; write a policy of one LAMBDA with fold-weight (default: none)",
     )
     add_decision_options(tr, lists, profile=False)
     tr.add_argument(
@@ -144,6 +152,26 @@ def add_parsers(sub: Any, lists: HelpLists) -> None:
     )
     conv.add_argument("--overwrite", action="store_true", help="replace a policy in DST")
 
+    fold = sub.add_parser(
+        "fold-weight",
+        help="the policy of one workload weight, from a weight-conditioned policy",
+        **fmt,
+    )
+    fold.add_argument(
+        "src", type=Path, metavar="SRC", help="a policy trained with --workload-weight-range"
+    )
+    fold.add_argument(
+        "--weight",
+        type=float,
+        required=True,
+        metavar="LAMBDA",
+        help="the workload weight, inside the policy's training range (required)",
+    )
+    fold.add_argument(
+        "--out", type=Path, required=True, metavar="DST", help="directory of the folded policy"
+    )
+    fold.add_argument("--overwrite", action="store_true", help="replace a policy in DST")
+
 
 #: The ``train`` flags only one backend reads.
 BACKEND_FLAGS = {
@@ -155,6 +183,7 @@ BACKEND_FLAGS = {
         "no_progress",
         "engine",
         "hyper",
+        "workload_weight_range",
     ),
     "rllib": ("ray_address", "num_env_runners", "checkpoint_every"),
 }
@@ -245,14 +274,22 @@ def resolve_credit_flag(args: argparse.Namespace) -> None:
 
     from regret_search_env._validation import fail
 
-    if args.reward == "tradeoff" and args.workload_weight is None:
+    ranged = getattr(args, "workload_weight_range", None) is not None
+    if ranged and args.workload_weight is not None:
+        raise fail(
+            "--workload-weight-range",
+            args.workload_weight_range,
+            "not given with --workload-weight (one LAMBDA, or a policy conditioned on a range)",
+        )
+    if args.reward == "tradeoff" and args.workload_weight is None and not ranged:
         raise fail(
             "--workload-weight", "missing", "a real number >= 0 with --reward tradeoff (LAMBDA)"
         )
-    if args.reward == "mission" and args.workload_weight is not None:
+    if args.reward == "mission" and (args.workload_weight is not None or ranged):
+        flag = "--workload-weight-range" if ranged else "--workload-weight"
         raise fail(
-            "--workload-weight",
-            args.workload_weight,
+            flag,
+            args.workload_weight_range if ranged else args.workload_weight,
             "none with --reward mission (a weight trains on the trade-off: --reward tradeoff)",
         )
     if args.reward in ("team", "own"):
@@ -328,14 +365,53 @@ def cmd_train(args: argparse.Namespace, console: Console) -> int:
             log=log,
             engine=args.engine,
             hyper=hyper_dict(args.hyper),
+            weight_range=weight_range(args.workload_weight_range),
         )
         what, resume = args.algo, "SB3's model.zip"
     meta = json.loads((out / "metadata.json").read_text())
+    use = (
+        f"regret-search fold-weight {out} --weight LAMBDA --out DIR, then --team learned:DIR"
+        if meta.get("conditioned")
+        else f"use --team learned:{out}"
+    )
     log(
         f"{what} trained for {meta['timesteps']:,} robot-steps on the "
         f"{meta['training_signal']} (credit {meta['credit']}) in "
         f"{meta['training_seconds']:.0f} s: {out} (policy.npz, metadata.json; "
-        f"{resume} to resume from) - use --team learned:{out}"
+        f"{resume} to resume from) - {use}"
+    )
+    return 0
+
+
+def weight_range(text: str | None) -> tuple[float, float] | None:
+    """``--workload-weight-range LO,HI`` as ``(lo, hi)`` (``None``: not given)."""
+    from regret_search_env._validation import fail
+
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        lo, hi = (float(x) for x in parts)
+    except ValueError as err:
+        raise fail("--workload-weight-range", text, "LO,HI: two numbers, 0 <= LO < HI") from err
+    if not 0.0 <= lo < hi < float("inf"):
+        raise fail("--workload-weight-range", text, "LO,HI: two numbers, 0 <= LO < HI")
+    return lo, hi
+
+
+def cmd_fold_weight(args: argparse.Namespace, console: Console) -> int:
+    """``regret-search fold-weight``: the policy of one weight from a conditioned policy."""
+    from regret_search_env._validation import fail
+    from regret_search_env.training.conditioned import fold_weight
+
+    out = Path(args.out)
+    if (out / "policy.npz").exists() and not args.overwrite:
+        raise fail("--out", str(out), "a directory without a policy (or --overwrite)")
+    fold_weight(args.src, args.weight, out)
+    console.print(
+        f"folded at LAMBDA = {args.weight:g}: {out} (use --team learned:{out})",
+        markup=False,
+        highlight=False,
     )
     return 0
 
