@@ -171,6 +171,29 @@ def _recorded_options(path: Path, hyper_keys: Sequence[str]) -> dict[str, Any] |
     return options
 
 
+def _run_training(
+    todo: list[tuple[Callable[..., Any], str, dict[str, Any]]],
+    jobs: int,
+    console: Console | None,
+    what: str,
+) -> set[str]:
+    """Train the policies of ``todo`` (``jobs`` at a time), reporting each; their paths."""
+    if console is not None and todo:
+        console.print(f"training {len(todo)} {what} ({jobs} at a time)")
+    done: set[str] = set()
+    if jobs > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            for path, record in zip((j[1] for j in todo), pool.map(_train_one, todo), strict=True):
+                done.add(path)
+                _report(console, path, record)
+    else:
+        for job in todo:
+            record = _train_one(job)
+            done.add(job[1])
+            _report(console, job[1], record)
+    return done
+
+
 def _train_one(job: tuple[Callable[..., Any], str, dict[str, Any]]) -> dict[str, Any]:
     """Train one policy (``job``: trainer, path, options) elsewhere, then move it to ``path``.
 
@@ -249,19 +272,7 @@ def train_policies(
             if recorded is not None and console is not None:
                 console.print(f"{path}/: trained with other options, retraining")
             todo.append((trainer, str(path), options))
-    if console is not None and todo:
-        console.print(f"training {len(todo)} PPO policies ({jobs} at a time)")
-    done: set[str] = set()
-    if jobs > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            for path, record in zip((j[1] for j in todo), pool.map(_train_one, todo), strict=True):
-                done.add(path)
-                _report(console, path, record)
-    else:
-        for job in todo:
-            record = _train_one(job)
-            done.add(job[1])
-            _report(console, job[1], record)
+    done = _run_training(todo, jobs, console, "PPO policies")
     result: dict[str, dict[float, dict[str, Any]]] = {}
     for s in scenarios:
         result[s] = {}
@@ -319,19 +330,7 @@ def train_conditioned(
             if recorded is not None and console is not None:
                 console.print(f"{path}/: trained with other options, retraining")
             todo.append((trainer, str(path), options))
-    if console is not None and todo:
-        console.print(f"training {len(todo)} weight-conditioned PPO policies ({jobs} at a time)")
-    done: set[str] = set()
-    if jobs > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            for path, record in zip((j[1] for j in todo), pool.map(_train_one, todo), strict=True):
-                done.add(path)
-                _report(console, path, record)
-    else:
-        for job in todo:
-            record = _train_one(job)
-            done.add(job[1])
-            _report(console, job[1], record)
+    done = _run_training(todo, jobs, console, "weight-conditioned PPO policies")
     result: dict[str, list[dict[str, Any]]] = {}
     for s in ranges:
         result[s] = []
