@@ -171,6 +171,16 @@ def _recorded_options(path: Path, hyper_keys: Sequence[str]) -> dict[str, Any] |
     return options
 
 
+def _needs_training(path: Path, options: dict[str, Any], console: Console | None) -> bool:
+    """Whether ``path`` lacks a finished policy trained with ``options`` (said when it differs)."""
+    recorded = _recorded_options(path, options["hyper"])
+    if recorded == options and (path / "training.json").is_file():
+        return False
+    if recorded is not None and console is not None:
+        console.print(f"{path}/: trained with other options, retraining")
+    return True
+
+
 def _run_training(
     todo: list[tuple[Callable[..., Any], str, dict[str, Any]]],
     jobs: int,
@@ -266,12 +276,8 @@ def train_policies(
         for w in weights:
             path = policy_dir(out, s, w)
             options = training_options(s, w, timesteps, seed, n_envs, hyper)
-            recorded = _recorded_options(path, options["hyper"])
-            if recorded == options and (path / "training.json").is_file():
-                continue
-            if recorded is not None and console is not None:
-                console.print(f"{path}/: trained with other options, retraining")
-            todo.append((trainer, str(path), options))
+            if _needs_training(path, options, console):
+                todo.append((trainer, str(path), options))
     done = _run_training(todo, jobs, console, "PPO policies")
     result: dict[str, dict[float, dict[str, Any]]] = {}
     for s in scenarios:
@@ -324,12 +330,8 @@ def train_conditioned(
         for seed in seeds:
             path = conditioned_dir(out, s, seed)
             options = training_options(s, 0.0, timesteps, seed, n_envs, hyper, weight_range)
-            recorded = _recorded_options(path, options["hyper"])
-            if recorded == options and (path / "training.json").is_file():
-                continue
-            if recorded is not None and console is not None:
-                console.print(f"{path}/: trained with other options, retraining")
-            todo.append((trainer, str(path), options))
+            if _needs_training(path, options, console):
+                todo.append((trainer, str(path), options))
     done = _run_training(todo, jobs, console, "weight-conditioned PPO policies")
     result: dict[str, list[dict[str, Any]]] = {}
     for s in ranges:
